@@ -1,0 +1,1 @@
+"""One file per algorithm, with its YAML beside it. Installed as `irlbench.algorithms`."""

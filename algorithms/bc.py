@@ -1,0 +1,83 @@
+"""Behavioural cloning (Pomerleau 1991; the `imitation` library's loss).
+
+loss = -E[log pi(a|s)] - ent_weight * H(pi(.|s)) + l2_weight * ||theta||^2 over expert (s, a).
+Offline: the budget counts gradient updates and the environment is touched only to evaluate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from irlbench.algorithm import Algorithm, Context, IterationInfo
+from irlbench.networks import GaussianPolicy
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    hidden_sizes: tuple[int, ...] = (256, 256)  # policy MLP widths
+    activation: str = "relu"
+    lr: float = 1e-3                # Adam learning rate
+    batch_size: int = 256           # expert transitions per gradient step
+    ent_weight: float = 1e-3        # entropy bonus weight
+    l2_weight: float = 0.0          # L2 penalty on the weights
+    updates_per_iteration: int = 500  # gradient steps between trainer callbacks
+    init_log_std: float = -0.5      # initial state-independent log-std
+
+
+def bc_loss(policy: GaussianPolicy, obs: torch.Tensor, act: torch.Tensor, ent_weight: float,
+            l2_weight: float) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    nll = -policy.log_prob(obs, act).mean()
+    entropy = policy.entropy_estimate(obs).mean()
+    l2 = sum((p ** 2).sum() for n, p in policy.named_parameters() if n.endswith("weight"))
+    loss = nll - ent_weight * entropy + l2_weight * l2
+    return loss, {"nll": nll.detach(), "entropy": entropy.detach(), "l2": l2.detach()}
+
+
+class BC(Algorithm):
+    name = "bc"
+    Config = BCConfig
+    offline = True
+
+    def __init__(self, cfg: BCConfig, ctx: Context):
+        super().__init__(cfg, ctx)
+        torch.manual_seed(ctx.seed)
+        self.policy = GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
+                                     state_dependent_std=False, action_low=ctx.action_low,
+                                     action_high=ctx.action_high, init_log_std=cfg.init_log_std)
+        self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
+        expert = ctx.expert_tensors()
+        self.obs, self.actions = expert["obs"], expert["act"]
+        self.generator = torch.Generator().manual_seed(ctx.seed)
+        self.updates = 0
+
+    def train_iteration(self, max_steps: int) -> IterationInfo:
+        n = min(self.cfg.updates_per_iteration, max_steps)
+        totals: dict[str, torch.Tensor] = {}
+        for _ in range(n):
+            idx = torch.randint(0, len(self.obs), (self.cfg.batch_size,), generator=self.generator)
+            loss, parts = bc_loss(self.policy, self.obs[idx], self.actions[idx], self.cfg.ent_weight, self.cfg.l2_weight)
+            self.opt.zero_grad(set_to_none=True)
+            loss.backward()
+            self.opt.step()
+            for k, v in {"loss": loss.detach(), **parts}.items():
+                totals[k] = totals.get(k, 0) + v
+        self.updates += n
+        return IterationInfo(steps=n, updates=n, metrics={k: float(v) / n for k, v in totals.items()})
+
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        a, _ = self.policy(torch.as_tensor(obs, dtype=torch.float32), deterministic=deterministic, with_log_prob=False)
+        return a.numpy()
+
+    def state_dict(self) -> dict:
+        return {"policy": self.policy.state_dict(), "opt": self.opt.state_dict(),
+                "generator": self.generator.get_state(), "updates": self.updates}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.policy.load_state_dict(state["policy"])
+        self.opt.load_state_dict(state["opt"])
+        self.generator.set_state(state["generator"])
+        self.updates = int(state["updates"])

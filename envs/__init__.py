@@ -1,0 +1,97 @@
+"""Task specs (envs/tasks.yaml) and the one way to build a task's environment."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from irlbench.config import build_dataclass, load_yaml, positive
+from irlbench.errors import UserError, did_you_mean
+
+TASKS_FILE = Path(__file__).with_name("tasks.yaml")
+EXPERTS_DIR = Path(__file__).with_name("experts")
+
+
+@dataclass(frozen=True)
+class ExpertSpec:
+    """How `irlbench expert` trains a task's expert with the true reward."""
+
+    algo: str = "sac"                 # "sac" (irlbench's backend) or "ppo" (stable-baselines3)
+    steps: int = 1_000_000            # env steps of expert training
+    eval_every: int = 10_000          # env steps between evaluations; the best checkpoint is kept
+    eval_episodes: int = 5            # deterministic episodes per expert evaluation
+    n_demos: int = 25                 # demonstrations rolled out from the best checkpoint
+    deterministic_demos: bool = True  # mean actions (True) or sampled actions for the demos
+    target_return: float | None = None  # what we aim for; recorded, never faked
+    sac: dict = field(default_factory=dict)  # SAC overrides for expert training
+    ppo: dict = field(default_factory=dict)  # PPO hyperparameters (ppo experts only)
+
+    def __post_init__(self):
+        if self.algo not in ("sac", "ppo"):
+            raise UserError(f"expert.algo must be 'sac' or 'ppo', got {self.algo!r}")
+        positive("expert", steps=self.steps, eval_every=self.eval_every,
+                 eval_episodes=self.eval_episodes, n_demos=self.n_demos)
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    summary: str = ""
+    gym_id: str | None = None         # defaults to the task name
+    env_kwargs: dict = field(default_factory=dict)
+    horizon: int = 1000               # max episode length (the env's time limit)
+    total_steps: int = 1_000_000      # env-step budget of online methods
+    eval_every: int = 5000            # env steps between evaluations
+    eval_episodes: int = 10           # deterministic evaluation episodes
+    n_expert_trajs: int = 10          # expert trajectories handed to an algorithm
+    sac: dict = field(default_factory=dict)  # SAC settings shared by all algorithms on the task
+    expert: ExpertSpec = field(default_factory=ExpertSpec)
+
+    def __post_init__(self):
+        positive(f"task {self.name}", horizon=self.horizon, total_steps=self.total_steps,
+                 eval_every=self.eval_every, eval_episodes=self.eval_episodes,
+                 n_expert_trajs=self.n_expert_trajs)
+
+    @property
+    def env_id(self) -> str:
+        return self.gym_id or self.name
+
+    @property
+    def expert_dir(self) -> Path:
+        return EXPERTS_DIR / self.name
+
+
+@lru_cache(maxsize=None)
+def _raw_tasks() -> dict[str, Any]:
+    return load_yaml(TASKS_FILE)
+
+
+def task_names() -> list[str]:
+    return list(_raw_tasks())
+
+
+def get_task(name: str, overrides: dict | None = None) -> TaskSpec:
+    raw = _raw_tasks()
+    if name not in raw:
+        raise UserError(f"unknown task {name!r}{did_you_mean(name, list(raw))}; accepted: {', '.join(raw)}")
+    values = {**raw[name], **(overrides or {})}
+    return build_dataclass(TaskSpec, {"name": name, **values}, where=f"task[{name}]")
+
+
+def make_env(task: TaskSpec, render_mode: str | None = None):
+    """The task's gymnasium env with its horizon as the time limit. Nothing else is wrapped."""
+    import warnings
+
+    import gymnasium as gym
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium's "v4 is out of date" notice: v4 is what the paper uses
+        return gym.make(task.env_id, max_episode_steps=task.horizon, render_mode=render_mode, **task.env_kwargs)
+
+
+def is_mujoco(env) -> bool:
+    """True when the env exposes a MuJoCo simulator state (qpos, qvel)."""
+    base = env.unwrapped
+    return hasattr(base, "data") and hasattr(base.data, "qpos") and hasattr(base.data, "qvel")

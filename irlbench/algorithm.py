@@ -1,0 +1,98 @@
+"""The contract between an algorithm and the shared trainer loop.
+
+An algorithm is a class with a `name`, a frozen `Config` dataclass (its YAML fields, each with
+a one-line comment) and the few methods below. The trainer owns budgets, evaluation,
+checkpoints, result rows and progress; the algorithm owns only its losses and updates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+
+from irlbench.data import ExpertDemos
+from irlbench.envs import TaskSpec
+from irlbench.sac import SACConfig
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Budgets and evaluation; defaults come from the task spec, an algorithm's `run:` block may change them."""
+
+    total_steps: int               # budget: env steps (online methods) or gradient updates (offline methods)
+    eval_every: int                # evaluation interval, in the same unit
+    eval_episodes: int             # evaluation episodes on the true reward
+    n_expert_trajs: int            # expert trajectories given to the algorithm (the first N in the file)
+    deterministic_eval: bool = True  # mean actions in evaluation (the reported number)
+    checkpoint_every: int | None = None  # checkpoint interval (None: at every evaluation)
+    demos: str | None = None       # demo source: path to .npz or `minari:<id>` (None: the task's committed demos)
+
+    def __post_init__(self):
+        from irlbench.config import positive
+
+        positive("run", total_steps=self.total_steps, eval_every=self.eval_every,
+                 eval_episodes=self.eval_episodes, n_expert_trajs=self.n_expert_trajs,
+                 checkpoint_every=self.checkpoint_every)
+
+
+@dataclass
+class Context:
+    """What the trainer hands an algorithm: task, demos, envs, shared SAC settings, seed."""
+
+    task: TaskSpec
+    demos: ExpertDemos
+    sac: SACConfig
+    run: RunConfig
+    seed: int
+    env: Any                       # training env (online methods)
+    eval_env: Any
+    obs_dim: int = field(init=False)
+    act_dim: int = field(init=False)
+    action_low: np.ndarray = field(init=False)
+    action_high: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        self.obs_dim = self.eval_env.observation_space.shape[0]
+        self.act_dim = self.eval_env.action_space.shape[0]
+        self.action_low = self.eval_env.action_space.low
+        self.action_high = self.eval_env.action_space.high
+
+    def expert_tensors(self) -> dict[str, torch.Tensor]:
+        return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.demos.transitions().items()}
+
+
+@dataclass
+class IterationInfo:
+    steps: int                     # progress in the budget's unit
+    env_steps: int = 0
+    updates: int = 0
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+class Algorithm:
+    name: ClassVar[str]
+    Config: ClassVar[type]
+    offline: ClassVar[bool] = False  # True: budget in gradient updates and no env interaction
+
+    def __init__(self, cfg, ctx: Context):
+        self.cfg, self.ctx = cfg, ctx
+
+    def train_iteration(self, max_steps: int) -> IterationInfo:
+        """Advance by at most max_steps budget units; return what was done."""
+        raise NotImplementedError
+
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        raise NotImplementedError
+
+    def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """The learned reward, for reward-recovery and transfer evaluation."""
+        raise NotImplementedError(f"{self.name} learns no reward")
+
+    def state_dict(self) -> dict:
+        raise NotImplementedError
+
+    def load_state_dict(self, state: dict) -> None:
+        raise NotImplementedError

@@ -1,0 +1,229 @@
+"""`irlbench` command line: list | expert | run | sweep | table | plot."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from irlbench.errors import UserError
+
+
+def _single_thread() -> None:
+    """One torch/OpenMP thread per process: on 2 cores, 2 threads collapse under contention."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(int(os.environ.get("IRLBENCH_THREADS", "1")))
+
+
+def cmd_list(args) -> int:
+    from irlbench.envs import get_task, task_names
+    from irlbench.registry import ALGORITHMS
+
+    print("Algorithms:")
+    for name in sorted(ALGORITHMS):
+        print(f"  {name:<12} {ALGORITHMS[name].summary}")
+    print("Tasks:")
+    for name in task_names():
+        task = get_task(name)
+        print(f"  {name:<22} {task.summary}")
+        print(f"  {'':<22} demos: {_demo_status(task)}")
+    return 0
+
+
+def _demo_status(task) -> str:
+    import json
+
+    from irlbench.experts import DEMOS_FILE
+
+    path = task.expert_dir / DEMOS_FILE
+    if not path.exists():
+        return "none (run `irlbench expert --env %s`)" % task.name
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta_json"]))
+    except Exception:
+        return f"unreadable file {path}"
+    train = meta.get("expert_training", {})
+    return (f"{meta.get('n_episodes')} episodes, expert return {meta.get('expert_return_mean', float('nan')):.1f}"
+            f" ± {meta.get('expert_return_std', float('nan')):.1f} (random {meta.get('random_return_mean', float('nan')):.1f}),"
+            f" {train.get('algo')} {train.get('steps')} steps, {meta.get('source')}")
+
+
+def cmd_expert(args) -> int:
+    _single_thread()
+    from irlbench.envs import get_task
+    from irlbench.experts import ensure_expert
+
+    task = get_task(args.env)
+    demos = ensure_expert(task, seed=args.seed, n_demos=args.n_demos,
+                          deterministic=None if args.stochastic is None else not args.stochastic,
+                          out=args.out, progress=not args.no_progress)
+    m = demos.meta
+    print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
+          f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    _single_thread()
+    from pathlib import Path
+
+    from irlbench.config import parse_set_overrides
+    from irlbench.tables import print_run_summary
+    from irlbench.trainer import run_experiment
+
+    overrides = parse_set_overrides(args.set or [])
+    if args.steps is not None and args.steps <= 0:
+        raise UserError(f"--steps must be a positive integer, got {args.steps}")
+    folder, rows = run_experiment(args.algo, args.env, args.seed, overrides, args.steps, args.suite,
+                                  Path(args.results), progress=not args.no_progress, argv=args.argv)
+    print_run_summary(folder, rows)
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    _single_thread()
+    from pathlib import Path
+
+    from irlbench.sweep import expand, load_suite, run_suite
+
+    suite = load_suite(args.suite)
+    if args.dry_run:
+        for spec in expand(suite):
+            print(f"{spec.algo:<10} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'task default'}")
+        return 0
+    results = run_suite(suite, Path(args.results), workers=args.workers)
+    failed = [(spec, status) for spec, status in results if status != "ok"]
+    for spec, status in failed:
+        print(f"{spec.algo} {spec.task} seed {spec.seed}: {status}", file=sys.stderr)
+    print(f"suite {suite.name}: {len(results) - len(failed)} runs complete, {len(failed)} failed")
+    return 2 if failed else 0
+
+
+def _expert_returns(tasks) -> dict:
+    import json
+
+    import numpy as np
+
+    from irlbench.envs import get_task
+
+    out = {}
+    for name in tasks:
+        path = get_task(name).expert_dir / "demos.npz"
+        if path.exists():
+            with np.load(path, allow_pickle=False) as z:
+                out[name] = json.loads(str(z["meta_json"])).get("expert_return_mean", float("nan"))
+    return out
+
+
+def cmd_table(args) -> int:
+    from pathlib import Path
+
+    from irlbench.runs import write_text
+    from irlbench.tables import load_results, summary_table, to_markdown
+
+    df = load_results(Path(args.results), args.suite)
+    if df.empty:
+        raise UserError(f"no results under {Path(args.results) / args.suite}; run `irlbench sweep --suite {args.suite}` first")
+    table = summary_table(df)
+    experts = _expert_returns(table.index)
+    table.insert(0, "Expert", [f"{experts.get(t, float('nan')):.1f}" for t in table.index])
+    text = (f"Final deterministic return on the true reward (last evaluation of each run), mean ± std over seeds; "
+            f"suite {args.suite}.\n\n" + to_markdown(table))
+    out = Path(args.out or f"tables/{args.suite}.md")
+    write_text(out, text)
+    print(text, end="")
+    print(f"(written to {out})")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from pathlib import Path
+
+    from irlbench.plots import plot_curves
+    from irlbench.tables import load_results
+
+    df = load_results(Path(args.results), args.suite)
+    if df.empty:
+        raise UserError(f"no results under {Path(args.results) / args.suite}; run `irlbench sweep --suite {args.suite}` first")
+    out = Path(args.out or f"tables/{args.suite}_curves")
+    paths = plot_curves(df, out, _expert_returns(df["task"].unique()), title=f"suite {args.suite}")
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="irlbench", description="Unified IRL / imitation learning benchmark")
+    p.add_argument("--debug", action="store_true", help="show tracebacks for input errors")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("list", help="algorithms and tasks known, with demo status")
+    s.set_defaults(func=cmd_list)
+
+    s = sub.add_parser("expert", help="train an expert on the true reward and roll out demonstrations")
+    s.add_argument("--env", required=True, help="task name (see `irlbench list`)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--n-demos", type=int, default=None, help="number of demonstrations (default: task spec)")
+    s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
+    s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_expert)
+
+    s = sub.add_parser("run", help="train one algorithm on one task with one seed")
+    s.add_argument("--algo", required=True, help="algorithm name (see `irlbench list`)")
+    s.add_argument("--env", required=True, help="task name (see `irlbench list`)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--steps", type=int, default=None, help="budget (env steps; gradient updates for offline methods)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a config value (YAML scalar); sac.KEY and run.KEY reach those blocks")
+    s.add_argument("--suite", default="runs", help="results/<suite>/<algo>/<task>/seed<k>/ (default: runs)")
+    s.add_argument("--results", default="results", help="results root folder")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("sweep", help="run a suite (tables/<suite>.yaml); finished runs are skipped, others resume")
+    s.add_argument("--suite", required=True)
+    s.add_argument("--workers", type=int, default=1, help="parallel local processes (one torch thread each)")
+    s.add_argument("--results", default="results")
+    s.add_argument("--dry-run", action="store_true", help="print the runs without running them")
+    s.set_defaults(func=cmd_sweep)
+
+    s = sub.add_parser("table", help="write tables/<suite>.md from result rows")
+    s.add_argument("suite")
+    s.add_argument("--results", default="results")
+    s.add_argument("--out", default=None)
+    s.set_defaults(func=cmd_table)
+
+    s = sub.add_parser("plot", help="reward curves from result rows")
+    s.add_argument("kind", choices=["curves"])
+    s.add_argument("--suite", required=True)
+    s.add_argument("--results", default="results")
+    s.add_argument("--out", default=None, help="output path without extension (PNG and PDF are written)")
+    s.set_defaults(func=cmd_plot)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser.parse_args(argv)
+    args.argv = ["irlbench", *argv]
+    try:
+        return args.func(args) or 0
+    except UserError as exc:
+        if args.debug:
+            raise
+        print(f"irlbench: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("irlbench: interrupted; finished results are kept, rerun the same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

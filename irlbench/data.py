@@ -1,0 +1,203 @@
+"""Expert demonstrations: one in-memory form, one file format, one loader, one validator.
+
+File format (`.npz`, arrays only, loaded with allow_pickle=False), laid out like a Minari
+dataset with the episodes concatenated:
+  observations   (sum(T_i + 1), obs_dim) float32   each episode's T_i + 1 observations
+  actions        (sum(T_i), act_dim)     float32
+  rewards        (sum(T_i),)             float32   true environment reward
+  terminations   (sum(T_i),)             bool
+  truncations    (sum(T_i),)             bool
+  episode_lengths (N,)                   int64
+  qpos, qvel     (sum(T_i + 1), n)       float64   MuJoCo state at each observation (optional)
+  meta_json      ()                      str       metadata (task, versions, seed, returns, ...)
+Minari datasets (the Farama standard) load through the same `load_demos`.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from irlbench.errors import UserError
+
+FORMAT_VERSION = 1
+REQUIRED = ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths")
+
+
+@dataclass
+class ExpertDemos:
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    terminations: np.ndarray
+    truncations: np.ndarray
+    episode_lengths: np.ndarray
+    qpos: np.ndarray | None = None
+    qvel: np.ndarray | None = None
+    meta: dict = field(default_factory=dict)
+
+    # -- views ---------------------------------------------------------------------------
+    @property
+    def n_episodes(self) -> int:
+        return len(self.episode_lengths)
+
+    @property
+    def n_transitions(self) -> int:
+        return int(self.episode_lengths.sum())
+
+    def _obs_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices into `observations` of each transition's obs and next_obs."""
+        starts = np.concatenate([[0], np.cumsum(self.episode_lengths + 1)[:-1]])
+        obs_idx = np.concatenate([s + np.arange(n) for s, n in zip(starts, self.episode_lengths)])
+        return obs_idx, obs_idx + 1
+
+    def transitions(self) -> dict[str, np.ndarray]:
+        """Flat (s, a, r, s', terminated, truncated) arrays, one row per transition."""
+        i, j = self._obs_index()
+        return {"obs": self.observations[i], "act": self.actions, "rew": self.rewards,
+                "next_obs": self.observations[j], "terminated": self.terminations,
+                "truncated": self.truncations}
+
+    def episode_returns(self) -> np.ndarray:
+        ends = np.cumsum(self.episode_lengths)
+        return np.add.reduceat(self.rewards, np.concatenate([[0], ends[:-1]])) if len(ends) else np.zeros(0)
+
+    def subset(self, n: int) -> "ExpertDemos":
+        """The first n episodes (as the reference code takes them)."""
+        if n > self.n_episodes:
+            raise UserError(f"asked for {n} expert trajectories but the demos hold only {self.n_episodes}")
+        t = int(self.episode_lengths[:n].sum())
+        o = t + n
+        return ExpertDemos(self.observations[:o], self.actions[:t], self.rewards[:t], self.terminations[:t],
+                           self.truncations[:t], self.episode_lengths[:n],
+                           None if self.qpos is None else self.qpos[:o],
+                           None if self.qvel is None else self.qvel[:o], dict(self.meta))
+
+    # -- validation ----------------------------------------------------------------------
+    def validate(self, source: str = "demos") -> None:
+        """Shapes, dtypes and finiteness; raises a one-line UserError on the first problem."""
+        lengths = self.episode_lengths
+        if lengths.ndim != 1 or lengths.size == 0 or not np.issubdtype(lengths.dtype, np.integer) or (lengths <= 0).any():
+            raise UserError(f"{source}: episode_lengths must be a non-empty 1-D array of positive integers")
+        t, n = int(lengths.sum()), len(lengths)
+        for name, arr, rows, ndim in [("observations", self.observations, t + n, 2), ("actions", self.actions, t, 2),
+                                      ("rewards", self.rewards, t, 1), ("terminations", self.terminations, t, 1),
+                                      ("truncations", self.truncations, t, 1)]:
+            if arr.ndim != ndim or arr.shape[0] != rows:
+                raise UserError(f"{source}: {name} has shape {arr.shape}, expected ({rows}{', d' if ndim == 2 else ''}) "
+                                f"for {n} episodes of {t} steps")
+        for name in ("observations", "actions", "rewards"):
+            arr = getattr(self, name)
+            if not np.issubdtype(arr.dtype, np.floating):
+                raise UserError(f"{source}: {name} must be floating point, got dtype {arr.dtype}")
+            if not np.isfinite(arr).all():
+                raise UserError(f"{source}: {name} contains NaN or inf values")
+        for name in ("terminations", "truncations"):
+            if getattr(self, name).dtype != np.bool_:
+                raise UserError(f"{source}: {name} must be boolean, got dtype {getattr(self, name).dtype}")
+        ends = np.cumsum(lengths) - 1
+        if self.terminations[np.setdiff1d(np.arange(t), ends)].any():
+            raise UserError(f"{source}: a termination flag is set before the end of its episode")
+        for name in ("qpos", "qvel"):
+            arr = getattr(self, name)
+            if arr is not None and (arr.ndim != 2 or arr.shape[0] != t + n or not np.isfinite(arr).all()):
+                raise UserError(f"{source}: {name} must be finite with one row per observation ({t + n})")
+
+    def check_task(self, task_name: str, obs_dim: int, act_dim: int, source: str = "demos") -> None:
+        """The demos must come from this task and fit its spaces; engine mismatches are loud."""
+        demo_task = self.meta.get("task")
+        if demo_task is not None and demo_task != task_name:
+            raise UserError(f"{source}: demos were recorded on task {demo_task!r}, not {task_name!r}")
+        if self.observations.shape[1] != obs_dim:
+            raise UserError(f"{source}: observations have dim {self.observations.shape[1]}, task {task_name} has {obs_dim}")
+        if self.actions.shape[1] != act_dim:
+            raise UserError(f"{source}: actions have dim {self.actions.shape[1]}, task {task_name} has {act_dim}")
+        recorded = self.meta.get("versions", {}).get("mujoco")
+        if recorded:
+            import mujoco
+
+            if recorded != mujoco.__version__:
+                print(f"WARNING: {source} were recorded with mujoco {recorded} but mujoco {mujoco.__version__} is "
+                      f"running: physics differ between versions, results are not comparable", file=sys.stderr)
+
+    # -- storage -------------------------------------------------------------------------
+    def save(self, path: Path) -> None:
+        from irlbench.runs import atomic_write
+
+        arrays = {name: getattr(self, name) for name in REQUIRED}
+        for name in ("qpos", "qvel"):
+            if getattr(self, name) is not None:
+                arrays[name] = getattr(self, name)
+        arrays["meta_json"] = np.array(json.dumps({"format_version": FORMAT_VERSION, **self.meta}))
+
+        def write(f):
+            np.savez_compressed(f, **arrays)
+
+        atomic_write(Path(path), write, binary=True)
+
+
+def load_npz(path: Path) -> ExpertDemos:
+    path = Path(path)
+    if not path.exists():
+        raise UserError(f"demo file {path} does not exist; create it with `irlbench expert --env <task>`")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in REQUIRED if k not in z.files]
+            if missing:
+                raise UserError(f"{path}: not an irlbench demo file, missing arrays {', '.join(missing)}")
+            arrays = {k: z[k] for k in z.files}
+    except UserError:
+        raise
+    except ValueError as exc:
+        if "pickle" in str(exc).lower():
+            raise UserError(f"{path}: holds pickled objects, which irlbench never loads; expected plain arrays") from None
+        raise UserError(f"{path}: corrupt or truncated demo file ({exc})") from None
+    except (zipfile.BadZipFile, OSError, EOFError, KeyError) as exc:
+        raise UserError(f"{path}: corrupt or truncated demo file ({type(exc).__name__}: {exc})") from None
+    meta = {}
+    if "meta_json" in arrays:
+        try:
+            meta = json.loads(str(arrays.pop("meta_json")))
+        except json.JSONDecodeError:
+            raise UserError(f"{path}: metadata is not valid JSON") from None
+    demos = ExpertDemos(**{k: arrays[k] for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"), meta=meta)
+    demos.validate(str(path))
+    return demos
+
+
+def load_minari(dataset_id: str) -> ExpertDemos:
+    """A local Minari dataset (offline), e.g. `minari:D4RL/pen/human-v2`."""
+    try:
+        import minari
+
+        dataset = minari.load_dataset(dataset_id)
+    except Exception as exc:  # minari raises several types for a missing dataset
+        raise UserError(f"cannot load Minari dataset {dataset_id!r}: {exc}") from None
+    obs, act, rew, term, trunc, lengths = [], [], [], [], [], []
+    for ep in dataset.iterate_episodes():
+        if isinstance(ep.observations, dict):
+            raise UserError(f"Minari dataset {dataset_id!r} has dict observations; flatten them first")
+        obs.append(np.asarray(ep.observations, dtype=np.float32))
+        act.append(np.asarray(ep.actions, dtype=np.float32).reshape(len(ep.actions), -1))
+        rew.append(np.asarray(ep.rewards, dtype=np.float32))
+        term.append(np.asarray(ep.terminations, dtype=bool))
+        trunc.append(np.asarray(ep.truncations, dtype=bool))
+        lengths.append(len(ep.actions))
+    meta = {"task": None, "source": f"minari:{dataset_id}", "minari_env_spec": str(dataset.spec.env_spec.id if dataset.spec.env_spec else None)}
+    demos = ExpertDemos(np.concatenate(obs), np.concatenate(act), np.concatenate(rew), np.concatenate(term),
+                        np.concatenate(trunc), np.asarray(lengths, dtype=np.int64), meta=meta)
+    demos.validate(f"minari:{dataset_id}")
+    return demos
+
+
+def load_demos(source: str | Path) -> ExpertDemos:
+    """The one loader: `minari:<dataset id>` or a path to an irlbench `.npz` file."""
+    text = str(source)
+    if text.startswith("minari:"):
+        return load_minari(text[len("minari:"):])
+    return load_npz(Path(text))

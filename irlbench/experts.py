@@ -1,0 +1,280 @@
+"""The expert pipeline: train an expert on the true reward, roll out demos, cache them.
+
+`ensure_expert(task)` is what `irlbench expert` runs:
+1. train (resumable): irlbench's SAC backend or stable-baselines3 PPO, as the task spec says,
+   evaluating periodically on the true reward and keeping the best checkpoint (right for an
+   expert; never done for the methods being benchmarked);
+2. export the best policy as plain weights (`policy.pt`, loaded with weights_only=True) plus
+   its architecture (`policy.json`), so DAgger can query it and anyone can reload it;
+3. roll out N demonstrations with MuJoCo states (qpos, qvel) and save them with metadata.
+A second call with the same settings returns the cached demos at once.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from irlbench.config import build_dataclass, deep_merge
+from irlbench.data import ExpertDemos, load_npz
+from irlbench.envs import TaskSpec, is_mujoco, make_env
+from irlbench.errors import UserError
+from irlbench.evaluate import evaluate, random_policy_return
+from irlbench.networks import GaussianPolicy
+from irlbench.runs import REPO_ROOT, atomic_write, package_versions, write_json
+from irlbench.sac import SAC, EnvStepper, SACConfig
+
+DEMOS_FILE, POLICY_FILE, POLICY_META_FILE, TRAINING_FILE = "demos.npz", "policy.pt", "policy.json", "training.json"
+
+
+def work_dir_for(task: TaskSpec) -> Path:
+    """Where expert training keeps its checkpoint and log (git-ignored)."""
+    return REPO_ROOT / "results" / "experts" / task.name
+
+
+# -- exported expert policies ----------------------------------------------------------------
+def save_policy(policy: GaussianPolicy, folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write(folder / POLICY_FILE, lambda f: torch.save(policy.state_dict(), f), binary=True)
+    write_json(folder / POLICY_META_FILE, policy.arch)
+
+
+def load_policy(folder: Path) -> GaussianPolicy:
+    folder = Path(folder)
+    if not (folder / POLICY_FILE).exists():
+        raise UserError(f"no expert policy in {folder}; train one with `irlbench expert --env <task>`")
+    arch = json.loads((folder / POLICY_META_FILE).read_text())
+    policy = GaussianPolicy(**{**arch, "hidden_sizes": tuple(arch["hidden_sizes"])})
+    try:
+        policy.load_state_dict(torch.load(folder / POLICY_FILE, weights_only=True))
+    except Exception as exc:
+        raise UserError(f"{folder / POLICY_FILE}: cannot load expert weights ({exc})") from None
+    return policy.eval()
+
+
+def policy_act_fn(policy: GaussianPolicy, seed: int = 0):
+    generator = torch.Generator().manual_seed(seed)
+
+    @torch.inference_mode()
+    def act(obs, deterministic: bool):
+        o = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)
+        if deterministic:
+            a, _ = policy(o, deterministic=True, with_log_prob=False)
+        else:
+            mean, log_std = policy.distribution_params(o)
+            u = mean + log_std.exp() * torch.randn(mean.shape, generator=generator)
+            a = torch.tanh(u) * policy._scale + policy._bias if policy.arch["squash"] else \
+                torch.maximum(torch.minimum(u, policy.action_high), policy.action_low)
+        return a.squeeze(0).numpy()
+
+    return act
+
+
+# -- training --------------------------------------------------------------------------------
+def _progress(task: TaskSpec, total: int, initial: int, enabled: bool):
+    return tqdm(total=total, initial=initial, desc=f"expert {task.name}", unit="step", unit_scale=True,
+                dynamic_ncols=True, disable=not enabled, mininterval=1.0)
+
+
+def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
+    spec = task.expert
+    cfg = build_dataclass(SACConfig, deep_merge(task.sac, spec.sac), where=f"task[{task.name}].expert.sac")
+    env, eval_env = make_env(task), make_env(task)
+    agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
+                env.action_space.high, cfg, seed=seed)
+    stepper = EnvStepper(env, agent, seed)
+    ckpt_path = work / "checkpoint.pt"
+    history, best, wall = [], {"return": -np.inf}, 0.0
+    if ckpt_path.exists():
+        state = torch.load(ckpt_path, weights_only=True)
+        agent.load_state_dict_full(state["agent"])
+        stepper.load_state_dict(state["stepper"])
+        torch.set_rng_state(state["torch_rng"])
+        history, best, wall = json.loads(state["history"]), {"return": float(state["best_return"])}, float(state["wall_s"])
+    start = time.perf_counter() - wall
+    bar = _progress(task, spec.steps, stepper.total_steps, progress)
+    while stepper.total_steps < spec.steps:
+        n = min(spec.eval_every - stepper.total_steps % spec.eval_every, spec.steps - stepper.total_steps)
+        stepper.step(n, on_step=bar.update if progress else None)
+        result = evaluate(lambda o, d: agent.act(o, d), eval_env, spec.eval_episodes)
+        history.append({"env_steps": stepper.total_steps, "return_mean": result.return_mean,
+                        "return_std": result.return_std, "wall_s": time.perf_counter() - start})
+        if result.return_mean > best["return"]:
+            best = {"return": result.return_mean}
+            save_policy(agent.actor, work / "best")
+        recent = np.mean(stepper.recent_returns) if stepper.recent_returns else float("nan")
+        bar.set_postfix(recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}", best=f"{best['return']:.0f}")
+        state = {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
+                 "history": json.dumps(history), "best_return": best["return"], "wall_s": time.perf_counter() - start}
+        atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)
+    bar.close()
+    return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start}
+
+
+def _ppo_policy_export(model, vec_normalize, task_env) -> GaussianPolicy:
+    """SB3 ActorCriticPolicy (+ VecNormalize obs stats) -> irlbench GaussianPolicy (unsquashed)."""
+    p = model.policy
+    linears = [m for m in p.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+    act_name = {torch.nn.ReLU: "relu", torch.nn.Tanh: "tanh"}[p.activation_fn]
+    policy = GaussianPolicy(task_env.observation_space.shape[0], task_env.action_space.shape[0],
+                            tuple(l.out_features for l in linears), act_name, squash=False, state_dependent_std=False,
+                            action_low=task_env.action_space.low, action_high=task_env.action_space.high)
+    trunk_linears = [m for m in policy.trunk if isinstance(m, torch.nn.Linear)]
+    with torch.no_grad():
+        for dst, src in zip(trunk_linears, linears):
+            dst.weight.copy_(src.weight)
+            dst.bias.copy_(src.bias)
+        policy.mean_head.weight.copy_(p.action_net.weight)
+        policy.mean_head.bias.copy_(p.action_net.bias)
+        policy.log_std.copy_(p.log_std)
+        if vec_normalize is not None:
+            rms = vec_normalize.obs_rms
+            policy.obs_mean.copy_(torch.as_tensor(rms.mean, dtype=torch.float32))
+            policy.obs_std.copy_(torch.as_tensor(np.sqrt(rms.var + vec_normalize.epsilon), dtype=torch.float32))
+            policy.obs_clip.fill_(float(vec_normalize.clip_obs))
+    return policy.eval()
+
+
+def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    spec = task.expert
+    hp = dict(spec.ppo)
+    normalize_obs = bool(hp.pop("normalize_obs", False))
+    activation = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh}[hp.pop("activation", "tanh")]
+    net_arch = list(hp.pop("net_arch", [64, 64]))
+    log_std_init = float(hp.pop("log_std_init", 0.0))
+    venv = DummyVecEnv([lambda: make_env(task)])
+    venv.seed(seed)
+    ckpt, norm_ckpt, meta_path = work / "ppo_checkpoint.zip", work / "ppo_vecnormalize.pkl", work / "ppo_progress.json"
+    if ckpt.exists():
+        # Our own checkpoint from an earlier, interrupted call (SB3's format; never a downloaded file).
+        if normalize_obs:
+            venv = VecNormalize.load(str(norm_ckpt), venv)
+        model = PPO.load(str(ckpt), env=venv, device="cpu")
+        saved = json.loads(meta_path.read_text())
+    else:
+        if normalize_obs:
+            venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
+        model = PPO("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
+                    policy_kwargs=dict(activation_fn=activation, net_arch=dict(pi=net_arch, vf=net_arch),
+                                       log_std_init=log_std_init, ortho_init=False), **hp)
+        saved = {"history": [], "best_return": -np.inf, "wall_s": 0.0}
+    eval_env = make_env(task)
+    start = time.perf_counter() - saved["wall_s"]
+    bar = _progress(task, spec.steps, model.num_timesteps, progress)
+
+    class Periodic(BaseCallback):
+        def _on_step(self) -> bool:
+            bar.update(1)
+            if self.num_timesteps % spec.eval_every == 0 or self.num_timesteps >= spec.steps:
+                policy = _ppo_policy_export(model, venv if normalize_obs else None, eval_env)
+                result = evaluate(policy_act_fn(policy), eval_env, spec.eval_episodes)
+                saved["history"].append({"env_steps": self.num_timesteps, "return_mean": result.return_mean,
+                                         "return_std": result.return_std, "wall_s": time.perf_counter() - start})
+                if result.return_mean > saved["best_return"]:
+                    saved["best_return"] = result.return_mean
+                    save_policy(policy, work / "best")
+                bar.set_postfix(eval=f"{result.return_mean:.0f}", best=f"{saved['best_return']:.0f}")
+                saved["wall_s"] = time.perf_counter() - start
+                atomic_write(ckpt, lambda f: model.save(f), binary=True)
+                if normalize_obs:
+                    atomic_write(norm_ckpt, lambda f: f.write(__import__("pickle").dumps(venv)), binary=True)
+                write_json(meta_path, saved)
+            return self.num_timesteps < spec.steps
+
+    remaining = spec.steps - model.num_timesteps
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=Periodic(), reset_num_timesteps=False, progress_bar=False)
+    bar.close()
+    return {"history": saved["history"], "best_return": saved["best_return"], "wall_s": time.perf_counter() - start}
+
+
+def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Path | None = None) -> GaussianPolicy:
+    """Train (or resume training) the task's expert; returns the best policy found."""
+    work = work or work_dir_for(task)
+    work.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    done_path = work / TRAINING_FILE
+    if not done_path.exists():
+        trainer = _train_sac if task.expert.algo == "sac" else _train_ppo
+        summary = trainer(task, seed, work, progress)
+        write_json(done_path, {"algo": task.expert.algo, "steps": task.expert.steps, "seed": seed,
+                               "target_return": task.expert.target_return, **summary})
+    return load_policy(work / "best")
+
+
+# -- demonstrations --------------------------------------------------------------------------
+def rollout_demos(policy: GaussianPolicy, task: TaskSpec, n: int, seed: int, deterministic: bool) -> ExpertDemos:
+    env = make_env(task)
+    act = policy_act_fn(policy, seed)
+    mujoco = is_mujoco(env)
+    obs_l, act_l, rew_l, term_l, trunc_l, lengths, qpos_l, qvel_l = [], [], [], [], [], [], [], []
+    for i in range(n):
+        obs, _ = env.reset(seed=seed * 100_000 + i)
+        states = [obs]
+        qp = [env.unwrapped.data.qpos.copy()] if mujoco else []
+        qv = [env.unwrapped.data.qvel.copy()] if mujoco else []
+        done, steps = False, 0
+        while not done:
+            a = act(obs, deterministic)
+            obs, r, terminated, truncated, _ = env.step(a)
+            states.append(obs)
+            act_l.append(a)
+            rew_l.append(r)
+            term_l.append(terminated)
+            trunc_l.append(truncated)
+            if mujoco:
+                qp.append(env.unwrapped.data.qpos.copy())
+                qv.append(env.unwrapped.data.qvel.copy())
+            steps += 1
+            done = terminated or truncated
+        obs_l.extend(states)
+        qpos_l.extend(qp)
+        qvel_l.extend(qv)
+        lengths.append(steps)
+    return ExpertDemos(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32), np.asarray(rew_l, np.float32),
+                       np.asarray(term_l, bool), np.asarray(trunc_l, bool), np.asarray(lengths, np.int64),
+                       np.asarray(qpos_l) if mujoco else None, np.asarray(qvel_l) if mujoco else None)
+
+
+def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
+                  out: Path | None = None, progress: bool = True) -> ExpertDemos:
+    """Cached demos if they match the request, else train/resume the expert and roll out."""
+    out = Path(out) if out else task.expert_dir
+    n_demos = n_demos or task.expert.n_demos
+    deterministic = task.expert.deterministic_demos if deterministic is None else deterministic
+    demos_path = out / DEMOS_FILE
+    if demos_path.exists():
+        demos = load_npz(demos_path)
+        m = demos.meta
+        if m.get("task") == task.name and m.get("n_episodes") == n_demos and m.get("deterministic") == deterministic \
+                and m.get("seed") == seed:
+            return demos
+    work = work_dir_for(task)
+    policy = train_expert(task, seed, progress, work)
+    demos = rollout_demos(policy, task, n_demos, seed, deterministic)
+    env = make_env(task)
+    rand = random_policy_return(env, n_episodes=10, seed=seed)
+    training = json.loads((work / TRAINING_FILE).read_text())
+    returns = demos.episode_returns()
+    demos.meta = {
+        "task": task.name, "env_id": task.env_id, "horizon": task.horizon, "seed": seed, "n_episodes": n_demos,
+        "deterministic": deterministic, "expert_return_mean": float(returns.mean()),
+        "expert_return_std": float(returns.std()), "random_return_mean": rand.return_mean,
+        "random_return_std": rand.return_std, "versions": package_versions(),
+        "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return")},
+        "has_mujoco_state": demos.qpos is not None, "source": "irlbench expert",
+    }
+    demos.validate("new demos")
+    save_policy(policy, out)
+    write_json(out / TRAINING_FILE, training)
+    demos.save(demos_path)
+    return demos

@@ -1,0 +1,142 @@
+"""Networks shared by every method: one Gaussian policy class, one twin-critic ensemble."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+_LOG_2PI = math.log(2 * math.pi)
+
+
+def mlp(sizes: list[int], activation: str = "relu", out_activation: bool = False) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2 or out_activation:
+            layers.append(ACTIVATIONS[activation]())
+    return nn.Sequential(*layers)
+
+
+class GaussianPolicy(nn.Module):
+    """Diagonal Gaussian policy over a box action space.
+
+    `squash=True` is SAC's tanh-squashed Gaussian (actions mapped affinely onto [low, high]);
+    `squash=False` is a plain Gaussian whose actions are clipped to the box (PPO experts, BC).
+    The log-std is a linear head (`state_dependent_std`) or one free parameter per dimension.
+    Observations pass through a fixed affine normaliser (identity unless an expert set one).
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] = (256, 256),
+                 activation: str = "relu", squash: bool = True, state_dependent_std: bool = True,
+                 action_low=None, action_high=None, init_log_std: float = 0.0):
+        super().__init__()
+        self.arch = dict(obs_dim=obs_dim, act_dim=act_dim, hidden_sizes=list(hidden_sizes),
+                         activation=activation, squash=squash, state_dependent_std=state_dependent_std)
+        self.trunk = mlp([obs_dim, *hidden_sizes], activation, out_activation=True)
+        self.mean_head = nn.Linear(hidden_sizes[-1], act_dim)
+        if state_dependent_std:
+            self.log_std_head = nn.Linear(hidden_sizes[-1], act_dim)
+        else:
+            self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
+        low = torch.as_tensor(action_low if action_low is not None else -torch.ones(act_dim), dtype=torch.float32)
+        high = torch.as_tensor(action_high if action_high is not None else torch.ones(act_dim), dtype=torch.float32)
+        self.register_buffer("action_low", low.clone())
+        self.register_buffer("action_high", high.clone())
+        self.register_buffer("obs_mean", torch.zeros(obs_dim))
+        self.register_buffer("obs_std", torch.ones(obs_dim))
+        self.register_buffer("obs_clip", torch.tensor(float("inf")))
+
+    @property
+    def _scale(self) -> torch.Tensor:
+        return (self.action_high - self.action_low) / 2
+
+    @property
+    def _bias(self) -> torch.Tensor:
+        return (self.action_high + self.action_low) / 2
+
+    def distribution_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        x = ((obs - self.obs_mean) / self.obs_std).clamp(-self.obs_clip, self.obs_clip)
+        h = self.trunk(x)
+        mean = self.mean_head(h)
+        if self.arch["state_dependent_std"]:
+            log_std = self.log_std_head(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        else:
+            log_std = self.log_std.clamp(LOG_STD_MIN, LOG_STD_MAX).expand_as(mean)
+        return mean, log_std
+
+    def forward(self, obs: torch.Tensor, deterministic: bool = False,
+                with_log_prob: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Sample (or take the mean action); returns (action in env units, log-prob or None)."""
+        mean, log_std = self.distribution_params(obs)
+        std = log_std.exp()
+        u = mean if deterministic else mean + std * torch.randn_like(mean)
+        log_prob = None
+        if with_log_prob:
+            log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
+        if self.arch["squash"]:
+            if with_log_prob:
+                # log|d tanh(u)/du| = 2 (log 2 - u - softplus(-2u)), numerically stable
+                log_prob = log_prob - (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1)
+                log_prob = log_prob - torch.log(self._scale).sum()
+            action = torch.tanh(u) * self._scale + self._bias
+        else:
+            action = torch.maximum(torch.minimum(u, self.action_high), self.action_low)
+        return action, log_prob
+
+    def log_prob(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Log-density of given env-unit actions (squashed: inverted through tanh, edges clipped)."""
+        mean, log_std = self.distribution_params(obs)
+        if self.arch["squash"]:
+            y = ((action - self._bias) / self._scale).clamp(-1 + 1e-6, 1 - 1e-6)
+            u = torch.atanh(y)
+        else:
+            u = action
+        lp = (-0.5 * ((u - mean) / log_std.exp()) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
+        if self.arch["squash"]:
+            lp = lp - (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1) - torch.log(self._scale).sum()
+        return lp
+
+    def entropy_estimate(self, obs: torch.Tensor) -> torch.Tensor:
+        """Entropy of the pre-squash Gaussian (exact for squash=False)."""
+        _, log_std = self.distribution_params(obs)
+        return (log_std + 0.5 * (1 + _LOG_2PI)).sum(-1)
+
+
+class EnsembleLinear(nn.Module):
+    """n independent linear layers evaluated as one batched matmul (both SAC critics at once)."""
+
+    def __init__(self, n: int, in_features: int, out_features: int):
+        super().__init__()
+        self.weight = nn.Parameter(torch.empty(n, in_features, out_features))
+        self.bias = nn.Parameter(torch.empty(n, 1, out_features))
+        bound = 1 / math.sqrt(in_features)  # same init range as nn.Linear
+        nn.init.uniform_(self.weight, -bound, bound)
+        nn.init.uniform_(self.bias, -bound, bound)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # x: (n, B, in) or (B, in)
+        if x.dim() == 2:
+            x = x.unsqueeze(0).expand(self.weight.shape[0], -1, -1)
+        return torch.baddbmm(self.bias, x, self.weight)
+
+
+class EnsembleQ(nn.Module):
+    """n Q-functions Q_i(s, a); forward returns (n, B)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] = (256, 256),
+                 n: int = 2, activation: str = "relu"):
+        super().__init__()
+        sizes = [obs_dim + act_dim, *hidden_sizes, 1]
+        layers: list[nn.Module] = []
+        for i in range(len(sizes) - 1):
+            layers.append(EnsembleLinear(n, sizes[i], sizes[i + 1]))
+            if i < len(sizes) - 2:
+                layers.append(ACTIVATIONS[activation]())
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([obs, act], dim=-1)).squeeze(-1)

@@ -1,0 +1,145 @@
+"""Run folders: atomic writes, appended result rows, locks, and run metadata.
+
+A crash or kill leaves every finished row readable and no half-written file: whole files
+are written to a temporary name, fsynced and renamed; result rows are appended one line at
+a time and fsynced.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import io
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from contextlib import contextmanager
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Callable, Iterator
+
+from irlbench.errors import UserError
+
+# The one results schema: a row per evaluation, for every algorithm.
+EVAL_FIELDS = ["algo", "task", "seed", "iteration", "env_steps", "updates", "wall_s",
+               "return_mean", "return_std", "length_mean", "normalised", "n_episodes", "deterministic"]
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def atomic_write(path: Path, write: Callable, binary: bool = False) -> None:
+    """Write via a temp file in the same folder, fsync, then rename over `path`."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise UserError(f"cannot write to {path.parent}: {exc.strerror}") from None
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_text(path: Path, text: str) -> None:
+    atomic_write(path, lambda f: f.write(text))
+
+
+def write_json(path: Path, obj) -> None:
+    write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
+
+
+def append_row(path: Path, fields: list[str], row: dict) -> None:
+    """Append one CSV row (header on first write) as a single write + fsync: no torn lines."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=fields, extrasaction="raise", lineterminator="\n")
+    new = not path.exists() or path.stat().st_size == 0
+    if new:
+        writer.writeheader()
+    writer.writerow(row)
+    with open(path, "a") as f:
+        f.write(buf.getvalue())
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a CSV written by append_row; a torn last line (no newline) is dropped."""
+    if not path.exists():
+        return []
+    text = path.read_text()
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def truncate_rows(path: Path, keep: int) -> None:
+    """Keep the header and the first `keep` rows (resume drops rows written after a checkpoint)."""
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    write_text(path, "".join(lines[: keep + 1]))
+
+
+@contextmanager
+def locked(folder: Path) -> Iterator[None]:
+    """An exclusive lock on a run folder: a second process on the same run fails at once."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fh = open(folder / ".lock", "w")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.close()
+        raise UserError(f"run folder {folder} is in use by another process") from None
+    try:
+        yield
+    finally:
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        fh.close()
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--verify", "-q", "HEAD"],
+                             capture_output=True, text=True, timeout=5)
+        commit = out.stdout.strip() if out.returncode == 0 else "unknown"
+        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+        return commit + ("-dirty" if dirty and commit != "unknown" else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def package_versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for name in ("irlbench", "torch", "numpy", "gymnasium", "mujoco", "stable-baselines3", "minari"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            pass
+    return out
+
+
+def run_metadata(argv: list[str] | None = None) -> dict:
+    """Command, commit, versions. `argv` is the irlbench command line (default: this process's)."""
+    argv = list(argv) if argv is not None else [Path(sys.argv[0]).name, *sys.argv[1:]]
+    return {"command": " ".join(argv), "argv": argv,
+            "commit": git_commit(), "versions": package_versions(), "host": platform.node(),
+            "started": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+
+def run_dir(results_root: Path, suite: str, algo: str, task: str, seed: int) -> Path:
+    return Path(results_root) / suite / algo / task / f"seed{seed}"

@@ -1,0 +1,204 @@
+"""THE SAC backend (Haarnoja et al. 2018) that every SAC-based method in irlbench uses.
+
+Built for IRL: the replay buffer stores transitions only and the reward of each sampled
+batch comes from `reward_fn(obs, act, next_obs)` — the algorithm's current reward — so a
+changing learned reward never goes stale in the buffer. Without a reward_fn the stored
+environment reward is used (expert training on the true reward).
+
+Defaults are stable-baselines3's (lr 3e-4, batch 256, learned entropy weight, tau 0.005);
+the reference IRL settings (lr 1e-3, batch 100, alpha 0.2 fixed) are one YAML block away.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import torch
+from torch import nn
+
+from irlbench.buffers import ReplayBuffer
+from irlbench.config import positive
+from irlbench.networks import EnsembleQ, GaussianPolicy
+
+RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
+
+
+@dataclass(frozen=True)
+class SACConfig:
+    hidden_sizes: tuple[int, ...] = (256, 256)  # actor and critic MLP widths
+    activation: str = "relu"
+    lr: float = 3e-4                  # actor and critic Adam learning rate
+    alpha_lr: float | None = None     # entropy-weight learning rate (None: same as lr)
+    batch_size: int = 256
+    gamma: float = 0.99
+    tau: float = 0.005                # polyak step of the target critics (0.005 == polyak 0.995)
+    alpha: float = 0.2                # initial (or fixed) entropy weight
+    learn_alpha: bool = True          # tune alpha towards target_entropy
+    target_entropy: float | None = None  # None: -act_dim
+    buffer_size: int = 1_000_000
+    learning_starts: int = 1000       # uniform-random actions, no updates, before this many steps
+    update_every: int = 1             # env steps between update rounds
+    gradient_steps: int = 1           # gradient steps per update round
+    n_critics: int = 2
+
+    def __post_init__(self):
+        positive("sac", lr=self.lr, alpha_lr=self.alpha_lr, batch_size=self.batch_size, alpha=self.alpha,
+                 buffer_size=self.buffer_size, update_every=self.update_every,
+                 gradient_steps=self.gradient_steps, n_critics=self.n_critics)
+        if not 0 < self.gamma <= 1 or not 0 < self.tau <= 1:
+            from irlbench.errors import UserError
+            raise UserError(f"sac.gamma and sac.tau must lie in (0, 1], got {self.gamma}, {self.tau}")
+
+
+class SAC(nn.Module):
+    """Actor, twin critics with targets, entropy weight, their optimisers and the replay buffer."""
+
+    def __init__(self, obs_dim: int, act_dim: int, action_low, action_high, cfg: SACConfig, seed: int = 0):
+        super().__init__()
+        self.cfg = cfg
+        self.act_dim = act_dim
+        torch.manual_seed(seed)
+        self.actor = GaussianPolicy(obs_dim, act_dim, cfg.hidden_sizes, cfg.activation, squash=True,
+                                    action_low=action_low, action_high=action_high)
+        self.critic = EnsembleQ(obs_dim, act_dim, cfg.hidden_sizes, cfg.n_critics, cfg.activation)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
+        self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr, foreach=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, foreach=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr or cfg.lr)
+        self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.n_updates = 0
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        return self.log_alpha.detach().exp()
+
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        """Fast path for acting: no autograd, one observation or a batch."""
+        o = torch.as_tensor(obs, dtype=torch.float32)
+        action, _ = self.actor(o, deterministic=deterministic, with_log_prob=False)
+        return action.numpy()
+
+    def critic_loss(self, batch: dict[str, torch.Tensor], reward: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            next_act, next_logp = self.actor(batch["next_obs"])
+            q_next = self.critic_target(batch["next_obs"], next_act).min(0).values
+            target = reward + self.cfg.gamma * (1 - batch["terminated"]) * (q_next - self.alpha * next_logp)
+        q = self.critic(batch["obs"], batch["act"])
+        return ((q - target.unsqueeze(0)) ** 2).mean(1).sum()  # sum over critics of each MSE
+
+    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        act, logp = self.actor(obs)
+        q = self.critic(obs, act).min(0).values
+        return (self.alpha * logp - q).mean(), logp
+
+    def update(self, batch: dict[str, torch.Tensor], reward_fn: RewardFn | None = None) -> dict[str, torch.Tensor]:
+        """One gradient step of critics, actor and entropy weight on a batch."""
+        with torch.no_grad():
+            reward = batch["env_reward"] if reward_fn is None else reward_fn(batch["obs"], batch["act"], batch["next_obs"]).reshape(-1)
+        q_loss = self.critic_loss(batch, reward)
+        self.critic_opt.zero_grad(set_to_none=True)
+        q_loss.backward()
+        self.critic_opt.step()
+
+        self.critic.requires_grad_(False)  # the actor step needs no critic weight gradients
+        pi_loss, logp = self.actor_loss(batch["obs"])
+        self.actor_opt.zero_grad(set_to_none=True)
+        pi_loss.backward()
+        self.actor_opt.step()
+        self.critic.requires_grad_(True)
+
+        if self.cfg.learn_alpha:
+            alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+            self.alpha_opt.zero_grad(set_to_none=True)
+            alpha_loss.backward()
+            self.alpha_opt.step()
+
+        with torch.no_grad():
+            torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), self.cfg.tau)
+        self.n_updates += 1
+        return {"critic_loss": q_loss.detach(), "actor_loss": pi_loss.detach(), "alpha": self.alpha,
+                "reward_mean": reward.mean()}
+
+    def train_step(self, reward_fn: RewardFn | None = None) -> dict[str, torch.Tensor]:
+        return self.update(self.buffer.sample(self.cfg.batch_size, self.generator), reward_fn)
+
+    def state_dict_full(self) -> dict:
+        """Everything needed to resume: weights, optimisers, buffer, RNG."""
+        return {
+            "modules": self.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "alpha_opt": self.alpha_opt.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "generator": self.generator.get_state(),
+            "n_updates": self.n_updates,
+        }
+
+    def load_state_dict_full(self, state: dict) -> None:
+        self.load_state_dict(state["modules"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.alpha_opt.load_state_dict(state["alpha_opt"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.generator.set_state(state["generator"])
+        self.n_updates = int(state["n_updates"])
+
+
+class EnvStepper:
+    """Steps one env with a SAC agent, filling its buffer and updating on schedule.
+
+    Tracks finished-episode returns on the env's true reward (for progress bars only).
+    Uniform-random actions until `learning_starts` steps have been taken.
+    """
+
+    def __init__(self, env, agent: SAC, seed: int):
+        self.env, self.agent = env, agent
+        self.env.action_space.seed(seed)
+        self.obs, _ = env.reset(seed=seed)
+        self.total_steps = 0
+        self.episode_return = 0.0
+        self.recent_returns: list[float] = []
+
+    def step(self, n: int, reward_fn: RewardFn | None = None, on_step: Callable[[], None] | None = None) -> dict:
+        cfg = self.agent.cfg
+        metrics: dict[str, torch.Tensor] = {}
+        for _ in range(n):
+            if self.total_steps < cfg.learning_starts:
+                action = self.env.action_space.sample()
+            else:
+                action = self.agent.act(self.obs)
+            next_obs, reward, terminated, truncated, _ = self.env.step(action)
+            self.agent.buffer.add(self.obs, action, reward, next_obs, terminated)
+            self.episode_return += float(reward)
+            self.obs = next_obs
+            if terminated or truncated:
+                self.recent_returns = (self.recent_returns + [self.episode_return])[-10:]
+                self.episode_return = 0.0
+                self.obs, _ = self.env.reset()
+            self.total_steps += 1
+            if self.total_steps >= cfg.learning_starts and self.total_steps % cfg.update_every == 0:
+                for _ in range(cfg.gradient_steps):
+                    metrics = self.agent.train_step(reward_fn)
+            if on_step is not None:
+                on_step()
+        return {k: float(v) for k, v in metrics.items()}
+
+    def state_dict(self) -> dict:
+        return {"total_steps": self.total_steps, "episode_return": self.episode_return,
+                "recent_returns": list(self.recent_returns)}
+
+    def load_state_dict(self, state: dict) -> None:
+        # The env itself cannot be snapshotted in general: a resumed stepper starts a fresh
+        # episode (its RNG reseeded from the step count so resumes stay reproducible).
+        self.total_steps = int(state["total_steps"])
+        self.recent_returns = list(state["recent_returns"])
+        self.episode_return = 0.0
+        self.obs, _ = self.env.reset(seed=int(self.total_steps) + 7919)
+        self.env.action_space.seed(int(self.total_steps) + 7919)

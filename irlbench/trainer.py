@@ -1,0 +1,231 @@
+"""The shared trainer loop: iterate the algorithm, evaluate on schedule, checkpoint, write rows.
+
+    resolve config -> build envs, demos, algorithm -> [resume from checkpoint] ->
+    loop: algorithm.train_iteration -> (evaluate -> append row) -> (checkpoint) -> done
+
+Every algorithm runs through `Trainer`, so every run folder has the same files:
+  config.yaml   the resolved config (algorithm, sac, run) and the task spec
+  meta.json     command, commit, package versions, start time
+  evals.csv     one row per evaluation (runs.EVAL_FIELDS)
+  metrics.jsonl training metrics per iteration
+  checkpoint.pt everything needed to resume (loaded with weights_only=True)
+  status.json   running | complete | diverged
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+from tqdm.auto import tqdm
+
+from irlbench import registry
+from irlbench.algorithm import Algorithm, Context, RunConfig
+from irlbench.config import build_dataclass, deep_merge, load_yaml, to_plain
+from irlbench.data import load_demos
+from irlbench.envs import TaskSpec, get_task, make_env, task_names
+from irlbench.errors import UserError
+from irlbench.evaluate import evaluate, normalised_score
+from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, locked, read_rows, run_dir, run_metadata,
+                           truncate_rows, write_json, write_text)
+from irlbench.sac import SACConfig
+
+DEFAULT_RESULTS = Path("results")
+
+
+class DivergenceError(UserError):
+    """A loss or reward became NaN/inf; the run stops and keeps its last good checkpoint."""
+
+
+@dataclass(frozen=True)
+class ResolvedConfig:
+    algo: str
+    task: TaskSpec
+    seed: int
+    algorithm: object              # the algorithm's Config dataclass
+    sac: SACConfig
+    run: RunConfig
+
+    def to_dict(self) -> dict:
+        return {"algo": self.algo, "task": self.task.name, "seed": self.seed,
+                "algorithm": to_plain(self.algorithm), "sac": to_plain(self.sac), "run": to_plain(self.run),
+                "task_spec": to_plain(self.task)}
+
+
+def algorithm_yaml(name: str) -> dict:
+    path = resources.files("irlbench.algorithms") / f"{name}.yaml"
+    data = load_yaml(Path(str(path))) if path.is_file() else {}
+    unknown = [k for k in data if k != "default" and k not in task_names()]
+    if unknown:
+        raise UserError(f"{name}.yaml: block {unknown[0]!r} is neither 'default' nor a task; tasks: {', '.join(task_names())}")
+    return data
+
+
+def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None = None,
+                   steps: int | None = None) -> ResolvedConfig:
+    """algorithms/<algo>.yaml default + task block + overrides; task spec supplies run and sac defaults."""
+    cls = registry.load_algorithm_class(algo)
+    task = get_task(task_name)
+    layers = algorithm_yaml(algo)
+    merged = deep_merge(layers.get("default", {}), layers.get(task.name, {}), overrides or {})
+    sac_values = deep_merge(task.sac, merged.pop("sac", {}) or {})
+    run_values = deep_merge({"total_steps": task.total_steps, "eval_every": task.eval_every,
+                             "eval_episodes": task.eval_episodes, "n_expert_trajs": task.n_expert_trajs},
+                            merged.pop("run", {}) or {})
+    if steps is not None:
+        run_values["total_steps"] = steps
+    return ResolvedConfig(algo=algo, task=task, seed=seed,
+                          algorithm=build_dataclass(cls.Config, merged, where=algo),
+                          sac=build_dataclass(SACConfig, sac_values, where="sac"),
+                          run=build_dataclass(RunConfig, run_values, where="run"))
+
+
+def _finite(metrics: dict[str, float]) -> None:
+    bad = [k for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        raise DivergenceError(f"training diverged: {', '.join(bad)} became NaN or inf")
+
+
+class Trainer:
+    def __init__(self, cfg: ResolvedConfig, folder: Path, progress: bool = True, argv: list[str] | None = None):
+        self.cfg, self.folder, self.progress, self.argv = cfg, Path(folder), progress, argv
+
+    # -- setup ---------------------------------------------------------------------------
+    def _build(self) -> Algorithm:
+        cfg = self.cfg
+        source = cfg.run.demos or str(cfg.task.expert_dir / "demos.npz")
+        demos = load_demos(source)
+        eval_env = make_env(cfg.task)
+        demos.check_task(cfg.task.name, eval_env.observation_space.shape[0], eval_env.action_space.shape[0], source)
+        self.random_return = demos.meta.get("random_return_mean")
+        self.expert_return = demos.meta.get("expert_return_mean")
+        cls = registry.load_algorithm_class(cfg.algo)
+        env = None if cls.offline else make_env(cfg.task)
+        ctx = Context(task=cfg.task, demos=demos.subset(cfg.run.n_expert_trajs), sac=cfg.sac, run=cfg.run,
+                      seed=cfg.seed, env=env, eval_env=eval_env)
+        torch.manual_seed(cfg.seed)
+        np.random.seed(cfg.seed)
+        self.eval_env = eval_env
+        return cls(cfg.algorithm, ctx)
+
+    def _check_folder(self) -> str:
+        """'fresh', 'resume' or 'complete'; a folder holding another config is refused."""
+        config_path = self.folder / "config.yaml"
+        if not config_path.exists():
+            return "fresh"
+        if yaml.safe_load(config_path.read_text()) != self.cfg.to_dict():
+            raise UserError(f"{self.folder} holds a run with a different config; use another --suite or remove it")
+        status = json.loads((self.folder / "status.json").read_text()).get("status") if (self.folder / "status.json").exists() else None
+        if status == "complete":
+            return "complete"
+        return "resume" if (self.folder / "checkpoint.pt").exists() else "fresh"
+
+    # -- loop ----------------------------------------------------------------------------
+    def run(self) -> list[dict]:
+        # Bad input (demos, config) fails here, before the run folder is created.
+        algo = None if (self.folder / "config.yaml").exists() else self._build()
+        with locked(self.folder):
+            mode = self._check_folder()
+            if mode == "complete":
+                return read_rows(self.folder / "evals.csv")
+            algo = algo or self._build()
+            counters = {"progress": 0, "env_steps": 0, "updates": 0, "iteration": 0, "wall_s": 0.0, "rows": 0}
+            if mode == "resume":
+                counters = self._load_checkpoint(algo)
+            else:
+                for stale in ("evals.csv", "metrics.jsonl"):
+                    (self.folder / stale).unlink(missing_ok=True)
+                write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
+                write_json(self.folder / "meta.json", run_metadata(self.argv))
+            write_json(self.folder / "status.json", {"status": "running"})
+            try:
+                self._loop(algo, counters)
+            except DivergenceError as exc:
+                write_json(self.folder / "status.json", {"status": "diverged", "reason": str(exc), **counters})
+                raise
+            write_json(self.folder / "status.json", {"status": "complete", **counters})
+            return read_rows(self.folder / "evals.csv")
+
+    def _loop(self, algo: Algorithm, c: dict) -> None:
+        run = self.cfg.run
+        every_ckpt = run.checkpoint_every or run.eval_every
+        start = time.perf_counter() - c["wall_s"]
+        bar = tqdm(total=run.total_steps, initial=c["progress"], disable=not self.progress, dynamic_ncols=True,
+                   desc=f"{self.cfg.algo} {self.cfg.task.name} s{self.cfg.seed}", mininterval=1.0,
+                   unit="upd" if algo.offline else "step", unit_scale=True)
+        if c["progress"] == 0 and c["rows"] == 0:
+            self._evaluate(algo, c, time.perf_counter() - start, bar)
+        while c["progress"] < run.total_steps:
+            next_eval = (c["progress"] // run.eval_every + 1) * run.eval_every
+            next_ckpt = (c["progress"] // every_ckpt + 1) * every_ckpt
+            limit = min(next_eval, next_ckpt, run.total_steps) - c["progress"]
+            info = algo.train_iteration(limit)
+            if info.steps <= 0 or info.steps > limit:
+                raise RuntimeError(f"{self.cfg.algo}.train_iteration advanced {info.steps} steps, allowed 1..{limit}")
+            _finite(info.metrics)
+            c["progress"] += info.steps
+            c["env_steps"] += info.env_steps
+            c["updates"] += info.updates
+            c["iteration"] += 1
+            bar.update(info.steps)
+            self._append_metrics({"iteration": c["iteration"], "progress": c["progress"], **info.metrics})
+            if c["progress"] % run.eval_every == 0 or c["progress"] >= run.total_steps:
+                self._evaluate(algo, c, time.perf_counter() - start, bar)
+            if c["progress"] % every_ckpt == 0 or c["progress"] >= run.total_steps:
+                c["wall_s"] = time.perf_counter() - start
+                self._save_checkpoint(algo, c)
+        bar.close()
+
+    def _evaluate(self, algo: Algorithm, c: dict, wall_s: float, bar) -> None:
+        run = self.cfg.run
+        result = evaluate(algo.act, self.eval_env, run.eval_episodes, deterministic=run.deterministic_eval)
+        row = {"algo": self.cfg.algo, "task": self.cfg.task.name, "seed": self.cfg.seed, "iteration": c["iteration"],
+               "env_steps": c["env_steps"], "updates": c["updates"], "wall_s": round(wall_s, 3),
+               "return_mean": result.return_mean, "return_std": result.return_std,
+               "length_mean": float(result.lengths.mean()),
+               "normalised": normalised_score(result.return_mean, self.random_return, self.expert_return),
+               "n_episodes": run.eval_episodes, "deterministic": run.deterministic_eval}
+        append_row(self.folder / "evals.csv", EVAL_FIELDS, row)
+        c["rows"] += 1
+        bar.set_postfix(ret=f"{result.return_mean:.1f}", norm=f"{row['normalised']:.2f}")
+
+    def _append_metrics(self, row: dict) -> None:
+        import os
+
+        with open(self.folder / "metrics.jsonl", "a") as f:
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def _save_checkpoint(self, algo: Algorithm, c: dict) -> None:
+        state = {"algorithm": algo.state_dict(), "counters": dict(c), "torch_rng": torch.get_rng_state()}
+        atomic_write(self.folder / "checkpoint.pt", lambda f: torch.save(state, f), binary=True)
+
+    def _load_checkpoint(self, algo: Algorithm) -> dict:
+        try:
+            state = torch.load(self.folder / "checkpoint.pt", weights_only=True)
+        except Exception as exc:
+            raise UserError(f"{self.folder / 'checkpoint.pt'}: unreadable checkpoint ({exc}); remove it to restart") from None
+        algo.load_state_dict(state["algorithm"])
+        torch.set_rng_state(state["torch_rng"])
+        counters = state["counters"]
+        # rows appended after the checkpoint are recomputed by the resumed run
+        truncate_rows(self.folder / "evals.csv", counters["rows"])
+        return counters
+
+
+def run_experiment(algo: str, task: str, seed: int = 0, overrides: dict | None = None, steps: int | None = None,
+                   suite: str = "runs", results_root: Path = DEFAULT_RESULTS, progress: bool = True,
+                   argv: list[str] | None = None) -> tuple[Path, list[dict]]:
+    cfg = resolve_config(algo, task, seed, overrides, steps)
+    folder = run_dir(results_root, suite, algo, cfg.task.name, seed)
+    return folder, Trainer(cfg, folder, progress, argv).run()

@@ -1,0 +1,34 @@
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture
+def results(tmp_path):
+    """A fresh results root per test."""
+    return tmp_path / "results"
+
+
+def make_demos(n_eps=3, T=5, obs_dim=3, act_dim=1, task="Pendulum-v1", seed=0):
+    from irlbench.data import ExpertDemos
+
+    rng = np.random.default_rng(seed)
+    lengths = np.full(n_eps, T, dtype=np.int64)
+    obs = rng.normal(size=(n_eps * (T + 1), obs_dim)).astype(np.float32)
+    act = rng.uniform(-1, 1, size=(n_eps * T, act_dim)).astype(np.float32)
+    rew = rng.normal(size=n_eps * T).astype(np.float32)
+    term = np.zeros(n_eps * T, dtype=bool)
+    trunc = np.zeros(n_eps * T, dtype=bool)
+    trunc[T - 1::T] = True
+    return ExpertDemos(obs, act, rew, term, trunc, lengths, meta={"task": task})
+
+
+@pytest.fixture
+def synthetic_demos():
+    return make_demos()

@@ -1,0 +1,108 @@
+"""Smoke test of every CLI verb, and one-line errors (exit 2, nothing written) for bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from irlbench.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "irlbench.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_list_shows_algorithms_tasks_and_demo_status(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "bc " in out and "Hopper-v4" in out and "Humanoid-v4" in out
+    assert "expert return" in out  # committed cheap-task demos are reported
+
+
+def test_expert_is_instant_when_cached(capsys):
+    import time
+
+    t = time.perf_counter()
+    assert main(["expert", "--env", "Pendulum-v1", "--no-progress"]) == 0
+    assert time.perf_counter() - t < 10
+    assert "25 demos" in capsys.readouterr().out
+
+
+def test_run_writes_the_run_folder(results, capsys):
+    code = main(["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "200", "--set", "updates_per_iteration=100",
+                 "--set", "run.eval_every=100", "--set", "run.eval_episodes=2", "--results", str(results), "--no-progress"])
+    assert code == 0
+    folder = results / "runs" / "bc" / "Pendulum-v1" / "seed0"
+    for name in ("config.yaml", "meta.json", "evals.csv", "metrics.jsonl", "checkpoint.pt", "status.json"):
+        assert (folder / name).exists(), name
+    meta = json.loads((folder / "meta.json").read_text())
+    assert meta["versions"]["mujoco"] and meta["commit"] and "run" in meta["command"]
+    rows = (folder / "evals.csv").read_text().splitlines()
+    assert rows[0].startswith("algo,task,seed,iteration,env_steps,updates,wall_s,return_mean")
+    assert len(rows) == 1 + 3  # evaluation at 0, 100, 200 updates
+    assert json.loads((folder / "status.json").read_text())["status"] == "complete"
+    assert "final return" in capsys.readouterr().out
+
+
+def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
+    import irlbench.sweep as sweep
+
+    (tmp_path / "tiny.yaml").write_text(
+        "algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1]\nsteps: {bc: 100}\n"
+        "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 2}}}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    assert main(["sweep", "--suite", "tiny", "--dry-run"]) == 0
+    assert main(["sweep", "--suite", "tiny", "--results", str(results)]) == 0
+    assert len(list((results / "tiny").glob("bc/Pendulum-v1/seed*/evals.csv"))) == 2
+    out_md = tmp_path / "tiny.md"
+    assert main(["table", "tiny", "--results", str(results), "--out", str(out_md)]) == 0
+    text = out_md.read_text()
+    assert "| Pendulum-v1 |" in text and "(n=2)" in text
+    assert main(["plot", "curves", "--suite", "tiny", "--results", str(results), "--out", str(tmp_path / "c")]) == 0
+    assert (tmp_path / "c.png").stat().st_size > 1000 and (tmp_path / "c.pdf").exists()
+
+
+BAD_INPUTS = [
+    (["run", "--algo", "bcc", "--env", "Pendulum-v1"], "unknown algorithm 'bcc' (did you mean 'bc'?); accepted: bc"),
+    (["run", "--algo", "bc", "--env", "Hopper-v9"], "unknown task 'Hopper-v9' (did you mean 'Hopper-v4'?)"),
+    (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "lr"], "malformed --set 'lr'"),
+    (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "lrate=1"], "unknown config key bc.lrate"),
+    (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "batch_size=x"], "bc.batch_size must be an integer"),
+    (["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "0"], "--steps must be a positive integer"),
+    (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "run.demos=/nonexistent/d.npz"], "does not exist"),
+    (["expert", "--env", "Pendulm-v1"], "unknown task 'Pendulm-v1' (did you mean 'Pendulum-v1'?)"),
+    (["table", "nosuchsuite"], "no results under"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD_INPUTS)
+def test_bad_input_one_line_exit_2(args, message, results, capsys):
+    code = main([*args, *(["--results", str(results)] if args[0] in ("run", "table") else [])])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not (results / "runs").exists()  # nothing partially written
+
+
+def test_corrupt_and_foreign_demos(results, tmp_path, capsys):
+    from tests.conftest import make_demos
+
+    corrupt = tmp_path / "corrupt.npz"
+    corrupt.write_bytes(b"PK\x03\x04 not really a zip")
+    foreign = tmp_path / "foreign.npz"
+    make_demos(obs_dim=11, act_dim=3, task="Hopper-v4").save(foreign)
+    for path, message in [(corrupt, "corrupt or truncated demo file"), (foreign, "recorded on task 'Hopper-v4'")]:
+        code = main(["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", f"run.demos={path}", "--results", str(results)])
+        err = capsys.readouterr().err
+        assert code == 2 and message in err and err.count("\n") == 1
+    assert not (results / "runs").exists()
+
+
+def test_console_script_entry_point_and_debug_traceback():
+    proc = run_cli("run", "--algo", "nope", "--env", "Pendulum-v1")
+    assert proc.returncode == 2 and proc.stderr.startswith("irlbench: error: unknown algorithm")
+    proc = run_cli("--debug", "run", "--algo", "nope", "--env", "Pendulum-v1")
+    assert proc.returncode != 0 and "Traceback" in proc.stderr

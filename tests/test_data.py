@@ -1,0 +1,131 @@
+import json
+import pickle
+import zipfile
+
+import numpy as np
+import pytest
+
+from irlbench.data import ExpertDemos, load_demos, load_npz
+from irlbench.envs import get_task
+from irlbench.errors import UserError
+from tests.conftest import make_demos
+
+
+def test_save_load_roundtrip(tmp_path, synthetic_demos):
+    path = tmp_path / "d.npz"
+    synthetic_demos.save(path)
+    back = load_demos(path)
+    for name in ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths"):
+        assert np.array_equal(getattr(back, name), getattr(synthetic_demos, name))
+    assert back.meta["task"] == "Pendulum-v1" and back.meta["format_version"] == 1
+    assert not list(tmp_path.glob(".*tmp"))  # no temp file left behind
+
+
+def test_transitions_pair_each_obs_with_its_successor(synthetic_demos):
+    t = synthetic_demos.transitions()
+    assert len(t["obs"]) == 15
+    # episode 1 starts at observation row 6 (T + 1 = 6 rows per episode)
+    assert np.array_equal(t["obs"][5], synthetic_demos.observations[6])
+    assert np.array_equal(t["next_obs"][5], synthetic_demos.observations[7])
+    assert np.array_equal(t["next_obs"][4], synthetic_demos.observations[5])
+
+
+def test_subset_and_returns(synthetic_demos):
+    sub = synthetic_demos.subset(2)
+    assert sub.n_episodes == 2 and sub.observations.shape[0] == 12
+    assert np.allclose(synthetic_demos.episode_returns()[:2], sub.episode_returns())
+    with pytest.raises(UserError, match="only 3"):
+        synthetic_demos.subset(4)
+
+
+@pytest.mark.parametrize("mutate,message", [
+    (lambda d: setattr(d, "observations", d.observations[:-1]), "observations has shape"),
+    (lambda d: d.actions.__setitem__((0, 0), np.nan), "actions contains NaN"),
+    (lambda d: setattr(d, "rewards", d.rewards.astype(np.int32)), "rewards must be floating"),
+    (lambda d: setattr(d, "terminations", d.terminations.astype(np.float32)), "terminations must be boolean"),
+    (lambda d: d.terminations.__setitem__(1, True), "termination flag is set before the end"),
+    (lambda d: setattr(d, "episode_lengths", np.array([5, 5, -5])), "episode_lengths must be"),
+])
+def test_validation_catches(mutate, message):
+    demos = make_demos()
+    mutate(demos)
+    with pytest.raises(UserError, match=message):
+        demos.validate()
+
+
+def test_task_mismatch_and_dims(synthetic_demos):
+    with pytest.raises(UserError, match="recorded on task 'Pendulum-v1', not 'Hopper-v4'"):
+        synthetic_demos.check_task("Hopper-v4", 11, 3)
+    with pytest.raises(UserError, match="observations have dim 3"):
+        make_demos(task=None).check_task("Hopper-v4", 11, 3)
+
+
+def test_missing_truncated_pickled_and_foreign_files(tmp_path, synthetic_demos):
+    with pytest.raises(UserError, match="does not exist"):
+        load_npz(tmp_path / "nope.npz")
+    good = tmp_path / "good.npz"
+    synthetic_demos.save(good)
+    truncated = tmp_path / "trunc.npz"
+    truncated.write_bytes(good.read_bytes()[:200])
+    with pytest.raises(UserError, match="corrupt or truncated"):
+        load_npz(truncated)
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, **{k: np.array([{"evil": 1}], dtype=object) for k in
+                         ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths")})
+    with pytest.raises(UserError, match="pickled objects"):
+        load_npz(pickled)
+    raw_pickle = tmp_path / "raw.npz"
+    raw_pickle.write_bytes(pickle.dumps({"a": 1}))
+    with pytest.raises(UserError, match="pickled objects"):
+        load_npz(raw_pickle)
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, x=np.zeros(3))
+    with pytest.raises(UserError, match="missing arrays"):
+        load_npz(foreign)
+
+
+def test_committed_demos_load_validate_and_match_their_task():
+    from irlbench.envs import make_env, task_names
+
+    found = 0
+    for name in task_names():
+        task = get_task(name)
+        path = task.expert_dir / "demos.npz"
+        if not path.exists():
+            continue
+        found += 1
+        demos = load_npz(path)
+        env = make_env(task)
+        demos.check_task(name, env.observation_space.shape[0], env.action_space.shape[0])
+        m = demos.meta
+        assert m["task"] == name and m["n_episodes"] == demos.n_episodes
+        assert m["expert_return_mean"] == pytest.approx(float(demos.episode_returns().mean()), rel=1e-4)
+        assert m["expert_return_mean"] > m["random_return_mean"]
+        assert (demos.qpos is not None) == m["has_mujoco_state"]
+        assert (task.expert_dir / "policy.pt").exists()
+    assert found >= 1
+
+
+def test_minari_dataset_loads_through_the_same_loader(tmp_path, monkeypatch):
+    minari = pytest.importorskip("minari")
+    from minari.data_collector import EpisodeBuffer
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
+    demos = make_demos(n_eps=2, T=4)
+    import gymnasium as gym
+
+    env = gym.make("Pendulum-v1")
+    buffers = []
+    for e in range(2):
+        o = demos.observations[e * 5:(e + 1) * 5]
+        sl = slice(e * 4, (e + 1) * 4)
+        buffers.append(EpisodeBuffer(observations=list(o), actions=list(demos.actions[sl]), rewards=list(demos.rewards[sl]),
+                                     terminations=list(demos.terminations[sl]), truncations=list(demos.truncations[sl]),
+                                     infos={}))
+    minari.create_dataset_from_buffers("irlbench/test/pendulum-v0", buffers, env=env, algorithm_name="test")
+    loaded = load_demos("minari:irlbench/test/pendulum-v0")
+    assert loaded.n_episodes == 2
+    assert np.allclose(loaded.observations, demos.observations[:10])
+    assert np.allclose(loaded.actions, demos.actions[:8])
+    with pytest.raises(UserError, match="cannot load Minari dataset"):
+        load_demos("minari:irlbench/test/absent-v0")

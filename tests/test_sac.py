@@ -1,0 +1,138 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from irlbench.networks import EnsembleQ, GaussianPolicy
+from irlbench.sac import SAC, SACConfig
+
+
+def small_sac(**kw):
+    cfg = SACConfig(hidden_sizes=(8, 8), batch_size=4, buffer_size=64, learn_alpha=kw.pop("learn_alpha", False), **kw)
+    return SAC(3, 2, np.array([-2.0, -1.0]), np.array([2.0, 1.0]), cfg, seed=0)
+
+
+def batch(seed=0, n=4):
+    g = torch.Generator().manual_seed(seed)
+    return {"obs": torch.randn(n, 3, generator=g), "act": torch.rand(n, 2, generator=g) - 0.5,
+            "next_obs": torch.randn(n, 3, generator=g), "env_reward": torch.randn(n, generator=g),
+            "terminated": torch.tensor([0.0, 1.0, 0.0, 0.0])[:n]}
+
+
+def test_squashed_log_prob_matches_change_of_variables():
+    torch.manual_seed(0)
+    pol = GaussianPolicy(3, 2, (8,), action_low=np.array([-2.0, -1.0]), action_high=np.array([2.0, 1.0]))
+    obs = torch.randn(5, 3)
+    action, logp = pol(obs)
+    assert torch.allclose(pol.log_prob(obs, action), logp, atol=1e-4)
+    # brute force: log N(u) - log|d a / d u|, a = tanh(u) * scale + bias
+    mean, log_std = pol.distribution_params(obs)
+    y = action / torch.tensor([2.0, 1.0])
+    u = torch.atanh(y)
+    base = torch.distributions.Normal(mean, log_std.exp()).log_prob(u).sum(-1)
+    jac = torch.log(torch.tensor([2.0, 1.0]) * (1 - y ** 2)).sum(-1)
+    assert torch.allclose(base - jac, logp, atol=1e-3)
+    assert (action.abs() <= torch.tensor([2.0, 1.0])).all()
+
+
+def test_unsquashed_policy_clips_and_scores_like_normal():
+    torch.manual_seed(0)
+    pol = GaussianPolicy(3, 2, (8,), squash=False, state_dependent_std=False, init_log_std=-1.0)
+    obs, act = torch.randn(4, 3), torch.rand(4, 2) - 0.5
+    mean, log_std = pol.distribution_params(obs)
+    ref = torch.distributions.Normal(mean, log_std.exp()).log_prob(act).sum(-1)
+    assert torch.allclose(pol.log_prob(obs, act), ref, atol=1e-5)
+    assert torch.allclose(pol.entropy_estimate(obs), torch.distributions.Normal(mean, log_std.exp()).entropy().sum(-1))
+
+
+def test_ensemble_critic_equals_two_separate_mlps():
+    torch.manual_seed(0)
+    q = EnsembleQ(3, 2, (4,), n=2)
+    obs, act = torch.randn(6, 3), torch.randn(6, 2)
+    x = torch.cat([obs, act], -1)
+    w1, b1, w2, b2 = q.net[0].weight, q.net[0].bias, q.net[2].weight, q.net[2].bias
+    for i in range(2):
+        ref = torch.relu(x @ w1[i] + b1[i]) @ w2[i] + b2[i]
+        assert torch.allclose(q(obs, act)[i], ref.squeeze(-1), atol=1e-6)
+
+
+def test_critic_loss_hand_computed():
+    sac = small_sac(gamma=0.9, alpha=0.5)
+    b = batch()
+    reward = torch.tensor([1.0, 2.0, 3.0, 4.0])
+    torch.manual_seed(7)
+    loss = sac.critic_loss(b, reward)
+    torch.manual_seed(7)
+    with torch.no_grad():
+        a2, logp2 = sac.actor(b["next_obs"])
+        qn = sac.critic_target(b["next_obs"], a2)
+        target = reward + 0.9 * (1 - b["terminated"]) * (torch.minimum(qn[0], qn[1]) - 0.5 * logp2)
+    q = sac.critic(b["obs"], b["act"])
+    expected = ((q[0] - target) ** 2).mean() + ((q[1] - target) ** 2).mean()
+    assert torch.allclose(loss, expected, atol=1e-6)
+
+
+def test_terminated_rows_do_not_bootstrap():
+    sac = small_sac(gamma=0.99)
+    b = batch()
+    with torch.no_grad():
+        for p in sac.critic_target.parameters():
+            p.add_(100.0)  # huge next-state values: only non-terminal rows may see them
+    reward = torch.zeros(4)
+    q = sac.critic(b["obs"], b["act"]).detach()
+    torch.manual_seed(0)
+    loss_terminal_only = sac.critic_loss({**b, "terminated": torch.ones(4)}, reward)
+    assert torch.allclose(loss_terminal_only, (q ** 2).mean(1).sum(), atol=1e-5)
+
+
+def test_actor_step_leaves_critic_untouched_and_relabels_reward():
+    sac = small_sac()
+    b = batch()
+    seen = {}
+
+    def reward_fn(obs, act, next_obs):
+        seen["called"] = True
+        return obs.sum(-1)
+
+    critic_before = [p.clone() for p in sac.critic.parameters()]
+    sac.critic_opt.step = lambda: None  # isolate: only the actor may move
+    out = sac.update(b, reward_fn)
+    assert seen["called"]
+    assert torch.allclose(out["reward_mean"], b["obs"].sum(-1).mean())
+    for p, q in zip(sac.critic.parameters(), critic_before):
+        assert torch.equal(p, q)
+    assert all(p.requires_grad for p in sac.critic.parameters())
+
+
+def test_learned_alpha_moves_towards_target_entropy():
+    sac = small_sac(learn_alpha=True, alpha=1.0, lr=0.05)
+    for _ in range(20):
+        sac.update(batch())
+    assert sac.alpha.item() != pytest.approx(1.0)
+    fixed = small_sac(alpha=0.2)
+    fixed.update(batch())
+    assert fixed.alpha.item() == pytest.approx(0.2)
+
+
+def test_target_polyak_step():
+    sac = small_sac(tau=0.25)
+    before_t = [p.clone() for p in sac.critic_target.parameters()]
+    sac.update(batch())
+    for t0, t1, c in zip(before_t, sac.critic_target.parameters(), sac.critic.parameters()):
+        assert torch.allclose(t1, t0 + 0.25 * (c - t0), atol=1e-6)
+
+
+def test_full_state_roundtrip():
+    sac = small_sac()
+    for i in range(6):
+        sac.buffer.add(np.ones(3) * i, np.zeros(2), 1.0, np.ones(3), False)
+    sac.train_step()
+    state = sac.state_dict_full()
+    other = small_sac()
+    other.load_state_dict_full(state)
+    torch.manual_seed(3)
+    a = sac.train_step()
+    torch.manual_seed(3)
+    b = other.train_step()
+    assert math.isclose(float(a["critic_loss"]), float(b["critic_loss"]), rel_tol=1e-6)

@@ -60,6 +60,14 @@ def cmd_expert(args) -> int:
     from irlbench.experts import ensure_expert
 
     task = get_task(args.env)
+    changes = {k: v for k, v in {"algo": args.algo, "steps": args.steps}.items() if v is not None}
+    if changes:
+        import dataclasses
+
+        from irlbench.config import build_dataclass, to_plain
+        from irlbench.envs import ExpertSpec
+
+        task = dataclasses.replace(task, expert=build_dataclass(ExpertSpec, {**to_plain(task.expert), **changes}, "expert"))
     demos = ensure_expert(task, seed=args.seed, n_demos=args.n_demos,
                           deterministic=None if args.stochastic is None else not args.stochastic,
                           out=args.out, progress=not args.no_progress)
@@ -169,6 +177,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--env", required=True, help="task name (see `irlbench list`)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--n-demos", type=int, default=None, help="number of demonstrations (default: task spec)")
+    s.add_argument("--algo", choices=["sac", "ppo"], default=None, help="expert learner (default: task spec)")
+    s.add_argument("--steps", type=int, default=None, help="expert training env steps (default: task spec)")
     s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
     s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -32,9 +32,9 @@ from irlbench.sac import SAC, EnvStepper, SACConfig
 DEMOS_FILE, POLICY_FILE, POLICY_META_FILE, TRAINING_FILE = "demos.npz", "policy.pt", "policy.json", "training.json"
 
 
-def work_dir_for(task: TaskSpec) -> Path:
-    """Where expert training keeps its checkpoint and log (git-ignored)."""
-    return REPO_ROOT / "results" / "experts" / task.name
+def work_dir_for(task: TaskSpec, seed: int = 0) -> Path:
+    """Where expert training keeps its checkpoint and log (git-ignored), one per algo and seed."""
+    return REPO_ROOT / "results" / "experts" / task.name / f"{task.expert.algo}-seed{seed}"
 
 
 # -- exported expert policies ----------------------------------------------------------------
@@ -199,7 +199,7 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
 
 def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Path | None = None) -> GaussianPolicy:
     """Train (or resume training) the task's expert; returns the best policy found."""
-    work = work or work_dir_for(task)
+    work = work or work_dir_for(task, seed)
     work.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     done_path = work / TRAINING_FILE
@@ -258,7 +258,7 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         if m.get("task") == task.name and m.get("n_episodes") == n_demos and m.get("deterministic") == deterministic \
                 and m.get("seed") == seed:
             return demos
-    work = work_dir_for(task)
+    work = work_dir_for(task, seed)
     policy = train_expert(task, seed, progress, work)
     demos = rollout_demos(policy, task, n_demos, seed, deterministic)
     env = make_env(task)

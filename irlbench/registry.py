@@ -20,6 +20,16 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
     for e in [
         AlgorithmEntry("bc", "irlbench.algorithms.bc:BC",
                        "Behavioural cloning: Gaussian MLP policy, negative log-likelihood of expert actions"),
+        AlgorithmEntry("ml_irl", "irlbench.algorithms.ml_irl:MLIRL",
+                       "Maximum-likelihood IRL: reward step T(E_pi r - E_E r) between SAC phases"),
+        AlgorithmEntry("f_irl", "irlbench.algorithms.f_irl:FIRL",
+                       "f-IRL: state-marginal matching, density-ratio discriminator + covariance gradient (fkl/rkl/js)"),
+        AlgorithmEntry("rank_pal", "irlbench.algorithms.rank_game:RankPAL",
+                       "rank-game, policy as leader: reward fitted to convergence on the latest ranking data"),
+        AlgorithmEntry("rank_ral", "irlbench.algorithms.rank_game:RankRAL",
+                       "rank-game, reward as leader: reward updated slowly on all past ranking data"),
+        AlgorithmEntry("piro", "irlbench.algorithms.piro:PIRO",
+                       "Proximal Inverse Reward Optimization: ML-IRL step + adaptive proximal penalty mu||r - r_old||"),
     ]
 }
 

@@ -55,7 +55,7 @@ def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch):
     out = tmp_path / "out"
     # reuse the committed expert policy instead of training one
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: load_policy(get_task("InvertedPendulum-v4").expert_dir))
-    monkeypatch.setattr(experts, "work_dir_for", lambda t: get_task("InvertedPendulum-v4").expert_dir)
+    monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0: get_task("InvertedPendulum-v4").expert_dir)
     demos = ensure_expert(task, seed=5, out=out, progress=False)
     assert demos.n_episodes == 2 and demos.qpos.shape == (demos.observations.shape[0], 2)
     env = make_env(task)

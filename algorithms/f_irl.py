@@ -1,0 +1,98 @@
+"""f-IRL: IRL via state-marginal matching (Ni, Sikchi, Wang, Gupta, Lee, Eysenbach, CoRL 2020).
+
+Per outer iteration, after the shared policy phase and agent-sample collection:
+  1. a density-ratio discriminator on states, BCE expert=1 / agent=0, so its logit
+     l(s) ~ log rho_E(s) / rho_theta(s) (never reinitialised, as in the reference);
+  2. the reward step with the covariance form of the f-divergence gradient, per agent trajectory:
+       t1_i = -sum_t h_f(l(s_t)),  t2_i = sum_t r_theta(s_t)
+       loss = (mean_i t1_i t2_i - mean_i t1_i * mean_i t2_i) / T
+     with h_fkl(l) = exp(l), h_rkl(l) = l, h_js(l) = softplus(l).
+Trajectories run the full horizon: after a termination the last state repeats (the reference's
+fixed-horizon absorbing padding), so dying early shows up in the state marginal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch.nn import functional as F
+
+from irlbench.errors import UserError
+from irlbench.irl import IRLConfig, SampleBasedIRL, Trajectories
+from irlbench.networks import mlp
+
+H_FUNCTIONS = {"fkl": torch.exp, "rkl": lambda l: l, "js": F.softplus}
+
+
+@dataclass(frozen=True)
+class FIRLConfig(IRLConfig):
+    reward_input: str = "s"            # f-IRL's reward is state-only
+    divergence: str = "fkl"            # fkl | rkl | js
+    disc_hidden_sizes: tuple[int, ...] = (128, 128)
+    disc_activation: str = "tanh"
+    disc_lr: float = 3e-4
+    disc_weight_decay: float = 1e-4
+    disc_steps: int = 1200             # discriminator steps per iteration (reference: 1200)
+    disc_batch_size: int = 800         # per side
+    disc_clamp: float = 10.0           # logit clamp
+    reward_steps: int = 1
+
+    def __post_init__(self):
+        if self.divergence not in H_FUNCTIONS:
+            raise UserError(f"f_irl.divergence must be one of {', '.join(H_FUNCTIONS)}, got {self.divergence!r}")
+
+
+def firl_reward_loss(logits: torch.Tensor, rewards: torch.Tensor, divergence: str, horizon: int) -> torch.Tensor:
+    """Covariance-form f-IRL loss; logits and rewards are (N trajectories, T)."""
+    t1 = -H_FUNCTIONS[divergence](logits).sum(1)
+    t2 = rewards.sum(1)
+    return ((t1 * t2).mean() - t1.mean() * t2.mean()) / horizon
+
+
+class FIRL(SampleBasedIRL):
+    name = "f_irl"
+    Config = FIRLConfig
+
+    def __init__(self, cfg: FIRLConfig, ctx):
+        super().__init__(cfg, ctx)
+        self.disc = mlp([ctx.obs_dim, *cfg.disc_hidden_sizes, 1], cfg.disc_activation)
+        self.disc_opt = torch.optim.Adam(self.disc.parameters(), lr=cfg.disc_lr, weight_decay=cfg.disc_weight_decay)
+        self.disc_gen = torch.Generator().manual_seed(ctx.seed + 1)
+
+    def logits(self, states: torch.Tensor) -> torch.Tensor:
+        return self.disc(states).squeeze(-1).clamp(-self.cfg.disc_clamp, self.cfg.disc_clamp)
+
+    def train_disc(self, agent_states: torch.Tensor, expert_states: torch.Tensor) -> float:
+        b = self.cfg.disc_batch_size
+        for _ in range(self.cfg.disc_steps):
+            e = expert_states[torch.randint(0, len(expert_states), (b,), generator=self.disc_gen)]
+            a = agent_states[torch.randint(0, len(agent_states), (b,), generator=self.disc_gen)]
+            logits = self.logits(torch.cat([e, a]))
+            labels = torch.cat([torch.ones(b), torch.zeros(b)])
+            loss = F.binary_cross_entropy_with_logits(logits, labels)
+            self.disc_opt.zero_grad(set_to_none=True)
+            loss.backward()
+            self.disc_opt.step()
+        return loss.item()
+
+    def update_reward(self, agent: Trajectories, expert: Trajectories) -> dict[str, float]:
+        # states s_1..s_T of each trajectory, padding included (fixed-horizon convention)
+        agent_states = agent.next_obs
+        expert_states = expert.next_obs.reshape(-1, expert.next_obs.shape[-1])
+        disc_loss = self.train_disc(agent_states.reshape(-1, agent_states.shape[-1]), expert_states)
+        with torch.no_grad():
+            logits = self.logits(agent_states)
+        for _ in range(self.cfg.reward_steps):
+            rewards = self.reward_net(agent_states, agent.act)
+            loss = firl_reward_loss(logits, rewards, self.cfg.divergence, self.ctx.task.horizon)
+            self.reward_step(loss)
+        return {"reward_loss": loss.item(), "disc_loss": disc_loss}
+
+    def extra_state(self) -> dict:
+        return {"disc": self.disc.state_dict(), "disc_opt": self.disc_opt.state_dict(), "disc_gen": self.disc_gen.get_state()}
+
+    def load_extra_state(self, state: dict) -> None:
+        self.disc.load_state_dict(state["disc"])
+        self.disc_opt.load_state_dict(state["disc_opt"])
+        self.disc_gen.set_state(state["disc_gen"])

@@ -1,0 +1,39 @@
+"""ML-IRL: maximum-likelihood IRL (Zeng, Li, Garcia, Hong, NeurIPS 2022).
+
+Reward step: loss(theta) = T * (E_agent[r_theta(x)] - E_expert[r_theta(x)]), x = (s, a) or s,
+one Adam step per outer iteration, after a few SAC steps on the current reward (irlbench.irl).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from irlbench.irl import IRLConfig, SampleBasedIRL, Trajectories
+
+
+@dataclass(frozen=True)
+class MLIRLConfig(IRLConfig):
+    reward_steps: int = 1              # reward gradient steps per outer iteration (reference: 1)
+
+
+def ml_irl_loss(r_agent: torch.Tensor, r_expert: torch.Tensor, horizon: int) -> torch.Tensor:
+    """The likelihood surrogate: its gradient is T (E_pi[grad r] - E_E[grad r])."""
+    return horizon * (r_agent.mean() - r_expert.mean())
+
+
+class MLIRL(SampleBasedIRL):
+    name = "ml_irl"
+    Config = MLIRLConfig
+
+    def likelihood_loss(self, agent: dict, expert: dict) -> torch.Tensor:
+        return ml_irl_loss(self.reward_net(agent["obs"], agent["act"]),
+                           self.reward_net(expert["obs"], expert["act"]), self.ctx.task.horizon)
+
+    def update_reward(self, agent: Trajectories, expert: Trajectories) -> dict[str, float]:
+        ag = self.agent_pairs(agent)
+        for _ in range(self.cfg.reward_steps):
+            loss = self.likelihood_loss(ag, self.expert_flat)
+            self.reward_step(loss)
+        return {"reward_loss": loss.item()}

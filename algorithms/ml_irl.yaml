@@ -1,0 +1,20 @@
+# ML-IRL (reference: Cloud0723/ML-IRL configs/samples/agents/*.yml). SAC settings come from the
+# task spec (reference IRL block: lr 1e-3, batch 100, alpha 0.2 fixed).
+default:
+  reward_input: sa          # ML_SA; "s" for the state-only ML_S
+  reward_hidden_sizes: [64, 64]
+  reward_lr: 1.0e-4
+  reward_weight_decay: 1.0e-3
+  reward_beta1: 0.9
+  reward_clamp: 10.0
+  policy_steps: 5000        # 5 x T env steps per iteration
+  agent_trajs: 10
+  reward_steps: 1
+Pendulum-v1:
+  policy_steps: 1000
+  agent_trajs: 5
+InvertedPendulum-v4:
+  policy_steps: 1000
+  agent_trajs: 2
+Ant-v4: {reward_hidden_sizes: [128, 128]}
+Humanoid-v4: {reward_hidden_sizes: [128, 128], reward_beta1: 0.0}

@@ -1,0 +1,28 @@
+# PIRO (reference: PolynomialTime/PIRO configs/samples/agents/*.yml). Intended form by default;
+# `--set variant=as_released --set reward_steps=1` reproduces the released code exactly.
+default:
+  variant: as_intended
+  reward_input: sa
+  reward_hidden_sizes: [64, 64]
+  reward_lr: 1.0e-4
+  reward_weight_decay: 1.0e-3
+  reward_beta1: 0.9
+  reward_clamp: 10.0
+  policy_steps: 5000
+  agent_trajs: 1
+  reward_steps: 5
+  mu_init: 0.01
+  target_distance: 0.5
+  scale_threshold: 1.5
+  scale_factor: 1.5
+  mu_min: 1.0e-3
+  mu_max: 10.0
+Pendulum-v1:
+  policy_steps: 1000
+  agent_trajs: 5
+InvertedPendulum-v4:
+  policy_steps: 1000
+  agent_trajs: 2
+HalfCheetah-v4: {mu_init: 0.003, mu_min: 1.0e-4, mu_max: 2.0}
+Ant-v4: {reward_hidden_sizes: [128, 128], mu_init: 0.003, mu_min: 1.0e-4, mu_max: 2.0}
+Humanoid-v4: {reward_hidden_sizes: [128, 128], reward_beta1: 0.0, mu_init: 0.003, mu_min: 1.0e-4, mu_max: 2.0}

@@ -1,0 +1,208 @@
+"""Shared infrastructure of the sample-based IRL family (f-IRL -> ML-IRL -> rank-game -> PIRO).
+
+All four alternate, per outer iteration,
+  1. a policy phase: `policy_steps` env steps of the shared SAC backend, one update per step,
+     on a persistent replay buffer whose rewards are relabelled with the *current* learned reward;
+  2. agent-sample collection: `agent_trajs` fresh stochastic episodes of the current policy;
+  3. a reward phase: the method's own loss on agent vs expert samples (`update_reward`).
+Subclasses implement only step 3. Reference-code quirks are options (defaults are correct):
+  - `collect_ignore_done` (reference: true): keep stepping after a termination up to the horizon;
+  - `agent_pair_offbyone` (reference: true in ML-IRL/PIRO): agent pairs (s_{t+1}, a_t);
+  - `reward_first_linear` (reference: true): no activation after the reward net's first layer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from irlbench.algorithm import Algorithm, Context, IterationInfo
+from irlbench.envs import make_env
+from irlbench.networks import mlp
+from irlbench.sac import SAC, EnvStepper
+
+
+@dataclass(frozen=True)
+class IRLConfig:
+    """Fields shared by the family; each method's Config extends this."""
+
+    reward_input: str = "sa"           # "sa": r(s, a); "s": state-only r(s) (learning from observation)
+    reward_hidden_sizes: tuple[int, ...] = (64, 64)
+    reward_activation: str = "relu"
+    reward_first_linear: bool = False  # reference quirk: first layer without activation
+    reward_clamp: float = 10.0         # output clamp +-reward_clamp (reference: 10); 0 disables
+    reward_lr: float = 1e-4
+    reward_weight_decay: float = 1e-3
+    reward_beta1: float = 0.9          # Adam beta1 (reference YAML calls it `momentum`)
+    policy_steps: int = 5000           # SAC env steps per outer iteration (reference: 5 x T)
+    agent_trajs: int = 10              # fresh agent episodes collected per iteration for the reward step
+    collect_ignore_done: bool = False  # reference: keep stepping to T after termination
+    agent_pair_offbyone: bool = False  # reference ML-IRL/PIRO quirk: agent pairs (s_{t+1}, a_t)
+
+
+class RewardNet(nn.Module):
+    """r_theta(s) or r_theta(s, a): an MLP with an output clamp."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: IRLConfig):
+        super().__init__()
+        self.use_action = cfg.reward_input == "sa"
+        if cfg.reward_input not in ("s", "sa"):
+            from irlbench.errors import UserError
+            raise UserError(f"reward_input must be 's' or 'sa', got {cfg.reward_input!r}")
+        in_dim = obs_dim + (act_dim if self.use_action else 0)
+        sizes = [in_dim, *cfg.reward_hidden_sizes]
+        if cfg.reward_first_linear:
+            layers = [nn.Linear(sizes[0], sizes[1]), *mlp(sizes[1:], cfg.reward_activation, out_activation=True)]
+        else:
+            layers = list(mlp(sizes, cfg.reward_activation, out_activation=True))
+        self.body = nn.Sequential(*layers, nn.Linear(sizes[-1], 1))
+        self.clamp = float(cfg.reward_clamp)
+
+    def inputs(self, obs: torch.Tensor, act: torch.Tensor | None) -> torch.Tensor:
+        return torch.cat([obs, act], -1) if self.use_action else obs
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor | None = None) -> torch.Tensor:
+        out = self.body(self.inputs(obs, act)).squeeze(-1)
+        return out.clamp(-self.clamp, self.clamp) if self.clamp > 0 else out
+
+
+@dataclass
+class Trajectories:
+    """Agent episodes padded to a common length: obs (N, L, d), act (N, L, da), next_obs, mask (N, L)."""
+
+    obs: torch.Tensor
+    act: torch.Tensor
+    next_obs: torch.Tensor
+    mask: torch.Tensor            # 1 for real steps, 0 for padding after an episode ended
+    returns: np.ndarray           # true-reward return of each episode (diagnostics)
+
+    def flat(self) -> dict[str, torch.Tensor]:
+        keep = self.mask.reshape(-1) > 0
+        return {"obs": self.obs.reshape(-1, self.obs.shape[-1])[keep],
+                "act": self.act.reshape(-1, self.act.shape[-1])[keep],
+                "next_obs": self.next_obs.reshape(-1, self.next_obs.shape[-1])[keep]}
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.mask.sum())
+
+
+def collect_trajectories(env, agent: SAC, n: int, horizon: int, ignore_done: bool, seed: int) -> Trajectories:
+    """n stochastic episodes; with ignore_done the env keeps stepping to the horizon (reference)."""
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    O, A, N2 = np.zeros((n, horizon, obs_dim), np.float32), np.zeros((n, horizon, act_dim), np.float32), \
+        np.zeros((n, horizon, obs_dim), np.float32)
+    M, R = np.zeros((n, horizon), np.float32), np.zeros(n)
+    for i in range(n):
+        obs, _ = env.reset(seed=seed + i)
+        for t in range(horizon):
+            action = agent.act(obs)
+            nxt, r, terminated, truncated, _ = env.step(action)
+            O[i, t], A[i, t], N2[i, t], M[i, t] = obs, action, nxt, 1.0
+            R[i] += r
+            obs = nxt
+            if truncated or (terminated and not ignore_done):
+                # pad with the last state, as the fixed-horizon wrappers of the reference do
+                O[i, t + 1:], N2[i, t + 1:], A[i, t + 1:] = nxt, nxt, 0.0
+                break
+    return Trajectories(torch.from_numpy(O), torch.from_numpy(A), torch.from_numpy(N2), torch.from_numpy(M), R)
+
+
+def expert_trajectories(ctx: Context) -> Trajectories:
+    """The expert demos as padded trajectories (same layout as agent samples)."""
+    d = ctx.demos
+    # padded to the horizon with the last state (fixed-horizon convention), like agent samples
+    L = max(int(d.episode_lengths.max()), ctx.task.horizon)
+    n = d.n_episodes
+    trans = d.transitions()
+    O, A, N2, M = (np.zeros((n, L, ctx.obs_dim), np.float32), np.zeros((n, L, ctx.act_dim), np.float32),
+                   np.zeros((n, L, ctx.obs_dim), np.float32), np.zeros((n, L), np.float32))
+    start = 0
+    for i, length in enumerate(d.episode_lengths):
+        sl = slice(start, start + length)
+        O[i, :length], A[i, :length], N2[i, :length], M[i, :length] = trans["obs"][sl], trans["act"][sl], trans["next_obs"][sl], 1
+        O[i, length:] = N2[i, length:] = trans["next_obs"][start + length - 1]
+        start += length
+    return Trajectories(torch.from_numpy(O), torch.from_numpy(A), torch.from_numpy(N2), torch.from_numpy(M),
+                        d.episode_returns())
+
+
+class SampleBasedIRL(Algorithm):
+    """The outer loop of the family. Subclasses implement `update_reward(agent, expert) -> metrics`."""
+
+    offline = False
+
+    def __init__(self, cfg: IRLConfig, ctx: Context):
+        super().__init__(cfg, ctx)
+        torch.manual_seed(ctx.seed)
+        self.sac = SAC(ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
+        self.stepper = EnvStepper(ctx.env, self.sac, ctx.seed)
+        self.reward_net = RewardNet(ctx.obs_dim, ctx.act_dim, cfg)
+        self.reward_opt = torch.optim.Adam(self.reward_net.parameters(), lr=cfg.reward_lr,
+                                           betas=(cfg.reward_beta1, 0.999), weight_decay=cfg.reward_weight_decay)
+        self.expert = expert_trajectories(ctx)
+        self.expert_flat = self.expert.flat()
+        self.collect_env = make_env(ctx.task)  # its own env: collection never disturbs the SAC episode
+        self.steps_in_iteration = 0
+        self.outer_iterations = 0
+
+    # the reward every SAC minibatch is relabelled with
+    def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        return self.reward_net(obs, act)
+
+    def agent_pairs(self, agent: Trajectories) -> dict[str, torch.Tensor]:
+        flat = agent.flat()
+        if self.cfg.agent_pair_offbyone:
+            flat = {**flat, "obs": flat["next_obs"]}  # reference ML-IRL/PIRO: (s_{t+1}, a_t)
+        return flat
+
+    def train_iteration(self, max_steps: int) -> IterationInfo:
+        n = min(self.cfg.policy_steps - self.steps_in_iteration, max_steps)
+        metrics = self.stepper.step(n, reward_fn=self.reward)
+        self.steps_in_iteration += n
+        env_steps = n
+        if self.steps_in_iteration >= self.cfg.policy_steps:
+            agent = collect_trajectories(self.collect_env, self.sac, self.cfg.agent_trajs, self.ctx.task.horizon,
+                                         self.cfg.collect_ignore_done, seed=self.ctx.seed * 1_000_003 + 7 * self.outer_iterations)
+            metrics.update(self.update_reward(agent, self.expert))
+            metrics["agent_return"] = float(agent.returns.mean())
+            env_steps += int(agent.mask.numel()) if self.cfg.collect_ignore_done else agent.n_steps
+            self.steps_in_iteration = 0
+            self.outer_iterations += 1
+        return IterationInfo(steps=n, env_steps=env_steps, updates=n, metrics={k: float(v) for k, v in metrics.items()})
+
+    def update_reward(self, agent: Trajectories, expert: Trajectories) -> dict[str, float]:
+        raise NotImplementedError
+
+    def reward_step(self, loss: torch.Tensor) -> None:
+        self.reward_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.reward_opt.step()
+
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        return self.sac.act(obs, deterministic)
+
+    # -- checkpoints: SAC (with buffer), reward net, optimiser, counters, method extras --------
+    def extra_state(self) -> dict:
+        return {}
+
+    def load_extra_state(self, state: dict) -> None:
+        pass
+
+    def state_dict(self) -> dict:
+        return {"sac": self.sac.state_dict_full(), "stepper": self.stepper.state_dict(),
+                "reward_net": self.reward_net.state_dict(), "reward_opt": self.reward_opt.state_dict(),
+                "steps_in_iteration": self.steps_in_iteration, "outer_iterations": self.outer_iterations,
+                "extra": self.extra_state()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.sac.load_state_dict_full(state["sac"])
+        self.stepper.load_state_dict(state["stepper"])
+        self.reward_net.load_state_dict(state["reward_net"])
+        self.reward_opt.load_state_dict(state["reward_opt"])
+        self.steps_in_iteration = int(state["steps_in_iteration"])
+        self.outer_iterations = int(state["outer_iterations"])
+        self.load_extra_state(state["extra"])

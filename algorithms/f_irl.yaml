@@ -11,7 +11,8 @@ default:
   disc_hidden_sizes: [128, 128]
   disc_steps: 1200
   disc_batch_size: 800
-Pendulum-v1:
+Pendulum-v1:   # cheap-task settings (learning tests): faster reward learning
+  reward_lr: 1.0e-3
   policy_steps: 1000
   agent_trajs: 5
   disc_steps: 200

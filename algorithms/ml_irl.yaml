@@ -10,7 +10,8 @@ default:
   policy_steps: 5000        # 5 x T env steps per iteration
   agent_trajs: 10
   reward_steps: 1
-Pendulum-v1:
+Pendulum-v1:   # cheap-task settings (learning tests): faster reward learning
+  reward_lr: 1.0e-3
   policy_steps: 1000
   agent_trajs: 5
 InvertedPendulum-v4:

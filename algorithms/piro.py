@@ -69,7 +69,7 @@ class PIRO(MLIRL):
                 with torch.no_grad():
                     r_old = self.reward_net(ag["obs"], ag["act"])  # copied right before the step
                 distance = proximal_distance(self.reward_net(ag["obs"], ag["act"]), r_old)
-                self.mu = adapt_mu(self.mu, float(distance), cfg.target_distance, cfg.scale_threshold,
+                self.mu = adapt_mu(self.mu, distance.item(), cfg.target_distance, cfg.scale_threshold,
                                    cfg.scale_factor, cfg.mu_min, cfg.mu_max)
                 loss = self.likelihood_loss(ag, ex) + self.mu * distance
                 self.reward_step(loss)

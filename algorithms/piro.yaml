@@ -17,7 +17,8 @@ default:
   scale_factor: 1.5
   mu_min: 1.0e-3
   mu_max: 10.0
-Pendulum-v1:
+Pendulum-v1:   # cheap-task settings (learning tests): faster reward learning
+  reward_lr: 1.0e-3
   policy_steps: 1000
   agent_trajs: 5
 InvertedPendulum-v4:

@@ -18,7 +18,7 @@ EXPERTS_DIR = Path(__file__).with_name("experts")
 class ExpertSpec:
     """How `irlbench expert` trains a task's expert with the true reward."""
 
-    algo: str = "sac"                 # "sac" (irlbench's backend) or "ppo" (stable-baselines3)
+    algo: str = "sac"                 # "sac" (irlbench's backend), "ppo" (stable-baselines3), "exact" (tabular optimum)
     steps: int = 1_000_000            # env steps of expert training
     eval_every: int = 10_000          # env steps between evaluations; the best checkpoint is kept
     eval_episodes: int = 5            # deterministic episodes per expert evaluation
@@ -29,8 +29,8 @@ class ExpertSpec:
     ppo: dict = field(default_factory=dict)  # PPO hyperparameters (ppo experts only)
 
     def __post_init__(self):
-        if self.algo not in ("sac", "ppo"):
-            raise UserError(f"expert.algo must be 'sac' or 'ppo', got {self.algo!r}")
+        if self.algo not in ("sac", "ppo", "exact"):
+            raise UserError(f"expert.algo must be 'sac', 'ppo' or 'exact' (tabular tasks), got {self.algo!r}")
         positive("expert", steps=self.steps, eval_every=self.eval_every,
                  eval_episodes=self.eval_episodes, n_demos=self.n_demos)
 
@@ -86,6 +86,8 @@ def make_env(task: TaskSpec, render_mode: str | None = None):
 
     import gymnasium as gym
 
+    if task.env_id.startswith("irlbench/"):
+        import irlbench.envs.gridworld  # noqa: F401  (registers irlbench/GridWorld-v0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gymnasium's "v4 is out of date" notice: v4 is what the paper uses
         return gym.make(task.env_id, max_episode_steps=task.horizon, render_mode=render_mode, **task.env_kwargs)

@@ -9,13 +9,15 @@ Pendulum-v1:
   eval_every: 2000
   eval_episodes: 10
   n_expert_trajs: 10
-  sac: {learning_starts: 1000}
+  # small and fast: a 64x64 SAC solves the swing-up in ~5k steps (tests/test_sac_learns.py)
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500}
   expert:
     algo: sac
     steps: 15000
     eval_every: 2500
     n_demos: 25
-    sac: {learning_starts: 1000, lr: 1.0e-3}
+    # the committed Pendulum expert was trained with these settings (256x256, batch 256)
+    sac: {hidden_sizes: [256, 256], batch_size: 256, learning_starts: 1000, lr: 1.0e-3}
 
 InvertedPendulum-v4:
   summary: "MuJoCo cart-pole balance, 1000-step episodes, terminates on falling (cheap; used by tests)"
@@ -91,3 +93,15 @@ Humanoid-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000}
+
+GridWorld-v0:
+  summary: "7x7 grid, random start, fixed goal, state-only reward -distance to goal: exact reward recovery"
+  gym_id: irlbench/GridWorld-v0
+  env_kwargs: {size: 7, slip: 0.0, gamma: 0.9, observation: onehot}
+  horizon: 50
+  total_steps: 20000
+  eval_every: 2000
+  eval_episodes: 20
+  n_expert_trajs: 25
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500, gamma: 0.9}
+  expert: {algo: exact, n_demos: 50}

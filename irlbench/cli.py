@@ -156,11 +156,32 @@ def cmd_plot(args) -> int:
     from irlbench.plots import plot_curves
     from irlbench.tables import load_results
 
+    if args.kind == "grid":
+        return _plot_grid(args)
+
     df = load_results(Path(args.results), args.suite)
     if df.empty:
         raise UserError(f"no results under {Path(args.results) / args.suite}; run `irlbench sweep --suite {args.suite}` first")
     out = Path(args.out or f"tables/{args.suite}_curves")
     paths = plot_curves(df, out, _expert_returns(df["task"].unique()), title=f"suite {args.suite}")
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0
+
+
+def _plot_grid(args) -> int:
+    import numpy as np
+    from pathlib import Path
+
+    from irlbench.envs import get_task, make_env
+    from irlbench.plots import plot_grid_rewards
+
+    task = get_task(args.env or "GridWorld-v0")
+    files = sorted(Path(args.results, args.suite).glob(f"*/{task.name}/seed{args.seed}/recovered_reward.npy"))
+    if not files:
+        raise UserError(f"no recovered rewards under {Path(args.results) / args.suite}; run reward learners on {task.name} first")
+    rewards = {f.parts[-4]: np.load(f, allow_pickle=False) for f in files}
+    out = Path(args.out or f"tables/{args.suite}_grid")
+    paths = plot_grid_rewards(rewards, make_env(task).unwrapped, out)
     print("wrote " + ", ".join(map(str, paths)))
     return 0
 
@@ -210,8 +231,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_table)
 
     s = sub.add_parser("plot", help="reward curves from result rows")
-    s.add_argument("kind", choices=["curves"])
+    s.add_argument("kind", choices=["curves", "grid"], help="curves: reward curves; grid: recovered grid rewards")
     s.add_argument("--suite", required=True)
+    s.add_argument("--env", default=None, help="grid: the tabular task (default GridWorld-v0)")
+    s.add_argument("--seed", type=int, default=0, help="grid: which seed's rewards")
     s.add_argument("--results", default="results")
     s.add_argument("--out", default=None, help="output path without extension (PNG and PDF are written)")
     s.set_defaults(func=cmd_plot)

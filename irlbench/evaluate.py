@@ -57,3 +57,77 @@ def random_policy_return(env, n_episodes: int = 10, seed: int = 0) -> EvalResult
     env.action_space.seed(seed)
     return evaluate(lambda obs, det: env.action_space.sample(), env, n_episodes, deterministic=False,
                     seed_base=EVAL_SEED_BASE + 50_000)
+
+
+# -- reward recovery (tasks whose true reward is known exactly, e.g. the grid world) -----------
+def epic_distance(r1: np.ndarray, r2: np.ndarray, P: np.ndarray, gamma: float) -> float:
+    """EPIC pseudometric (Gleave et al. 2021) between two state rewards R(s), exact on a tabular MDP.
+
+    Coverage: s and a uniform, s' ~ P(.|s, a). Canonical form (definition):
+    C(R)(s,a,s') = R(s,a,s') + E[gamma R(s',A,S') - R(s,A,S') - gamma R(S,A,S')], S, S' ~ uniform,
+    which for a current-state reward R(s,a,s') = r(s) is gamma (r(s') - E r).
+    Returns sqrt((1 - pearson(C(R1), C(R2))) / 2) under the coverage weights, in [0, 1].
+    """
+    S, A, _ = P.shape
+
+    def _pearson(x, y, w):
+        mx, my = (w * x).sum(), (w * y).sum()
+        cov = (w * (x - mx) * (y - my)).sum()
+        vx, vy = (w * (x - mx) ** 2).sum(), (w * (y - my) ** 2).sum()
+        return cov / np.sqrt(vx * vy) if vx > 0 and vy > 0 else 0.0
+
+    w = P / (S * A)
+    c1, c2 = _canon(r1, gamma, S, A), _canon(r2, gamma, S, A)
+    rho = float(np.clip(_pearson(c1, c2, w), -1.0, 1.0))
+    return float(np.sqrt((1 - rho) / 2))
+
+
+def _canon(r: np.ndarray, gamma: float, S: int, A: int) -> np.ndarray:
+    """C(R)(s,a,s') for R(s,a,s') = r(s): r(s) + E[gamma r(s') - r(s) - gamma r(S)] = gamma (r(s') - E r)."""
+    return np.broadcast_to(gamma * (r[None, None, :] - r.mean()), (S, A, S))
+
+
+def reward_recovery(learned: np.ndarray, true: np.ndarray, P: np.ndarray, gamma: float,
+                    mask: np.ndarray | None = None) -> dict[str, float]:
+    """Pearson, Spearman and EPIC distance of a learned state reward against the true one."""
+    from scipy.stats import pearsonr, spearmanr
+
+    m = np.ones(len(true), bool) if mask is None else mask
+    if np.std(learned[m]) == 0:
+        pearson = spearman = 0.0
+    else:
+        pearson, spearman = float(pearsonr(learned[m], true[m])[0]), float(spearmanr(learned[m], true[m])[0])
+    return {"pearson": pearson, "spearman": spearman, "epic": epic_distance(learned, true, P, gamma)}
+
+
+def learned_state_reward(algo, grid) -> np.ndarray | None:
+    """The algorithm's reward on every cell (tabular table, or the network on each cell's observation)."""
+    import torch
+
+    if hasattr(algo, "state_reward"):
+        return algo.state_reward()
+    obs = torch.as_tensor(grid.all_observations())
+    try:
+        with torch.no_grad():
+            return algo.reward(obs, torch.zeros(len(obs), grid.action_space.shape[0]), obs).numpy().astype(np.float64)
+    except NotImplementedError:
+        return None
+
+
+def grid_recovery_report(algo, grid, horizon: int) -> dict[str, float] | None:
+    """Reward-recovery metrics on a tabular task: correlations, EPIC, the true return of the policy
+    optimal for the recovered reward (vs the expert's), and the expert log-likelihood."""
+    from irlbench.tabular import expected_return, log_likelihood, occupancy, soft_value_iteration, value_iteration
+
+    learned = learned_state_reward(algo, grid)
+    if learned is None:
+        return None
+    mdp = grid.mdp
+    live = ~mdp.terminal
+    report = reward_recovery(learned, mdp.R, mdp.P, mdp.gamma, mask=live)
+    _, pi_learned = value_iteration(mdp, learned)
+    _, pi_expert = value_iteration(mdp, mdp.R)
+    report["return_optimal_for_learned"] = expected_return(mdp, pi_learned, mdp.R, horizon)
+    report["return_expert"] = expected_return(mdp, pi_expert, mdp.R, horizon)
+    report["expert_log_likelihood"] = log_likelihood(occupancy(mdp, pi_expert), soft_value_iteration(mdp, learned)[2])
+    return report

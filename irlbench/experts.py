@@ -212,9 +212,9 @@ def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Pat
 
 
 # -- demonstrations --------------------------------------------------------------------------
-def rollout_demos(policy: GaussianPolicy, task: TaskSpec, n: int, seed: int, deterministic: bool) -> ExpertDemos:
+def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -> ExpertDemos:
+    """n episodes of act(obs, deterministic), with MuJoCo states where the env has them."""
     env = make_env(task)
-    act = policy_act_fn(policy, seed)
     mujoco = is_mujoco(env)
     obs_l, act_l, rew_l, term_l, trunc_l, lengths, qpos_l, qvel_l = [], [], [], [], [], [], [], []
     for i in range(n):
@@ -258,12 +258,47 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         if m.get("task") == task.name and m.get("n_episodes") == n_demos and m.get("deterministic") == deterministic \
                 and m.get("seed") == seed:
             return demos
+    if task.expert.algo == "exact":
+        return _exact_expert(task, seed, n_demos, deterministic, out)
     work = work_dir_for(task, seed)
     policy = train_expert(task, seed, progress, work)
-    demos = rollout_demos(policy, task, n_demos, seed, deterministic)
+    demos = rollout_demos(policy_act_fn(policy, seed), task, n_demos, seed, deterministic)
+    training = json.loads((work / TRAINING_FILE).read_text())
+    _finish_demos(demos, task, seed, n_demos, deterministic, training)
+    save_policy(policy, out)
+    write_json(out / TRAINING_FILE, training)
+    demos.save(demos_path)
+    return demos
+
+
+def _exact_expert(task: TaskSpec, seed: int, n_demos: int, deterministic: bool, out: Path) -> ExpertDemos:
+    """Tabular tasks: the optimal policy for the true reward (shortest paths), solved exactly."""
+    from irlbench.envs.gridworld import ACTION_VECTORS
+    from irlbench.tabular import value_iteration
+
+    grid = make_env(task).unwrapped
+    _, pi = value_iteration(grid.mdp, grid.mdp.R)
+    rng = np.random.default_rng(seed)
+
+    def act(obs, det):
+        p = pi[grid.decode(obs)]
+        return ACTION_VECTORS[int(p.argmax()) if det else int(rng.choice(len(p), p=p))].copy()
+
+    demos = rollout_demos(act, task, n_demos, seed, deterministic)
+    training = {"algo": "exact", "steps": 0, "seed": seed, "best_return": None, "wall_s": 0.0,
+                "target_return": None, "method": "hard value iteration on the true reward"}
+    _finish_demos(demos, task, seed, n_demos, deterministic, training)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "policy_table.npy", lambda f: np.save(f, pi), binary=True)
+    write_json(out / TRAINING_FILE, training)
+    demos.save(out / DEMOS_FILE)
+    return demos
+
+
+def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, deterministic: bool,
+                  training: dict) -> None:
     env = make_env(task)
     rand = random_policy_return(env, n_episodes=10, seed=seed)
-    training = json.loads((work / TRAINING_FILE).read_text())
     returns = demos.episode_returns()
     demos.meta = {
         "task": task.name, "env_id": task.env_id, "horizon": task.horizon, "seed": seed, "n_episodes": n_demos,
@@ -274,7 +309,3 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         "has_mujoco_state": demos.qpos is not None, "source": "irlbench expert",
     }
     demos.validate("new demos")
-    save_policy(policy, out)
-    write_json(out / TRAINING_FILE, training)
-    demos.save(demos_path)
-    return demos

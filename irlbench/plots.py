@@ -43,3 +43,46 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
         fig.savefig(p, dpi=120)
     plt.close(fig)
     return paths
+
+
+def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: list[int] | None = None) -> list[Path]:
+    """Ground truth and each method's recovered state reward as heatmaps, with the greedy paths
+    of the policy optimal for that reward from a few start cells (like the PIRO paper's Figure 5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from irlbench.envs.gridworld import MOVES
+    from irlbench.tabular import value_iteration
+
+    n = grid.size
+    starts = starts if starts is not None else [grid.index(0, 0), grid.index(0, n - 1), grid.index(n - 1, 0), grid.index(n // 2, 1)]
+    panels = {"ground truth": grid.mdp.R, **rewards}
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.3), squeeze=False)
+    for ax, (name, reward) in zip(axes[0], panels.items()):
+        shown = np.array(reward, dtype=float).copy()
+        ax.imshow(shown.reshape(n, n), cmap="viridis")
+        _, pi = value_iteration(grid.mdp, reward)
+        for s0 in starts:
+            path, s = [s0], s0
+            for _ in range(4 * n):
+                if grid.mdp.terminal[s]:
+                    break
+                s = int(grid.mdp.P[s, int(pi[s].argmax())].argmax())
+                path.append(s)
+            rc = np.array([grid.cell(s) for s in path])
+            ax.plot(rc[:, 1], rc[:, 0], color="white", linewidth=1.5)
+            ax.plot(rc[0, 1], rc[0, 0], "o", color="white", markersize=4)
+        ax.plot(grid.goal[1], grid.goal[0], "*", color="red", markersize=10)
+        ax.set_title(name, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    paths = [out.with_suffix(".png"), out.with_suffix(".pdf")]
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    plt.close(fig)
+    return paths

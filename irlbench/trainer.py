@@ -141,7 +141,7 @@ class Trainer:
             if mode == "resume":
                 counters = self._load_checkpoint(algo)
             else:
-                for stale in ("evals.csv", "metrics.jsonl"):
+                for stale in ("evals.csv", "metrics.jsonl", "recovery.jsonl"):
                     (self.folder / stale).unlink(missing_ok=True)
                 write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
                 write_json(self.folder / "meta.json", run_metadata(self.argv))
@@ -195,12 +195,29 @@ class Trainer:
                "n_episodes": run.eval_episodes, "deterministic": run.deterministic_eval}
         append_row(self.folder / "evals.csv", EVAL_FIELDS, row)
         c["rows"] += 1
+        if hasattr(self.eval_env.unwrapped, "mdp"):
+            self._recovery(algo, c)
         bar.set_postfix(ret=f"{result.return_mean:.1f}", norm=f"{row['normalised']:.2f}")
 
+    def _recovery(self, algo: Algorithm, c: dict) -> None:
+        """Tasks with an exactly known reward: how well the learned reward matches it."""
+        from irlbench.evaluate import grid_recovery_report, learned_state_reward
+
+        report = grid_recovery_report(algo, self.eval_env.unwrapped, self.cfg.task.horizon)
+        if report is None:
+            return
+        self._append_jsonl("recovery.jsonl", {"iteration": c["iteration"], "progress": c["progress"],
+                                              "env_steps": c["env_steps"], **report})
+        reward = learned_state_reward(algo, self.eval_env.unwrapped)
+        atomic_write(self.folder / "recovered_reward.npy", lambda f: np.save(f, reward), binary=True)
+
     def _append_metrics(self, row: dict) -> None:
+        self._append_jsonl("metrics.jsonl", row)
+
+    def _append_jsonl(self, name: str, row: dict) -> None:
         import os
 
-        with open(self.folder / "metrics.jsonl", "a") as f:
+        with open(self.folder / name, "a") as f:
             f.write(json.dumps(row) + "\n")
             f.flush()
             os.fsync(f.fileno())

@@ -1,0 +1,163 @@
+"""Losses of ML-IRL, PIRO, f-IRL and rank-game against hand computations, and their shared loop."""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from irlbench.algorithms.f_irl import firl_reward_loss
+from irlbench.algorithms.ml_irl import ml_irl_loss
+from irlbench.algorithms.piro import adapt_mu, proximal_distance
+from irlbench.algorithms.rank_game import shaping_targets
+from irlbench.errors import UserError
+from irlbench.irl import Trajectories, collect_trajectories
+from irlbench.trainer import Trainer, resolve_config, run_experiment
+
+TINY = {"policy_steps": 100, "agent_trajs": 1, "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
+        "run": {"eval_every": 100, "eval_episodes": 1}}
+
+
+def build(algo, tmp_path, **over):
+    cfg = resolve_config(algo, "Pendulum-v1", 0, {**TINY, **over})
+    return Trainer(cfg, tmp_path / algo, progress=False)._build()
+
+
+def test_ml_irl_loss_hand_computed():
+    r_agent, r_expert = torch.tensor([1.0, 2.0, 3.0]), torch.tensor([0.5, 1.5])
+    assert ml_irl_loss(r_agent, r_expert, 200).item() == pytest.approx(200 * (2.0 - 1.0))
+
+
+def test_mu_schedule_on_constructed_distances():
+    mu, seen = 0.01, []
+    for d in [1.0, 1.0, 0.5, 0.1, 0.1, 0.1, 100.0]:  # target 0.5, x = y = 1.5: up above 0.75, down below 1/3
+        mu = adapt_mu(mu, d, 0.5, 1.5, 1.5, 1e-3, 10.0)
+        seen.append(mu)
+    expected = [0.015, 0.0225, 0.0225, 0.015, 0.01, 0.01 / 1.5, 0.01]
+    assert seen == pytest.approx(expected)
+    assert adapt_mu(9.0, 5.0, 0.5, 1.5, 1.5, 1e-3, 10.0) == 10.0      # clipped above
+    assert adapt_mu(1e-3, 0.0, 0.5, 1.5, 1.5, 1e-3, 10.0) == 1e-3     # clipped below
+    assert proximal_distance(torch.tensor([3.0, 0.0]), torch.tensor([0.0, 4.0])).item() == pytest.approx(5.0)
+
+
+def _reward_steps(algo, agent):
+    before = copy.deepcopy(algo.reward_net.state_dict())
+    metrics = algo.update_reward(agent, algo.expert)
+    after = algo.reward_net.state_dict()
+    return before, after, metrics
+
+
+def _fake_agent(algo, seed=0):
+    return collect_trajectories(algo.collect_env, algo.sac, 1, 200, False, seed)
+
+
+def test_piro_intended_penalty_acts_and_released_is_ml_irl(tmp_path):
+    intended = build("piro", tmp_path, reward_steps=4, mu_init=5.0, mu_max=10.0, reward_lr=1e-2)
+    released = build("piro", tmp_path / "r", variant="as_released", reward_steps=4, mu_init=5.0, reward_lr=1e-2)
+    ml = build("ml_irl", tmp_path / "m", reward_steps=4, reward_lr=1e-2)
+    for other in (released, ml):
+        other.reward_net.load_state_dict(intended.reward_net.state_dict())
+    agent = _fake_agent(intended)
+    _, w_int, m_int = _reward_steps(intended, agent)
+    _, w_rel, m_rel = _reward_steps(released, agent)
+    _, w_ml, _ = _reward_steps(ml, agent)
+    # as released: the distance is zero at every step and the parameters follow ML-IRL exactly
+    assert m_rel["distance"] == 0.0
+    assert all(torch.allclose(w_rel[k], w_ml[k]) for k in w_ml)
+    assert released.mu == pytest.approx(5.0 / 1.5 ** 4)  # mu only decays
+    # as intended: the reward moved, the penalty was non-zero and changed the update
+    assert m_int["distance"] > 0
+    assert not all(torch.allclose(w_int[k], w_ml[k]) for k in w_ml)
+
+
+def test_piro_intended_penalty_shrinks_the_step(tmp_path):
+    strong = build("piro", tmp_path / "s", reward_steps=5, mu_init=10.0, mu_min=10.0, reward_lr=1e-2)
+    weak = build("piro", tmp_path / "w", reward_steps=5, mu_init=1e-3, mu_max=1e-3, reward_lr=1e-2)
+    weak.reward_net.load_state_dict(strong.reward_net.state_dict())
+    agent = _fake_agent(strong)
+    d_strong = strong.update_reward(agent, strong.expert)["distance"]
+    d_weak = weak.update_reward(agent, weak.expert)["distance"]
+    assert d_strong < d_weak
+
+
+def test_firl_covariance_loss_hand_computed():
+    logits = torch.tensor([[0.0, 1.0], [2.0, 0.0]])
+    rewards = torch.tensor([[1.0, 2.0], [3.0, 4.0]])
+    for div, h in [("fkl", np.exp), ("rkl", lambda l: l), ("js", lambda l: np.log1p(np.exp(l)))]:
+        t1 = -np.array([h(0.0) + h(1.0), h(2.0) + h(0.0)])
+        t2 = np.array([3.0, 7.0])
+        expected = ((t1 * t2).mean() - t1.mean() * t2.mean()) / 2
+        assert firl_reward_loss(logits, rewards, div, 2).item() == pytest.approx(expected, rel=1e-5)
+
+
+def test_rank_targets_exp_beta_closed_form():
+    assert shaping_targets("exp-n1", 10, 6) == pytest.approx([-10, -4.26, 0.43, 4.28, 7.42, 10], abs=0.01)
+    assert shaping_targets("exp-n2", 10, 6) == pytest.approx([-10, -2.37, 2.74, 6.16, 8.46, 10], abs=0.01)
+    assert list(np.trunc(shaping_targets("exp-n1", 10, 6))) == [-10, -4, 0, 4, 7, 10]
+    assert shaping_targets("linear", 10, 3) == pytest.approx([-10, 0, 10])
+    beta = 2.0
+    lam = np.linspace(0, 1, 4)
+    closed = -10 * (1 + math.e ** beta) / (math.e ** beta - 1) + 20 / (math.e ** beta - 1) * np.exp(beta * lam)
+    assert shaping_targets("exp-2", 10, 4) == pytest.approx(closed)
+    with pytest.raises(UserError, match="unknown shaping"):
+        shaping_targets("cubic", 10, 3)
+
+
+def test_rank_mixup_interpolates_time_aligned(tmp_path):
+    algo = build("rank_pal", tmp_path)
+    agent = _fake_agent(algo)
+    x_agent = algo.inputs(agent)
+    x, y = algo.mixup(x_agent, 2000)
+    # every mixed row lies on a segment between an agent state and an expert state at the same t
+    assert x.shape == (2000, 3) and set(np.round(y.numpy(), 2)) <= set(np.round(algo.targets.numpy(), 2))
+    lo = torch.minimum(x_agent.min(1).values.min(0).values, algo.inputs(algo.expert).min(1).values.min(0).values)
+    hi = torch.maximum(x_agent.max(1).values.max(0).values, algo.inputs(algo.expert).max(1).values.max(0).values)
+    assert ((x >= lo - 1e-5) & (x <= hi + 1e-5)).all()
+    vanilla = build("rank_pal", tmp_path / "v", ranking="vanilla")
+    assert vanilla.targets.tolist() == [-10.0, 10.0]
+
+
+def test_collection_pads_after_termination_unless_ignoring_done(tmp_path):
+    from irlbench.envs import get_task, make_env
+    from irlbench.sac import SAC, SACConfig
+
+    task = get_task("InvertedPendulum-v4")
+    env = make_env(task)
+    agent = SAC(4, 1, env.action_space.low, env.action_space.high, SACConfig(hidden_sizes=(8,), buffer_size=10), seed=0)
+    padded = collect_trajectories(env, agent, 2, 50, ignore_done=False, seed=0)
+    assert padded.obs.shape == (2, 50, 4)
+    n = int(padded.mask[0].sum())
+    assert n < 50  # a random policy drops the pole quickly
+    assert torch.equal(padded.obs[0, n:], padded.next_obs[0, n - 1].expand(50 - n, 4))
+    ignoring = collect_trajectories(env, agent, 1, 50, ignore_done=True, seed=0)
+    assert int(ignoring.mask.sum()) == 50
+
+
+def test_agent_pair_offbyone_option(tmp_path):
+    algo = build("ml_irl", tmp_path, agent_pair_offbyone=True)
+    agent = _fake_agent(algo)
+    pairs = algo.agent_pairs(agent)
+    assert torch.equal(pairs["obs"], agent.flat()["next_obs"])
+
+
+@pytest.mark.parametrize("algo", ["ml_irl", "piro", "f_irl", "rank_pal", "rank_ral"])
+def test_smoke_run_each_method(algo, results):
+    over = {**TINY, "disc_steps": 5} if algo == "f_irl" else TINY
+    _, rows = run_experiment(algo, "Pendulum-v1", 0, over, 200, "smoke", results, progress=False)
+    assert len(rows) == 3 and int(rows[-1]["env_steps"]) == 200 + 2 * 200  # policy + collection steps
+
+
+def test_rank_pal_pref_builds_offline_levels(tmp_path):
+    algo = build("rank_pal", tmp_path, ranking="pref", pref_levels=3, pref_episodes_per_level=1)
+    assert len(algo.pref) == 3
+    assert [k for _, k, _ in algo.pref] == pytest.approx(list(shaping_targets("exp-n1", 10, 4)[:-1]))
+    assert algo.pref_loss().item() > 0
+
+
+def test_learned_reward_is_exposed(tmp_path):
+    algo = build("piro", tmp_path)
+    obs, act = torch.randn(4, 3), torch.randn(4, 1)
+    assert algo.reward(obs, act, obs).shape == (4,)
+    with pytest.raises(NotImplementedError):
+        Trainer(resolve_config("bc", "Pendulum-v1", 0), tmp_path / "bc", progress=False)._build().reward(obs, act, obs)

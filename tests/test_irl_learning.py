@@ -1,0 +1,25 @@
+"""Each sample-based IRL method learns Pendulum-v1 from the committed demos.
+
+Budgets and floors were measured at the commit that added this file (seed 0, the YAML's
+Pendulum-v1 blocks): see the notes of issue 4. Normalised score: 0 random, 1 expert.
+"""
+
+import pytest
+
+from irlbench.trainer import run_experiment
+
+CASES = [
+    # algo, policy env steps, floor on the final normalised score; measured value in the comment
+    pytest.param("rank_pal", 3000, 0.8, id="rank_pal"),                        # 0.92 at 3000
+    pytest.param("piro", 9000, 0.8, marks=pytest.mark.slow, id="piro"),        # 0.92 at 9000
+    pytest.param("ml_irl", 15000, 0.8, marks=pytest.mark.slow, id="ml_irl"),   # 0.93 at 15000
+    pytest.param("rank_ral", 6000, 0.8, marks=pytest.mark.slow, id="rank_ral"),  # 0.93 at 6000
+]
+
+
+@pytest.mark.parametrize("algo,steps,floor", CASES)
+def test_irl_method_learns_pendulum(algo, steps, floor, results):
+    _, rows = run_experiment(algo, "Pendulum-v1", 0, {"run": {"eval_every": steps, "eval_episodes": 5}}, steps,
+                             "learn", results, progress=False)
+    final = float(rows[-1]["normalised"])
+    assert final >= floor, f"{algo}: normalised {final:.3f} < {floor} after {steps} policy steps"

@@ -3,7 +3,8 @@
 Per outer iteration, after the shared policy phase and agent-sample collection:
   1. a density-ratio discriminator on states, BCE expert=1 / agent=0, so its logit
      l(s) ~ log rho_E(s) / rho_theta(s) (never reinitialised, as in the reference);
-  2. the reward step with the covariance form of the f-divergence gradient, per agent trajectory:
+  2. the reward step with the covariance form of the f-divergence gradient, per agent trajectory
+     (plus `expert_resample` expert trajectories, as the reference configs do):
        t1_i = -sum_t h_f(l(s_t)),  t2_i = sum_t r_theta(s_t)
        loss = (mean_i t1_i t2_i - mean_i t1_i * mean_i t2_i) / T
      with h_fkl(l) = exp(l), h_rkl(l) = l, h_js(l) = softplus(l).
@@ -37,6 +38,7 @@ class FIRLConfig(IRLConfig):
     disc_batch_size: int = 800         # per side
     disc_clamp: float = 10.0           # logit clamp
     reward_steps: int = 1
+    expert_resample: int = 10          # expert trajectories (drawn with replacement) added to the covariance
 
     def __post_init__(self):
         if self.divergence not in H_FUNCTIONS:
@@ -81,10 +83,18 @@ class FIRL(SampleBasedIRL):
         agent_states = agent.next_obs
         expert_states = expert.next_obs.reshape(-1, expert.next_obs.shape[-1])
         disc_loss = self.train_disc(agent_states.reshape(-1, agent_states.shape[-1]), expert_states)
+        states, actions = agent_states, agent.act
+        if self.cfg.expert_resample:
+            # the reference's `resample_episodes`: expert trajectories join the covariance estimate,
+            # which gives a signal before any agent trajectory comes near the expert's states
+            pick = torch.randint(0, expert.next_obs.shape[0], (self.cfg.expert_resample,), generator=self.disc_gen)
+            T = agent_states.shape[1]
+            states = torch.cat([agent_states, expert.next_obs[pick, :T]])
+            actions = torch.cat([agent.act, expert.act[pick, :T]])
         with torch.no_grad():
-            logits = self.logits(agent_states)
+            logits = self.logits(states)
         for _ in range(self.cfg.reward_steps):
-            rewards = self.reward_net(agent_states, agent.act)
+            rewards = self.reward_net(states, actions)
             loss = firl_reward_loss(logits, rewards, self.cfg.divergence, self.ctx.task.horizon)
             self.reward_step(loss)
         return {"reward_loss": loss.item(), "disc_loss": disc_loss}

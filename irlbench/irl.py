@@ -161,7 +161,7 @@ class SampleBasedIRL(Algorithm):
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.policy_steps - self.steps_in_iteration, max_steps)
-        metrics = self.stepper.step(n, reward_fn=self.reward)
+        metrics = self.stepper.step(n, reward_fn=lambda b: self.reward(b["obs"], b["act"], b["next_obs"]))
         self.steps_in_iteration += n
         env_steps = n
         if self.steps_in_iteration >= self.cfg.policy_steps:

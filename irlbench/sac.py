@@ -23,7 +23,8 @@ from irlbench.buffers import ReplayBuffer
 from irlbench.config import positive
 from irlbench.networks import EnsembleQ, GaussianPolicy
 
-RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
+# Relabels a sampled batch (obs, act, next_obs, env_reward, terminated) with a learned reward.
+RewardFn = Callable[[dict], torch.Tensor]
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,7 @@ class SAC(nn.Module):
     def update(self, batch: dict[str, torch.Tensor], reward_fn: RewardFn | None = None) -> dict[str, torch.Tensor]:
         """One gradient step of critics, actor and entropy weight on a batch."""
         with torch.no_grad():
-            reward = batch["env_reward"] if reward_fn is None else reward_fn(batch["obs"], batch["act"], batch["next_obs"]).reshape(-1)
+            reward = batch["env_reward"] if reward_fn is None else reward_fn(batch).reshape(-1)
         q_loss = self.critic_loss(batch, reward)
         self.critic_opt.zero_grad(set_to_none=True)
         q_loss.backward()
@@ -158,16 +159,19 @@ class EnvStepper:
     Uniform-random actions until `learning_starts` steps have been taken.
     """
 
-    def __init__(self, env, agent: SAC, seed: int):
-        self.env, self.agent = env, agent
+    def __init__(self, env, agent: SAC, seed: int, absorbing: bool = False):
+        self.env, self.agent, self.absorbing = env, agent, absorbing
         self.env.action_space.seed(seed)
         self.obs, _ = env.reset(seed=seed)
         self.total_steps = 0
         self.episode_return = 0.0
         self.recent_returns: list[float] = []
 
-    def step(self, n: int, reward_fn: RewardFn | None = None, on_step: Callable[[], None] | None = None) -> dict:
+    def step(self, n: int, reward_fn: RewardFn | None = None, on_step: Callable[[], None] | None = None,
+             update: Callable[[], dict] | None = None) -> dict:
+        """n env steps; after learning_starts, `update()` (default: a SAC step on reward_fn) on schedule."""
         cfg = self.agent.cfg
+        update = update or (lambda: self.agent.train_step(reward_fn))
         metrics: dict[str, torch.Tensor] = {}
         for _ in range(n):
             if self.total_steps < cfg.learning_starts:
@@ -175,7 +179,15 @@ class EnvStepper:
             else:
                 action = self.agent.act(self.obs)
             next_obs, reward, terminated, truncated, _ = self.env.step(action)
-            self.agent.buffer.add(self.obs, action, reward, next_obs, terminated)
+            if self.absorbing and terminated:
+                # DAC: a true termination leads to the absorbing state, which loops on itself
+                from irlbench.absorbing import absorbing_state
+
+                s_abs = absorbing_state(len(self.obs))
+                self.agent.buffer.add(self.obs, action, reward, s_abs, False)
+                self.agent.buffer.add(s_abs, np.zeros_like(action), 0.0, s_abs, False)
+            else:
+                self.agent.buffer.add(self.obs, action, reward, next_obs, terminated)
             self.episode_return += float(reward)
             self.obs = next_obs
             if terminated or truncated:
@@ -185,7 +197,7 @@ class EnvStepper:
             self.total_steps += 1
             if self.total_steps >= cfg.learning_starts and self.total_steps % cfg.update_every == 0:
                 for _ in range(cfg.gradient_steps):
-                    metrics = self.agent.train_step(reward_fn)
+                    metrics = update()
             if on_step is not None:
                 on_step()
         return {k: float(v) for k, v in metrics.items()}

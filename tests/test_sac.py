@@ -91,9 +91,9 @@ def test_actor_step_leaves_critic_untouched_and_relabels_reward():
     b = batch()
     seen = {}
 
-    def reward_fn(obs, act, next_obs):
+    def reward_fn(b):
         seen["called"] = True
-        return obs.sum(-1)
+        return b["obs"].sum(-1)
 
     critic_before = [p.clone() for p in sac.critic.parameters()]
     sac.critic_opt.step = lambda: None  # isolate: only the actor may move

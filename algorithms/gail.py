@@ -1,0 +1,13 @@
+"""GAIL (Ho & Ermon, NeurIPS 2016) on the shared adversarial core: D(s, a) by BCE, expert vs agent.
+
+Policy reward `reward_type` (YAML): gail = -log(1 - D) (default; imitation's and the PIRO
+authors' choice, so results are comparable with theirs; positive, so on terminating tasks it
+favours long episodes: switch `absorbing: true` to remove that bias), log_d = log D
+(negative: favours ending early), logit = log D - log(1 - D) (the sum of both).
+"""
+
+from irlbench.adversarial import AdversarialIRL
+
+
+class GAIL(AdversarialIRL):
+    name = "gail"

@@ -1,0 +1,129 @@
+"""IQ-Learn: inverse soft-Q learning (Garg et al., NeurIPS 2021), on the shared SAC backend.
+
+No reward network: the critic Q is trained with the inverse soft-Q objective on a batch of
+policy samples (replay buffer) and expert samples; the actor takes SAC's usual step.
+    V(s)  = Q(s, a ~ pi) - alpha log pi(a|s)            (one sample)
+    y     = (1 - done) gamma V_target(s')              (target critic)
+    r_hat = Q(s, a) - y                                 (the implicit reward)
+    loss  = -E_E[r_hat]                                 (chi^2 / default phi' = 1)
+          + value term:  'v0':    (1 - gamma) E_E[V(s)]
+                         'value': E_{E u pi}[V(s) - y]
+          + 1 / (4 alpha_chi) E_{E u pi}[r_hat^2]       ('regularize', alpha_chi = 0.5)
+The recovered reward r(s, a) = Q(s, a) - gamma E V(s') is exposed like any other method's reward.
+Temperature fixed (learn_temp false, as the authors advise).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from irlbench.algorithm import Algorithm, Context, IterationInfo
+from irlbench.errors import UserError
+from irlbench.sac import SAC, EnvStepper
+
+
+@dataclass(frozen=True)
+class IQLearnConfig:
+    loss: str = "v0"                   # 'v0' or 'value'
+    regularize: bool = True            # chi^2 on expert and policy samples
+    chi_alpha: float = 0.5
+    use_target: bool = True
+    chunk: int = 1000                  # env steps per trainer callback
+
+    def __post_init__(self):
+        if self.loss not in ("v0", "value"):
+            raise UserError(f"iq_learn.loss must be 'v0' or 'value', got {self.loss!r}")
+
+
+def iq_loss(q: torch.Tensor, v: torch.Tensor, y: torch.Tensor, is_expert: torch.Tensor, gamma: float,
+            loss: str, regularize: bool, chi_alpha: float) -> tuple[torch.Tensor, dict]:
+    """The inverse soft-Q critic objective on a concatenated (policy, expert) batch."""
+    r_hat = q - y
+    e = is_expert.bool()
+    total = -r_hat[e].mean()
+    if loss == "v0":
+        value = (1 - gamma) * v[e].mean()
+    else:
+        value = (v - y).mean()
+    total = total + value
+    reg = torch.zeros(())
+    if regularize:
+        reg = (r_hat ** 2).mean() / (4 * chi_alpha)
+        total = total + reg
+    return total, {"iq_loss": total.detach(), "value_term": value.detach(), "chi2": reg.detach(),
+                   "expert_r_hat": r_hat[e].mean().detach()}
+
+
+class IQLearn(Algorithm):
+    name = "iq_learn"
+    Config = IQLearnConfig
+
+    def __init__(self, cfg: IQLearnConfig, ctx: Context):
+        super().__init__(cfg, ctx)
+        torch.manual_seed(ctx.seed)
+        self.sac = SAC(ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
+        self.stepper = EnvStepper(ctx.env, self.sac, ctx.seed)
+        t = ctx.demos.transitions()
+        self.expert = {"obs": torch.as_tensor(t["obs"]), "act": torch.as_tensor(t["act"]),
+                       "next_obs": torch.as_tensor(t["next_obs"]),
+                       "terminated": torch.as_tensor(t["terminated"], dtype=torch.float32)}
+        self.gen = torch.Generator().manual_seed(ctx.seed + 5)
+
+    def value(self, critic, obs: torch.Tensor) -> torch.Tensor:
+        act, logp = self.sac.actor(obs)
+        return critic(obs, act).min(0).values - self.sac.alpha * logp
+
+    def _update(self) -> dict:
+        sac, B = self.sac, self.sac.cfg.batch_size
+        pol = sac.buffer.sample(B, sac.generator)
+        idx = torch.randint(0, len(self.expert["obs"]), (B,), generator=self.gen)
+        exp = {k: v[idx] for k, v in self.expert.items()}
+        b = {k: torch.cat([pol[k], exp[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+        is_expert = torch.cat([torch.zeros(B), torch.ones(B)])
+        gamma = sac.cfg.gamma
+        with torch.no_grad():
+            v_next = self.value(sac.critic_target if self.cfg.use_target else sac.critic, b["next_obs"])
+            y = (1 - b["terminated"]) * gamma * v_next
+        q = sac.critic(b["obs"], b["act"]).mean(0)  # n_critics: 1 (reference SingleQCritic) or the mean
+        v = self.value(sac.critic, b["obs"])
+        loss, metrics = iq_loss(q, v, y, is_expert, gamma, self.cfg.loss, self.cfg.regularize, self.cfg.chi_alpha)
+        sac.critic_opt.zero_grad(set_to_none=True)
+        sac.actor_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        sac.critic_opt.step()  # the actor's grads from V(s) are discarded: the actor takes its own step
+
+        sac.critic.requires_grad_(False)
+        pi_loss, _ = sac.actor_loss(b["obs"])
+        sac.actor_opt.zero_grad(set_to_none=True)
+        pi_loss.backward()
+        sac.actor_opt.step()
+        sac.critic.requires_grad_(True)
+        with torch.no_grad():
+            torch._foreach_lerp_(list(sac.critic_target.parameters()), list(sac.critic.parameters()), sac.cfg.tau)
+        sac.n_updates += 1
+        return {**metrics, "actor_loss": pi_loss.detach()}
+
+    def train_iteration(self, max_steps: int) -> IterationInfo:
+        n = min(self.cfg.chunk, max_steps)
+        metrics = self.stepper.step(n, update=self._update)
+        return IterationInfo(steps=n, env_steps=n, updates=n, metrics=metrics)
+
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        return self.sac.act(obs, deterministic)
+
+    def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """r(s, a) = Q(s, a) - gamma V(s') (one-sample estimate of E V(s'); no termination known here)."""
+        with torch.no_grad():
+            q = self.sac.critic(obs, act).mean(0)
+            return q - self.sac.cfg.gamma * self.value(self.sac.critic, next_obs)
+
+    def state_dict(self) -> dict:
+        return {"sac": self.sac.state_dict_full(), "stepper": self.stepper.state_dict(), "gen": self.gen.get_state()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.sac.load_state_dict_full(state["sac"])
+        self.stepper.load_state_dict(state["stepper"])
+        self.gen.set_state(state["gen"])

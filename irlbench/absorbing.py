@@ -1,0 +1,49 @@
+"""Absorbing states (Kostrikov et al., DAC, ICLR 2019): unbiased rewards on terminating tasks.
+
+Observations get one indicator dimension (0 for real states). A true termination (not a time
+limit) leads to the absorbing state s_abs = [0, ..., 0, 1], which transitions to itself with a
+zero action and is never terminal, so its learned reward decides what ending an episode is
+worth instead of an implicit zero. The env side is `AbsorbingIndicator` plus the stepper's
+`absorbing=True` bookkeeping; the expert side is `absorbing_transitions`.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+
+def with_indicator(obs: np.ndarray) -> np.ndarray:
+    obs = np.asarray(obs, dtype=np.float32)
+    return np.concatenate([obs, np.zeros(obs.shape[:-1] + (1,), np.float32)], -1)
+
+
+def absorbing_state(dim: int) -> np.ndarray:
+    """The absorbing state for observations of `dim` entries (indicator included)."""
+    s = np.zeros(dim, np.float32)
+    s[-1] = 1.0
+    return s
+
+
+class AbsorbingIndicator(gym.ObservationWrapper):
+    def __init__(self, env):
+        super().__init__(env)
+        low, high = env.observation_space.low, env.observation_space.high
+        self.observation_space = gym.spaces.Box(np.append(low, 0.0).astype(np.float32),
+                                                np.append(high, 1.0).astype(np.float32), dtype=np.float32)
+
+    def observation(self, observation):
+        return with_indicator(observation)
+
+
+def absorbing_transitions(t: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Expert transitions with indicators; terminated ones lead to s_abs, plus one (s_abs, 0, s_abs) each."""
+    obs, nxt = with_indicator(t["obs"]), with_indicator(t["next_obs"])
+    term = t["terminated"].astype(bool)
+    s_abs = absorbing_state(obs.shape[1])
+    nxt[term] = s_abs
+    k = int(term.sum())
+    return {"obs": np.concatenate([obs, np.tile(s_abs, (k, 1))]),
+            "act": np.concatenate([t["act"], np.zeros((k, t["act"].shape[1]), np.float32)]),
+            "next_obs": np.concatenate([nxt, np.tile(s_abs, (k, 1))]),
+            "terminated": np.zeros(len(obs) + k, dtype=np.float32)}

@@ -1,0 +1,181 @@
+"""The one adversarial imitation core: GAIL, AIRL and DAC are small subclasses.
+
+Online loop on the shared SAC backend: every env step one SAC update whose batch rewards come
+from the current discriminator; every `disc_every` SAC updates, `disc_steps` discriminator updates
+(binary cross-entropy, expert = 1, agent = 0) on expert transitions against agent transitions
+from the replay buffer (all of it, or the most recent `agent_window`). Options shared by all
+three: a gradient penalty on interpolates (DAC) and absorbing states (DAC's fix for the
+termination bias of adversarial rewards; GAIL and AIRL can switch it on too).
+
+Deviation from the papers, on purpose: the policy optimiser is irlbench's SAC for every method
+(GAIL and AIRL used TRPO/PPO, DAC used TD3), so methods differ only in their own losses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from irlbench.absorbing import AbsorbingIndicator, absorbing_transitions, with_indicator
+from irlbench.algorithm import Algorithm, Context, IterationInfo
+from irlbench.errors import UserError
+from irlbench.networks import mlp
+from irlbench.sac import SAC, EnvStepper
+
+REWARD_TYPES = ("gail", "log_d", "logit")
+
+
+@dataclass(frozen=True)
+class AdversarialConfig:
+    reward_type: str = "gail"          # gail: -log(1 - D) >= 0; log_d: log D <= 0; logit: log D - log(1 - D)
+    disc_hidden_sizes: tuple[int, ...] = (256, 256)
+    disc_activation: str = "tanh"
+    disc_lr: float = 3e-4
+    disc_batch_size: int = 256         # expert and agent samples each
+    disc_every: int = 1000             # SAC updates between discriminator rounds (1: every step, DAC)
+    disc_steps: int = 8                # discriminator updates per round
+    agent_window: int = 10000          # agent samples: the most recent N transitions (0: the whole buffer)
+    grad_penalty: float = 0.0          # weight of (||grad D(x_hat)|| - 1)^2 on expert/agent interpolates
+    absorbing: bool = False            # absorbing states for true terminations
+    chunk: int = 1000                  # env steps per trainer callback
+
+    def __post_init__(self):
+        if self.reward_type not in REWARD_TYPES:
+            raise UserError(f"reward_type must be one of {', '.join(REWARD_TYPES)}, got {self.reward_type!r}")
+
+
+def reward_from_logits(logits: torch.Tensor, reward_type: str) -> torch.Tensor:
+    if reward_type == "gail":
+        return F.softplus(logits)          # -log(1 - sigmoid(l))
+    if reward_type == "log_d":
+        return -F.softplus(-logits)        # log sigmoid(l)
+    return logits
+
+
+def discriminator_loss(expert_logits: torch.Tensor, agent_logits: torch.Tensor) -> torch.Tensor:
+    """BCE with expert labelled 1 and agent 0 (mean over both sides)."""
+    logits = torch.cat([expert_logits, agent_logits])
+    labels = torch.cat([torch.ones_like(expert_logits), torch.zeros_like(agent_logits)])
+    return F.binary_cross_entropy_with_logits(logits, labels)
+
+
+def gradient_penalty(disc, expert_x: torch.Tensor, agent_x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """E[(||grad_x D(x_hat)||_2 - 1)^2], x_hat = a expert + (1 - a) agent, a ~ U(0, 1) per row (WGAN-GP, DAC)."""
+    alpha = torch.rand(len(expert_x), 1, generator=generator)
+    x_hat = (alpha * expert_x + (1 - alpha) * agent_x).requires_grad_(True)
+    grad, = torch.autograd.grad(disc(x_hat).sum(), x_hat, create_graph=True)
+    return ((grad.norm(dim=1) - 1) ** 2).mean()
+
+
+class AdversarialIRL(Algorithm):
+    Config = AdversarialConfig
+
+    def __init__(self, cfg: AdversarialConfig, ctx: Context):
+        super().__init__(cfg, ctx)
+        torch.manual_seed(ctx.seed)
+        self.obs_dim = ctx.obs_dim + (1 if cfg.absorbing else 0)
+        env = AbsorbingIndicator(ctx.env) if cfg.absorbing else ctx.env
+        self.sac = SAC(self.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
+        self.stepper = EnvStepper(env, self.sac, ctx.seed, absorbing=cfg.absorbing)
+        expert = ctx.demos.transitions()
+        expert = absorbing_transitions(expert) if cfg.absorbing else {
+            "obs": expert["obs"], "act": expert["act"], "next_obs": expert["next_obs"],
+            "terminated": expert["terminated"].astype(np.float32)}
+        self.expert = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in expert.items()}
+        self.build_discriminator()
+        self.disc_opt = torch.optim.Adam(self.disc_parameters(), lr=cfg.disc_lr)
+        self.gen = torch.Generator().manual_seed(ctx.seed + 3)
+        self.sac_updates = 0
+        self.last_disc: dict[str, float] = {}
+
+    # -- the discriminator: subclasses may replace these three -------------------------------
+    def build_discriminator(self) -> None:
+        self.disc = mlp([self.obs_dim + self.ctx.act_dim, *self.cfg.disc_hidden_sizes, 1], self.cfg.disc_activation)
+
+    def disc_parameters(self):
+        return self.disc.parameters()
+
+    def logits(self, b: dict) -> torch.Tensor:
+        return self.disc(torch.cat([b["obs"], b["act"]], -1)).squeeze(-1)
+
+    def policy_reward(self, b: dict) -> torch.Tensor:
+        """What SAC maximises, recomputed from the current discriminator for every batch."""
+        return reward_from_logits(self.logits(b), self.cfg.reward_type)
+
+    # -- updates -------------------------------------------------------------------------------
+    def agent_batch(self, n: int) -> dict:
+        buf = self.sac.buffer
+        if self.cfg.agent_window and buf.size > self.cfg.agent_window:
+            offsets = torch.randint(0, self.cfg.agent_window, (n,), generator=self.gen)
+            idx = (buf.pos - 1 - offsets) % buf.capacity
+            return {k: getattr(buf, k)[idx] for k in ("obs", "act", "next_obs", "terminated")}
+        return buf.sample(n, self.gen)
+
+    def expert_batch(self, n: int) -> dict:
+        idx = torch.randint(0, len(self.expert["obs"]), (n,), generator=self.gen)
+        return {k: v[idx] for k, v in self.expert.items()}
+
+    def disc_update(self) -> dict[str, float]:
+        b = self.cfg.disc_batch_size
+        exp, ag = self.expert_batch(b), self.agent_batch(b)
+        e_logits, a_logits = self.logits(exp), self.logits(ag)
+        loss = discriminator_loss(e_logits, a_logits)
+        gp = torch.zeros(())
+        if self.cfg.grad_penalty > 0:
+            gp = gradient_penalty(self.disc, torch.cat([exp["obs"], exp["act"]], -1),
+                                  torch.cat([ag["obs"], ag["act"]], -1), self.gen)
+        total = loss + self.cfg.grad_penalty * gp
+        self.disc_opt.zero_grad(set_to_none=True)
+        total.backward()
+        self.disc_opt.step()
+        with torch.no_grad():
+            acc = 0.5 * ((e_logits > 0).float().mean() + (a_logits < 0).float().mean())
+        return {"disc_loss": loss.item(), "grad_penalty": gp.item(), "disc_accuracy": acc.item()}
+
+    def _update(self) -> dict:
+        if self.sac_updates % self.cfg.disc_every == 0:
+            for _ in range(self.cfg.disc_steps):
+                self.last_disc = self.disc_update()
+        self.sac_updates += 1
+        return self.sac.train_step(self.policy_reward)
+
+    def train_iteration(self, max_steps: int) -> IterationInfo:
+        n = min(self.cfg.chunk, max_steps)
+        metrics = self.stepper.step(n, update=self._update)
+        return IterationInfo(steps=n, env_steps=n, updates=n, metrics={**metrics, **self.last_disc})
+
+    # -- what users and the evaluator see ---------------------------------------------------------
+    def _obs(self, obs):
+        return with_indicator(obs) if self.cfg.absorbing else obs
+
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        return self.sac.act(self._obs(obs), deterministic)
+
+    def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        b = {"obs": torch.as_tensor(self._obs(obs.numpy())), "act": act,
+             "next_obs": torch.as_tensor(self._obs(next_obs.numpy())), "terminated": torch.zeros(len(obs))}
+        with torch.no_grad():
+            return self.user_reward(b)
+
+    def user_reward(self, b: dict) -> torch.Tensor:
+        return self.policy_reward(b)
+
+    def state_dict(self) -> dict:
+        return {"sac": self.sac.state_dict_full(), "stepper": self.stepper.state_dict(),
+                "disc": {k: v for k, v in self._disc_modules().items()}, "disc_opt": self.disc_opt.state_dict(),
+                "gen": self.gen.get_state(), "sac_updates": self.sac_updates}
+
+    def _disc_modules(self) -> dict:
+        return {"disc": self.disc.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.sac.load_state_dict_full(state["sac"])
+        self.stepper.load_state_dict(state["stepper"])
+        for name, sd in state["disc"].items():
+            getattr(self, name).load_state_dict(sd)
+        self.disc_opt.load_state_dict(state["disc_opt"])
+        self.gen.set_state(state["gen"])
+        self.sac_updates = int(state["sac_updates"])

@@ -13,6 +13,7 @@ default:
   disc_batch_size: 800
 Pendulum-v1:   # cheap-task settings (learning tests): faster reward learning
   reward_lr: 1.0e-3
+  reward_steps: 5
   policy_steps: 1000
   agent_trajs: 5
   disc_steps: 200

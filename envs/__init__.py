@@ -97,3 +97,58 @@ def is_mujoco(env) -> bool:
     """True when the env exposes a MuJoCo simulator state (qpos, qvel)."""
     base = env.unwrapped
     return hasattr(base, "data") and hasattr(base.data, "qpos") and hasattr(base.data, "qvel")
+
+
+def _time_limit(env):
+    w = env
+    while w is not None:
+        if hasattr(w, "_elapsed_steps"):
+            return w
+        w = getattr(w, "env", None)
+    return None
+
+
+def env_state(env) -> dict:
+    """A resumable snapshot of an env mid-episode: simulator state, RNGs, time-limit counter.
+
+    Plain tensors and JSON strings only (checkpoints load with weights_only=True). Covers MuJoCo
+    envs (qpos, qvel, warm start), classic-control envs with a `state` attribute and the grid world.
+    """
+    import json
+
+    import numpy as np
+    import torch
+
+    base = env.unwrapped
+    out = {"np_random": json.dumps(base.np_random.bit_generator.state),
+           "action_rng": json.dumps(env.action_space.np_random.bit_generator.state)}
+    limit = _time_limit(env)
+    if limit is not None:
+        out["elapsed"] = int(limit._elapsed_steps or 0)
+    if is_mujoco(env):
+        out.update(qpos=torch.as_tensor(base.data.qpos.copy()), qvel=torch.as_tensor(base.data.qvel.copy()),
+                   qacc_warmstart=torch.as_tensor(base.data.qacc_warmstart.copy()), time=float(base.data.time))
+    elif hasattr(base, "state"):
+        out["state"] = torch.as_tensor(np.asarray(base.state, dtype=np.float64))
+    return out
+
+
+def restore_env_state(env, state: dict) -> None:
+    """Inverse of env_state; the env must have been reset once (gymnasium's order checks)."""
+    import json
+
+    import numpy as np
+
+    base = env.unwrapped
+    base.np_random.bit_generator.state = json.loads(state["np_random"])
+    env.action_space.np_random.bit_generator.state = json.loads(state["action_rng"])
+    limit = _time_limit(env)
+    if limit is not None and "elapsed" in state:
+        limit._elapsed_steps = int(state["elapsed"])
+    if "qpos" in state:
+        base.set_state(state["qpos"].numpy(), state["qvel"].numpy())
+        base.data.qacc_warmstart[:] = state["qacc_warmstart"].numpy()
+        base.data.time = float(state["time"])
+    elif "state" in state:
+        value = state["state"].numpy()
+        base.state = int(value) if value.ndim == 0 else value.astype(np.float64)

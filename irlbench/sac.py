@@ -203,14 +203,19 @@ class EnvStepper:
         return {k: float(v) for k, v in metrics.items()}
 
     def state_dict(self) -> dict:
+        from irlbench.envs import env_state
+
         return {"total_steps": self.total_steps, "episode_return": self.episode_return,
-                "recent_returns": list(self.recent_returns)}
+                "recent_returns": list(self.recent_returns), "obs": torch.as_tensor(np.asarray(self.obs)),
+                "env": env_state(self.env)}
 
     def load_state_dict(self, state: dict) -> None:
-        # The env itself cannot be snapshotted in general: a resumed stepper starts a fresh
-        # episode (its RNG reseeded from the step count so resumes stay reproducible).
+        """Resume mid-episode exactly where the checkpoint was taken (env state restored)."""
+        from irlbench.envs import restore_env_state
+
         self.total_steps = int(state["total_steps"])
         self.recent_returns = list(state["recent_returns"])
-        self.episode_return = 0.0
-        self.obs, _ = self.env.reset(seed=int(self.total_steps) + 7919)
-        self.env.action_space.seed(int(self.total_steps) + 7919)
+        self.episode_return = float(state["episode_return"])
+        self.env.reset(seed=0)  # gymnasium requires a reset before stepping; the state below replaces it
+        restore_env_state(self.env, state["env"])
+        self.obs = state["obs"].numpy().astype(self.env.observation_space.dtype)

@@ -1,4 +1,4 @@
-"""Each sample-based IRL method learns Pendulum-v1 from the committed demos.
+"""Each reward-learning / imitation method learns Pendulum-v1 from the committed demos.
 
 Budgets and floors were measured at the commit that added this file (seed 0, the YAML's
 Pendulum-v1 blocks): see the notes of issue 4. Normalised score: 0 random, 1 expert.
@@ -14,6 +14,13 @@ CASES = [
     pytest.param("piro", 9000, 0.8, marks=pytest.mark.slow, id="piro"),        # 0.92 at 9000
     pytest.param("ml_irl", 15000, 0.8, marks=pytest.mark.slow, id="ml_irl"),   # 0.93 at 15000
     pytest.param("rank_ral", 6000, 0.8, marks=pytest.mark.slow, id="rank_ral"),  # 0.93 at 6000
+    pytest.param("f_irl", 9000, 0.8, marks=pytest.mark.slow, id="f_irl"),      # 0.94 at 9000 (reward_steps 5)
+    # adversarial and Q-based imitation (issue 3)
+    pytest.param("gail", 6000, 0.8, id="gail"),                                # 0.95 at 6000
+    pytest.param("dac", 6000, 0.8, marks=pytest.mark.slow, id="dac"),          # 0.95 at 6000
+    pytest.param("iq_learn", 6000, 0.8, marks=pytest.mark.slow, id="iq_learn"),  # 0.95 at 6000
+    # AIRL peaks then degrades (0.92 at 9000, 0.37 at 15000 with seed 0): the floor is at its peak budget
+    pytest.param("airl", 9000, 0.8, marks=pytest.mark.slow, id="airl"),
 ]
 
 

@@ -1,0 +1,69 @@
+"""Kill-and-resume: an interrupted online run resumes to exactly the rows of an uninterrupted one."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from irlbench.runs import read_rows
+from irlbench.trainer import run_experiment
+
+ONLINE = {"policy_steps": 100, "agent_trajs": 1, "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
+          "run": {"eval_every": 200, "eval_episodes": 2, "checkpoint_every": 100}}
+
+
+def strip_wall(rows):
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+@pytest.mark.parametrize("algo,task", [("ml_irl", "Pendulum-v1"), ("gail", "InvertedPendulum-v4")])
+def test_online_run_interrupted_mid_episode_resumes_identically(algo, task, results, monkeypatch):
+    over = dict(ONLINE) if algo == "ml_irl" else {"sac": ONLINE["sac"], "run": ONLINE["run"], "chunk": 100}
+    _, reference = run_experiment(algo, task, 0, over, 600, "ref", results, progress=False)
+    from irlbench import registry
+
+    cls = registry.load_algorithm_class(algo)
+    original = cls.train_iteration
+    calls = {"n": 0}
+
+    def crashing(self, max_steps):
+        calls["n"] += 1
+        if calls["n"] == 4:  # after the checkpoint at 300 steps: mid-way between evaluations
+            raise KeyboardInterrupt
+        return original(self, max_steps)
+
+    monkeypatch.setattr(cls, "train_iteration", crashing)
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
+    monkeypatch.setattr(cls, "train_iteration", original)
+    _, resumed = run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
+    assert strip_wall(resumed) == strip_wall(reference)
+
+
+def _cli(results, suite):
+    return [sys.executable, "-m", "irlbench.cli", "run", "--algo", "ml_irl", "--env", "Pendulum-v1", "--steps", "900",
+            "--set", "policy_steps=100", "--set", "agent_trajs=1", "--set", "sac.learning_starts=50",
+            "--set", "sac.batch_size=16", "--set", "sac.hidden_sizes=[16, 16]", "--set", "run.eval_every=300",
+            "--set", "run.eval_episodes=2", "--set", "run.checkpoint_every=100",
+            "--results", str(results), "--suite", suite, "--no-progress"]
+
+
+def test_sigkill_at_several_points_then_resume(results):
+    subprocess.run(_cli(results, "ref"), check=True, capture_output=True, timeout=300)
+    reference = read_rows(results / "ref" / "ml_irl" / "Pendulum-v1" / "seed0" / "evals.csv")
+    folder = results / "kill" / "ml_irl" / "Pendulum-v1" / "seed0"
+    for target_rows, extra in ((1, 0.5), (2, 0.3), (3, 0.1)):  # kill points: after the k-th row, plus a delay
+        proc = subprocess.Popen(_cli(results, "kill"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.time() + 120
+        while proc.poll() is None and time.time() < deadline and len(read_rows(folder / "evals.csv")) < target_rows:
+            time.sleep(0.05)
+        time.sleep(extra)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        rows = read_rows(folder / "evals.csv")  # every row written so far is whole and readable
+        assert len(rows) >= target_rows and all(r["return_mean"] and r["normalised"] for r in rows)
+    subprocess.run(_cli(results, "kill"), check=True, capture_output=True, timeout=300)
+    assert strip_wall(read_rows(folder / "evals.csv")) == strip_wall(reference)

@@ -145,6 +145,12 @@ def load_npz(path: Path) -> ExpertDemos:
     path = Path(path)
     if not path.exists():
         raise UserError(f"demo file {path} does not exist; create it with `irlbench expert --env <task>`")
+    with open(path, "rb") as fh:
+        magic = fh.read(4)
+    if magic[:1] == b"\x80":
+        raise UserError(f"{path}: holds a pickle, which irlbench never loads; expected an .npz of plain arrays")
+    if magic[:2] != b"PK":
+        raise UserError(f"{path}: not an .npz file (corrupt or truncated demo file, or another format)")
     try:
         with np.load(path, allow_pickle=False) as z:
             missing = [k for k in REQUIRED if k not in z.files]

@@ -98,8 +98,11 @@ def truncate_rows(path: Path, keep: int) -> None:
 @contextmanager
 def locked(folder: Path) -> Iterator[None]:
     """An exclusive lock on a run folder: a second process on the same run fails at once."""
-    folder.mkdir(parents=True, exist_ok=True)
-    fh = open(folder / ".lock", "w")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fh = open(folder / ".lock", "w")
+    except OSError as exc:
+        raise UserError(f"cannot write the run folder {folder}: {exc.strerror or exc}") from None
     try:
         fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:

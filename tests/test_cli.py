@@ -91,7 +91,7 @@ def test_corrupt_and_foreign_demos(results, tmp_path, capsys):
     from tests.conftest import make_demos
 
     corrupt = tmp_path / "corrupt.npz"
-    corrupt.write_bytes(b"PK\x03\x04 not really a zip")
+    corrupt.write_bytes(b"PK\x03\x04 not really a zip")  # zip magic, broken body
     foreign = tmp_path / "foreign.npz"
     make_demos(obs_dim=11, act_dim=3, task="Hopper-v4").save(foreign)
     for path, message in [(corrupt, "corrupt or truncated demo file"), (foreign, "recorded on task 'Hopper-v4'")]:

@@ -76,7 +76,7 @@ def test_missing_truncated_pickled_and_foreign_files(tmp_path, synthetic_demos):
         load_npz(pickled)
     raw_pickle = tmp_path / "raw.npz"
     raw_pickle.write_bytes(pickle.dumps({"a": 1}))
-    with pytest.raises(UserError, match="pickled objects"):
+    with pytest.raises(UserError, match="holds a pickle"):
         load_npz(raw_pickle)
     foreign = tmp_path / "foreign.npz"
     np.savez(foreign, x=np.zeros(3))

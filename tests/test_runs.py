@@ -1,0 +1,72 @@
+"""Atomic writes under a simulated crash, appended rows, run-folder locks across processes, sweeps."""
+
+import subprocess
+import sys
+
+import pytest
+
+from irlbench.errors import UserError
+from irlbench.runs import append_row, atomic_write, locked, read_rows, write_text
+
+
+def test_atomic_write_keeps_the_old_file_when_the_writer_crashes(tmp_path):
+    path = tmp_path / "config.yaml"
+    write_text(path, "old: 1\n")
+
+    def crash(f):
+        f.write("new: half")
+        raise RuntimeError("killed mid-write")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(path, crash)
+    assert path.read_text() == "old: 1\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["config.yaml"]  # the temp file is gone too
+
+
+def test_rows_survive_a_torn_last_line(tmp_path):
+    path = tmp_path / "evals.csv"
+    for i in range(3):
+        append_row(path, ["a", "b"], {"a": i, "b": i * i})
+    with open(path, "a") as f:
+        f.write("3,")  # a crash in the middle of a line (no newline)
+    assert read_rows(path) == [{"a": "0", "b": "0"}, {"a": "1", "b": "1"}, {"a": "2", "b": "4"}]
+
+
+LOCKER = """
+import sys, time
+from irlbench.runs import locked
+with locked(__import__('pathlib').Path(sys.argv[1])):
+    print('locked', flush=True)
+    time.sleep(30)
+"""
+
+
+def test_two_processes_cannot_run_one_folder(tmp_path):
+    holder = subprocess.Popen([sys.executable, "-c", LOCKER, str(tmp_path / "run")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(UserError, match="in use by another process"):
+            with locked(tmp_path / "run"):
+                pass
+    finally:
+        holder.kill()
+        holder.wait()
+    with locked(tmp_path / "run"):  # released when its holder dies
+        pass
+
+
+def test_parallel_sweep_workers_lose_no_row(tmp_path, monkeypatch):
+    import irlbench.sweep as sweep
+
+    (tmp_path / "par.yaml").write_text(
+        "algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2, 3]\nsteps: {bc: 100}\n"
+        "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 1}}}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    results = tmp_path / "results"
+    outcome = sweep.run_suite(sweep.load_suite("par"), results, workers=2)
+    assert sorted(status for _, status in outcome) == ["ok"] * 4
+    for seed in range(4):
+        rows = read_rows(results / "par" / "bc" / "Pendulum-v1" / f"seed{seed}" / "evals.csv")
+        assert [int(r["updates"]) for r in rows] == [0, 50, 100]
+    again = sweep.run_suite(sweep.load_suite("par"), results, workers=2)  # finished runs are skipped
+    assert sorted(status for _, status in again) == ["ok"] * 4

@@ -98,19 +98,35 @@ def cmd_sweep(args) -> int:
     _single_thread()
     from pathlib import Path
 
-    from irlbench.sweep import expand, load_suite, run_suite
+    from irlbench.sweep import estimate, expand, load_suite, missing_demos, run_suite
 
-    suite = load_suite(args.suite)
+    suite = load_suite(args.suite, args.scale, args.seeds)
+    runs = expand(suite)
+    cost = estimate(runs)
+    workers = max(1, args.workers)
+    cost_line = (f"{cost['runs']} runs ({cost['offline_runs']} offline), {cost['env_steps']:,} env steps, "
+                 f"~{cost['hours']:.1f} h of one core at this machine's measured speed "
+                 f"(~{cost['hours'] / workers:.1f} h with {workers} workers)")
+    if cost["tasks_without_speed"]:
+        cost_line += f"; no measured speed for {', '.join(cost['tasks_without_speed'])} (run `irlbench bench --speed`)"
+    lacking = missing_demos(runs)
     if args.dry_run:
-        for spec in expand(suite):
-            print(f"{spec.algo:<10} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'task default'}")
+        for spec in runs:
+            print(f"{spec.algo:<14} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'default'}")
+        print(f"suite {suite.name}: {cost_line}")
+        if lacking:
+            print(f"tasks without demos (their runs will fail): {', '.join(lacking)}")
         return 0
-    results = run_suite(suite, Path(args.results), workers=args.workers)
+    print(f"suite {suite.name}: {cost_line}", file=sys.stderr)
+    if args.confirm and sys.stdin.isatty() and input("run it? [y/N] ").strip().lower() not in ("y", "yes"):
+        print("not started")
+        return 0
+    results = run_suite(suite, Path(args.results), workers=workers, backend=args.backend)
     failed = [(spec, status) for spec, status in results if status != "ok"]
     for spec, status in failed:
         print(f"{spec.algo} {spec.task} seed {spec.seed}: {status}", file=sys.stderr)
     print(f"suite {suite.name}: {len(results) - len(failed)} runs complete, {len(failed)} failed")
-    return 2 if failed else 0
+    return 2 if failed and not args.keep_going else 0
 
 
 def _expert_returns(tasks) -> dict:
@@ -133,20 +149,32 @@ def cmd_table(args) -> int:
     from pathlib import Path
 
     from irlbench.runs import write_text
-    from irlbench.tables import load_results, summary_table, to_markdown
+    from irlbench.sweep import TABLES_DIR, load_suite
+    from irlbench.tables import build_table, iqm_aggregate, load_paper, load_results, to_latex, to_markdown
 
-    df = load_results(Path(args.results), args.suite)
+    suite = load_suite(args.suite, args.scale)
+    df = load_results(Path(args.results), suite.name)
     if df.empty:
-        raise UserError(f"no results under {Path(args.results) / args.suite}; run `irlbench sweep --suite {args.suite}` first")
-    table = summary_table(df)
-    experts = _expert_returns(table.index)
-    table.insert(0, "Expert", [f"{experts.get(t, float('nan')):.1f}" for t in table.index])
-    text = (f"Final deterministic return on the true reward (last evaluation of each run), mean ± std over seeds; "
-            f"suite {args.suite}.\n\n" + to_markdown(table))
-    out = Path(args.out or f"tables/{args.suite}.md")
-    write_text(out, text)
-    print(text, end="")
-    print(f"(written to {out})")
+        raise UserError(f"no results under {Path(args.results) / suite.name}; run `irlbench sweep --suite {args.suite}"
+                        f"{' --scale ' + args.scale if args.scale else ''}` first")
+    algos, tasks = suite.algo_names(), list(suite.tasks)
+    paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
+    table = build_table(df, algos, tasks, _expert_returns(tasks), suite.highlight, paper, suite.paper_columns)
+    caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
+               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run. Expert = mean return "
+               f"of the task's committed demos. Gain = {suite.highlight} minus the best other method. Runtime per "
+               f"iteration = wall seconds per 5,000 env steps, range over tasks.")
+    aggregate = iqm_aggregate(df, algos, tasks)
+    agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | [{r.ci_low:.3f}, {r.ci_high:.3f}] |\n" for r in aggregate.itertuples())
+    md = (caption + "\n\n" + to_markdown(table) + "\nIQM of expert-normalised final scores over tasks x seeds, "
+          "95% stratified bootstrap CI (rliable); methods missing a task are left out:\n\n"
+          "| algo | IQM | 95% CI |\n|---|---|---|\n" + agg_text)
+    base = Path(args.out) if args.out else Path("tables") / suite.name
+    write_text(base.with_suffix(".md"), md)
+    write_text(base.with_suffix(".tex"), to_latex(table, caption))
+    write_text(base.with_suffix(".csv"), table.to_csv())
+    print(md, end="")
+    print(f"(written to {base}.md, .tex, .csv)")
     return 0
 
 
@@ -186,6 +214,34 @@ def _plot_grid(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    _single_thread()
+    from irlbench.bench import measure_speed, write_speed
+    from irlbench.sweep import SPEED_FILE, TABLES_DIR
+
+    if not args.speed:
+        raise UserError("irlbench bench: choose what to measure, e.g. --speed")
+    data = measure_speed(args.tasks or None, args.steps)
+    write_speed(TABLES_DIR / SPEED_FILE, data)
+    print(f"written to {TABLES_DIR / SPEED_FILE}")
+    return 0
+
+
+def cmd_pin(args) -> int:
+    _single_thread()
+    from irlbench import pins
+
+    if not args.update:
+        data = pins.load()
+        print(f"pinned at {data['commit']} (tolerance {data['tolerance_normalised']} normalised):")
+        for s in data["scores"]:
+            print(f"  {s['algo']:<16} {s['task']:<14} {s['steps']:>5} steps  normalised {s['normalised']:.4f}")
+        return 0
+    data = pins.update()
+    print(f"written {pins.PINS_FILE} at commit {data['commit']}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="irlbench", description="Unified IRL / imitation learning benchmark")
     p.add_argument("--debug", action="store_true", help="show tracebacks for input errors")
@@ -219,13 +275,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("sweep", help="run a suite (tables/<suite>.yaml); finished runs are skipped, others resume")
     s.add_argument("--suite", required=True)
-    s.add_argument("--workers", type=int, default=1, help="parallel local processes (one torch thread each)")
+    s.add_argument("--scale", default=None, help="a scale of the suite file (e.g. full, small, smoke)")
+    s.add_argument("--seeds", type=int, default=None, help="number of seeds (0..N-1), overriding the suite's")
+    s.add_argument("--backend", choices=["local", "ray"], default="local")
+    s.add_argument("--workers", type=int, default=1, help="parallel processes / Ray CPUs (one torch thread each)")
     s.add_argument("--results", default="results")
-    s.add_argument("--dry-run", action="store_true", help="print the runs without running them")
+    s.add_argument("--dry-run", action="store_true", help="print the runs and the estimated cost, run nothing")
+    s.add_argument("--confirm", action="store_true", help="print the cost and ask before running")
+    s.add_argument("--keep-going", action="store_true", help="exit 0 even when some runs failed (tables show them missing)")
     s.set_defaults(func=cmd_sweep)
 
-    s = sub.add_parser("table", help="write tables/<suite>.md from result rows")
+    s = sub.add_parser("pin", help="show the pinned small-scale scores, or re-run and rewrite them (--update)")
+    s.add_argument("--update", action="store_true")
+    s.set_defaults(func=cmd_pin)
+
+    s = sub.add_parser("bench", help="measure this machine (SAC env steps/s per task) for cost estimates")
+    s.add_argument("--speed", action="store_true", help="SAC env steps/s on each task -> tables/measured_speed.yaml")
+    s.add_argument("--tasks", nargs="*", default=None)
+    s.add_argument("--steps", type=int, default=1000)
+    s.set_defaults(func=cmd_bench)
+
+    s = sub.add_parser("table", help="write tables/<suite>.md, .tex and .csv from result rows")
     s.add_argument("suite")
+    s.add_argument("--scale", default=None)
     s.add_argument("--results", default="results")
     s.add_argument("--out", default=None)
     s.set_defaults(func=cmd_table)

@@ -13,6 +13,7 @@ class AlgorithmEntry:
     name: str
     target: str  # "module:Class"
     summary: str
+    tabular: bool = False  # runs only on tasks with an exact tabular MDP (the grid world)
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -37,21 +38,21 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         AlgorithmEntry("rank_ral", "irlbench.algorithms.rank_game:RankRAL",
                        "rank-game, reward as leader: reward updated slowly on all past ranking data"),
         AlgorithmEntry("maxent_irl", "irlbench.algorithms.maxent_irl:MaxEntIRL",
-                       "Tabular maximum causal entropy IRL with the exact gradient (grid world)"),
+                       "Tabular maximum causal entropy IRL with the exact gradient (grid world)", tabular=True),
         AlgorithmEntry("apprenticeship", "irlbench.algorithms.apprenticeship:Apprenticeship",
-                       "Tabular apprenticeship learning, Abbeel-Ng projection method (grid world)"),
+                       "Tabular apprenticeship learning, Abbeel-Ng projection method (grid world)", tabular=True),
         AlgorithmEntry("trro", "irlbench.algorithms.trro:TRRO",
-                       "Trust Region Reward Optimization: PIRO's exact tabular form, bound C or adaptive mu (grid world)"),
+                       "Trust Region Reward Optimization: PIRO's exact tabular form, bound C or adaptive mu (grid world)", tabular=True),
         AlgorithmEntry("ml_irl_tabular", "irlbench.algorithms.ml_irl_tabular:TabularMLIRL",
-                       "Tabular ML-IRL: reward step between partial soft policy iterations (grid world)"),
+                       "Tabular ML-IRL: reward step between partial soft policy iterations (grid world)", tabular=True),
         AlgorithmEntry("piro", "irlbench.algorithms.piro:PIRO",
                        "Proximal Inverse Reward Optimization: ML-IRL step + adaptive proximal penalty mu||r - r_old||"),
     ]
 }
 
 
-def algorithm_names() -> list[str]:
-    return sorted(ALGORITHMS)
+def algorithm_names(include_tabular: bool = True) -> list[str]:
+    return sorted(n for n, e in ALGORITHMS.items() if include_tabular or not e.tabular)
 
 
 def get_algorithm_entry(name: str) -> AlgorithmEntry:

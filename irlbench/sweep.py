@@ -1,15 +1,16 @@
-"""A suite = a matrix of (algo, task, seed) runs, read from tables/<suite>.yaml.
+"""A suite = a matrix of (algo, task, seed) runs, read from tables/<suite>.yaml, at a scale.
 
 Runs already complete are skipped and interrupted ones resume (each run folder resumes
-itself), so a sweep can be stopped and restarted at will. Local backend: a process pool,
-one torch thread per run.
+itself), so a sweep can be stopped and restarted at will. Backends: `local`, a process pool on
+this machine (one torch thread per run), and `ray`, the same runs as Ray tasks on a local
+instance or an existing cluster (`RAY_ADDRESS`; the results folder must then be shared storage).
 """
 
 from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -18,17 +19,44 @@ from irlbench.errors import UserError
 from irlbench.runs import REPO_ROOT
 
 TABLES_DIR = REPO_ROOT / "tables"
+SPEED_FILE = "measured_speed.yaml"
+
+
+@dataclass(frozen=True)
+class ScaleSpec:
+    tasks: tuple[str, ...] | None = None  # replaces the suite's tasks
+    seeds: tuple[int, ...] | None = None
+    steps: dict = field(default_factory=dict)  # algo (or "default") -> budget in the algorithm's unit
 
 
 @dataclass(frozen=True)
 class SuiteSpec:
     name: str
-    algos: tuple[str, ...]
+    algos: tuple[str, ...] | str          # a list, or "all" (every registered non-tabular algorithm)
     tasks: tuple[str, ...]
     seeds: tuple[int, ...] = (0, 1, 2)
-    steps: dict = field(default_factory=dict)   # algo -> budget override (its own unit)
-    overrides: dict = field(default_factory=dict)  # algo -> {key: value} as --set would give
+    steps: dict = field(default_factory=dict)      # algo (or "default") -> budget override
+    overrides: dict = field(default_factory=dict)  # algo -> {key: value}, as --set would give
     description: str = ""
+    groups: dict = field(default_factory=dict)     # figure name -> tasks
+    paper: str | None = None                       # CSV of the paper's numbers (tables/)
+    paper_columns: dict = field(default_factory=dict)  # algo -> paper column
+    highlight: str | None = None                   # the Gain column's algorithm
+    scales: dict = field(default_factory=dict)     # scale name -> ScaleSpec fields
+
+    def algo_names(self) -> list[str]:
+        from irlbench.registry import algorithm_names
+
+        return algorithm_names(include_tabular=False) if self.algos == "all" else list(self.algos)
+
+    def at_scale(self, scale: str | None) -> "SuiteSpec":
+        if scale is None:
+            return self
+        if scale not in self.scales:
+            raise UserError(f"suite {self.name} has no scale {scale!r}; accepted: {', '.join(self.scales) or 'none'}")
+        sc = build_dataclass(ScaleSpec, self.scales[scale] or {}, where=f"suite[{self.name}].scales.{scale}")
+        return replace(self, tasks=sc.tasks or self.tasks, seeds=sc.seeds or self.seeds,
+                       steps={**self.steps, **sc.steps})
 
 
 @dataclass(frozen=True)
@@ -40,26 +68,68 @@ class RunSpec:
     overrides: dict
 
 
-def load_suite(name: str) -> SuiteSpec:
+def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) -> SuiteSpec:
     path = TABLES_DIR / f"{name}.yaml"
     if not path.exists():
-        known = sorted(p.stem for p in TABLES_DIR.glob("*.yaml"))
+        known = sorted(p.stem for p in TABLES_DIR.glob("*.yaml") if p.name != SPEED_FILE)
         raise UserError(f"unknown suite {name!r}; accepted: {', '.join(known)}")
-    return build_dataclass(SuiteSpec, {"name": name, **load_yaml(path)}, where=f"suite[{name}]")
+    suite = build_dataclass(SuiteSpec, {"name": name, **load_yaml(path)}, where=f"suite[{name}]").at_scale(scale)
+    if scale not in (None, "full"):
+        suite = replace(suite, name=f"{name}-{scale}")  # results/<suite>-<scale>/: scales never mix
+    if n_seeds is not None:
+        if n_seeds <= 0:
+            raise UserError(f"--seeds must be a positive integer, got {n_seeds}")
+        suite = replace(suite, seeds=tuple(range(n_seeds)))
+    return suite
 
 
 def expand(suite: SuiteSpec) -> list[RunSpec]:
     from irlbench.envs import get_task
     from irlbench.registry import get_algorithm_entry
 
-    for algo in suite.algos:
+    algos = suite.algo_names()
+    for algo in algos:
         get_algorithm_entry(algo)
     for task in suite.tasks:
         get_task(task)
-    return [RunSpec(a, t, s, suite.steps.get(a), suite.overrides.get(a, {}))
-            for t in suite.tasks for a in suite.algos for s in suite.seeds]
+    return [RunSpec(a, t, s, suite.steps.get(a, suite.steps.get("default")), suite.overrides.get(a, {}))
+            for t in suite.tasks for a in algos for s in suite.seeds]
 
 
+# -- cost -----------------------------------------------------------------------------------
+def measured_speed() -> dict[str, float]:
+    path = TABLES_DIR / SPEED_FILE
+    return (load_yaml(path).get("env_steps_per_s", {}) or {}) if path.exists() else {}
+
+
+def estimate(runs: list[RunSpec]) -> dict:
+    """Env steps of the online runs and hours at this machine's measured SAC speed per task."""
+    from irlbench.envs import get_task
+    from irlbench.registry import load_algorithm_class
+
+    speed = measured_speed()
+    env_steps, hours, unknown, offline = 0, 0.0, set(), 0
+    for r in runs:
+        if load_algorithm_class(r.algo).offline:
+            offline += 1
+            continue
+        steps = r.steps or get_task(r.task).total_steps
+        env_steps += steps
+        if r.task in speed:
+            hours += steps / speed[r.task] / 3600
+        else:
+            unknown.add(r.task)
+    return {"runs": len(runs), "offline_runs": offline, "env_steps": env_steps, "hours": hours,
+            "tasks_without_speed": sorted(unknown)}
+
+
+def missing_demos(runs: list[RunSpec]) -> list[str]:
+    from irlbench.envs import get_task
+
+    return sorted({r.task for r in runs if not (get_task(r.task).expert_dir / "demos.npz").exists()})
+
+
+# -- running ----------------------------------------------------------------------------------
 def _run_one(spec: RunSpec, suite: str, results_root: str) -> tuple[RunSpec, str]:
     os.environ["OMP_NUM_THREADS"] = "1"
     import torch
@@ -74,21 +144,50 @@ def _run_one(spec: RunSpec, suite: str, results_root: str) -> tuple[RunSpec, str
         return spec, f"error: {exc}"
 
 
-def run_suite(suite: SuiteSpec, results_root: Path, workers: int = 1) -> list[tuple[RunSpec, str]]:
+def run_suite(suite: SuiteSpec, results_root: Path, workers: int = 1, backend: str = "local") -> list[tuple[RunSpec, str]]:
     from tqdm.auto import tqdm
 
     runs = expand(suite)
     results = []
     bar = tqdm(total=len(runs), desc=f"suite {suite.name}", unit="run")
-    if workers <= 1:
+    root = str(Path(results_root).resolve())
+    if backend == "ray":
+        results = _run_ray(runs, suite.name, root, workers, bar)
+    elif backend != "local":
+        raise UserError(f"unknown backend {backend!r}; accepted: local, ray")
+    elif workers <= 1:
         for spec in runs:
-            results.append(_run_one(spec, suite.name, str(results_root)))
+            results.append(_run_one(spec, suite.name, root))
             bar.update(1)
     else:
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(_run_one, spec, suite.name, str(results_root)) for spec in runs]
+            futures = [pool.submit(_run_one, spec, suite.name, root) for spec in runs]
             for fut in as_completed(futures):
                 results.append(fut.result())
                 bar.update(1)
     bar.close()
     return results
+
+
+def _run_ray(runs: list[RunSpec], suite: str, root: str, workers: int, bar) -> list[tuple[RunSpec, str]]:
+    try:
+        import ray
+    except ImportError:
+        raise UserError("the ray backend needs Ray: pip install 'irlbench[ray]'") from None
+    address = os.environ.get("RAY_ADDRESS")
+    started = not ray.is_initialized()
+    if started:
+        kwargs = {"address": address} if address else {"num_cpus": max(1, workers), "include_dashboard": False}
+        ray.init(ignore_reinit_error=True, log_to_driver=False, **kwargs)
+    try:
+        task = ray.remote(num_cpus=1)(_run_one)
+        pending = [task.remote(spec, suite, root) for spec in runs]
+        results = []
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            results.append(ray.get(done[0]))
+            bar.update(1)
+        return results
+    finally:
+        if started:
+            ray.shutdown()

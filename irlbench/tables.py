@@ -64,3 +64,111 @@ def print_run_summary(folder: Path, rows: list[dict]) -> None:
     print(f"{folder}: {len(rows)} evaluations; final return {float(last['return_mean']):.1f} ± "
           f"{float(last['return_std']):.1f}, normalised {float(last['normalised']):.3f} "
           f"(env steps {last['env_steps']}, updates {last['updates']}, {float(last['wall_s']):.0f} s)")
+
+
+# -- the paper-style table (Table 1) ---------------------------------------------------------------
+MISSING = "—"
+
+
+def cell_stats(final: pd.DataFrame) -> pd.DataFrame:
+    """(task, algo) -> mean, std (population, over seeds), n of the final return."""
+    return final.groupby(["task", "algo"])["return_mean"].agg(mean="mean", std=lambda x: float(np.std(x)),
+                                                                n="count").reset_index()
+
+
+def runtime_per_iteration(final: pd.DataFrame, steps_per_iteration: int = 5000) -> pd.Series:
+    """Wall seconds per `steps_per_iteration` env steps (the reference IRL iteration), per algo."""
+    online = final[final["env_steps"] > 0]
+    per = online["wall_s"] / online["env_steps"] * steps_per_iteration
+    return per.groupby(online["algo"]).agg(["min", "max"]).apply(lambda r: (r["min"], r["max"]), axis=1)
+
+
+def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: dict[str, float],
+                highlight: str | None = None, paper: pd.DataFrame | None = None,
+                paper_columns: dict | None = None) -> pd.DataFrame:
+    """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain."""
+    final = final_rows(df) if not df.empty else df
+    stats = cell_stats(final) if not df.empty else pd.DataFrame(columns=["task", "algo", "mean", "std", "n"])
+    lookup = {(r.task, r.algo): r for r in stats.itertuples()}
+    columns = ["Expert", *algos] + (["Gain"] if highlight in algos else [])
+    rows, index = [], []
+    for task in tasks:
+        row = {"Expert": f"{experts[task]:.1f}" if task in experts and np.isfinite(experts[task]) else MISSING}
+        means = {}
+        for algo in algos:
+            r = lookup.get((task, algo))
+            row[algo] = f"{r.mean:.1f} ± {r.std:.1f}" if r is not None else MISSING
+            if r is not None:
+                means[algo] = r.mean
+        if "Gain" in columns:
+            others = [m for a, m in means.items() if a != highlight]
+            row["Gain"] = f"{means[highlight] - max(others):+.1f}" if highlight in means and others else MISSING
+        rows.append(row)
+        index.append(task)
+        if paper is not None and task in paper.index:
+            prow = {"Expert": _paper_value(paper, task, "Expert")}
+            for algo in algos:
+                prow[algo] = _paper_value(paper, task, (paper_columns or {}).get(algo))
+            if "Gain" in columns:
+                prow["Gain"] = _paper_value(paper, task, "Gain")
+            rows.append(prow)
+            index.append(f"{task} (paper)")
+    runtime = runtime_per_iteration(final) if not df.empty else pd.Series(dtype=object)
+    rt = {"Expert": MISSING}
+    for algo in algos:
+        rt[algo] = f"{runtime[algo][0]:.0f}-{runtime[algo][1]:.0f}" if algo in runtime else MISSING
+    if "Gain" in columns:
+        rt["Gain"] = MISSING
+    rows.append(rt)
+    index.append("runtime per iteration (s)")
+    table = pd.DataFrame(rows, index=index, columns=columns)
+    table.index.name = "task"
+    return table
+
+
+def _paper_value(paper: pd.DataFrame, task: str, column: str | None) -> str:
+    if column is None or column not in paper.columns:
+        return MISSING
+    value = str(paper.loc[task, column]).strip()
+    return MISSING if value in ("-", "", "nan") else f"{value} (paper)"
+
+
+def load_paper(path: Path) -> pd.DataFrame:
+    paper = pd.read_csv(path, comment="#", dtype=str)
+    return paper.set_index("task")
+
+
+def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """IQM of expert-normalised final scores over tasks x seeds, with 95% stratified-bootstrap CIs (rliable).
+    Only algorithms with a score on every task are aggregated (rliable needs a full matrix)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    final = final_rows(df)
+    scores, skipped = {}, []
+    for algo in algos:
+        sub = final[(final["algo"] == algo) & final["task"].isin(tasks)]
+        per_task = [sub[sub["task"] == t]["normalised"].to_numpy() for t in tasks]
+        n = min((len(x) for x in per_task), default=0)
+        if n == 0 or any(np.isnan(x).any() for x in per_task):
+            skipped.append(algo)
+            continue
+        scores[algo] = np.stack([x[:n] for x in per_task], axis=1)  # (runs, tasks)
+    if not scores:
+        return pd.DataFrame(columns=["algo", "iqm", "ci_low", "ci_high"])
+    np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
+    point, interval = rly.get_interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps)
+    return pd.DataFrame([{"algo": a, "iqm": float(point[a][0]), "ci_low": float(interval[a][0][0]),
+                          "ci_high": float(interval[a][1][0])} for a in scores])
+
+
+def to_latex(table: pd.DataFrame, caption: str) -> str:
+    cols = [table.index.name or "", *table.columns]
+    esc = lambda s: str(s).replace("±", r"$\pm$").replace("_", r"\_").replace("—", "--")
+    lines = [r"\begin{table}[t]", r"\centering", r"\caption{" + esc(caption) + "}",
+             r"\begin{tabular}{l" + "r" * len(table.columns) + "}", r"\toprule",
+             " & ".join(map(esc, cols)) + r" \\", r"\midrule"]
+    for idx, row in table.iterrows():
+        lines.append(" & ".join([esc(idx), *map(esc, row.values)]) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,67 @@
+"""Pinned small-scale scores: every registered algorithm on a cheap task, small budget, fixed seed.
+
+`irlbench pin --update` runs the set and writes results/pinned/scores.json with the commit and
+package versions; tests/test_pinned.py re-runs it and fails when a score moves outside the
+stated tolerance. On the same machine and software the rerun is bit-identical; the tolerance
+(on the expert-normalised score) only absorbs floating-point differences between CPUs, which
+RL amplifies. A moved score means behaviour changed: find out why before re-pinning.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+from irlbench.registry import ALGORITHMS
+from irlbench.runs import REPO_ROOT, git_commit, package_versions, write_json
+
+PINS_FILE = REPO_ROOT / "results" / "pinned" / "scores.json"
+TOLERANCE = 0.05  # absolute, on the normalised score
+SEED = 0
+FAST_SAC = {"hidden_sizes": [32, 32], "batch_size": 32, "learning_starts": 200}
+
+
+def pinned_runs() -> list[dict]:
+    """The pinned set, derived from the registry so a new algorithm is pinned automatically."""
+    runs = []
+    for name, entry in sorted(ALGORITHMS.items()):
+        if entry.tabular:
+            runs.append({"algo": name, "task": "GridWorld-v0", "steps": 60, "overrides": {"run": {"eval_every": 60}}})
+        elif name == "bc":
+            runs.append({"algo": name, "task": "Pendulum-v1", "steps": 500,
+                         "overrides": {"updates_per_iteration": 250, "run": {"eval_every": 500, "eval_episodes": 3}}})
+        else:
+            over = {"sac": FAST_SAC, "run": {"eval_every": 1000, "eval_episodes": 3}}
+            if name in ("ml_irl", "piro", "f_irl", "rank_pal", "rank_ral"):
+                over.update(policy_steps=500, agent_trajs=1)
+            if name == "f_irl":
+                over["disc_steps"] = 20
+            runs.append({"algo": name, "task": "Pendulum-v1", "steps": 1000, "overrides": over})
+    return runs
+
+
+def run_pinned(spec: dict, results_root: Path) -> dict:
+    from irlbench.trainer import run_experiment
+
+    _, rows = run_experiment(spec["algo"], spec["task"], SEED, spec["overrides"], spec["steps"], "pinned",
+                             results_root, progress=False)
+    last = rows[-1]
+    return {**spec, "seed": SEED, "return_mean": float(last["return_mean"]), "normalised": float(last["normalised"])}
+
+
+def update(progress: bool = True) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        scores = []
+        for spec in pinned_runs():
+            scores.append(run_pinned(spec, Path(tmp)))
+            if progress:
+                print(f"{spec['algo']:<16} {spec['task']:<14} normalised {scores[-1]['normalised']:.4f}", flush=True)
+    data = {"commit": git_commit(), "versions": package_versions(), "tolerance_normalised": TOLERANCE,
+            "seed": SEED, "scores": scores}
+    write_json(PINS_FILE, data)
+    return data
+
+
+def load() -> dict:
+    return json.loads(PINS_FILE.read_text())

@@ -3,11 +3,12 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-SCALE  ?= smoke
+SCALE  ?= full
+WORKERS ?= 2
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: setup demo test test-all clean
+.PHONY: setup demo test test-all table1 clean
 
 setup: $(STAMP)
 
@@ -25,6 +26,16 @@ demo: $(STAMP)
 	$(BIN)/irlbench sweep --suite demo --workers 2
 	$(BIN)/irlbench table demo
 	$(BIN)/irlbench plot curves --suite demo
+
+# Table 1: the sweep at SCALE (full by default: prints its cost and asks unless YES=1; small: a few
+# hours; smoke: minutes), then the table (tables/table1*.md|.tex|.csv) and reward curves.
+table1: $(STAMP)
+	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --dry-run | tail -n 2
+	@if [ "$(SCALE)" = "full" ] && [ "$(YES)" != "1" ]; then \
+	  printf 'Run the full sweep? [y/N] '; read ans; case "$$ans" in y|Y|yes) ;; *) echo "not started (YES=1 skips this question)"; exit 1;; esac; fi
+	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --workers $(WORKERS) --keep-going
+	$(BIN)/irlbench table table1 --scale $(SCALE)
+	$(BIN)/irlbench plot curves --suite table1 --scale $(SCALE)
 
 # The default test run (what CI runs): unit, smoke and fast learning tests.
 test: $(STAMP)

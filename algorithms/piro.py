@@ -73,7 +73,7 @@ class PIRO(MLIRL):
                                    cfg.scale_factor, cfg.mu_min, cfg.mu_max)
                 loss = self.likelihood_loss(ag, ex) + self.mu * distance
                 self.reward_step(loss)
-                steps.append(float(distance))
+                steps.append(distance.item())
             return {"reward_loss": loss.item(), "mu": self.mu, "distance": steps[-1]}
         obs = torch.cat([ex["obs"], ag["obs"]])
         act = torch.cat([ex["act"], ag["act"]])

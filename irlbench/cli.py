@@ -187,12 +187,27 @@ def cmd_plot(args) -> int:
     if args.kind == "grid":
         return _plot_grid(args)
 
-    df = load_results(Path(args.results), args.suite)
+    from irlbench.sweep import TABLES_DIR, load_suite
+
+    suite_name, groups = args.suite, {}
+    if (TABLES_DIR / f"{args.suite}.yaml").exists():
+        suite = load_suite(args.suite, args.scale)
+        suite_name, groups = suite.name, dict(suite.groups)
+    df = load_results(Path(args.results), suite_name)
     if df.empty:
-        raise UserError(f"no results under {Path(args.results) / args.suite}; run `irlbench sweep --suite {args.suite}` first")
-    out = Path(args.out or f"tables/{args.suite}_curves")
-    paths = plot_curves(df, out, _expert_returns(df["task"].unique()), title=f"suite {args.suite}")
-    print("wrote " + ", ".join(map(str, paths)))
+        raise UserError(f"no results under {Path(args.results) / suite_name}; run `irlbench sweep --suite {args.suite}` first")
+    present = set(df["task"])
+    groups = {g: [t for t in tasks if t in present] for g, tasks in groups.items()}
+    groups = {g: tasks for g, tasks in groups.items() if tasks}
+    grouped = {t for tasks in groups.values() for t in tasks}
+    if present - grouped:
+        groups["other" if groups else "all"] = sorted(present - grouped)
+    base = Path(args.out or f"tables/{suite_name}_curves")
+    written = []
+    for group, tasks in groups.items():
+        out = base if len(groups) == 1 else base.with_name(f"{base.name}_{group}")
+        written += plot_curves(df[df["task"].isin(tasks)], out, _expert_returns(tasks), title=f"{suite_name}: {group}")
+    print("wrote " + ", ".join(map(str, written)))
     return 0
 
 
@@ -305,6 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plot", help="reward curves from result rows")
     s.add_argument("kind", choices=["curves", "grid"], help="curves: reward curves; grid: recovered grid rewards")
     s.add_argument("--suite", required=True)
+    s.add_argument("--scale", default=None)
     s.add_argument("--env", default=None, help="grid: the tabular task (default GridWorld-v0)")
     s.add_argument("--seed", type=int, default=0, help="grid: which seed's rewards")
     s.add_argument("--results", default="results")

@@ -1,0 +1,129 @@
+"""The Table 1 generator on synthetic rows, sweep resume, the Ray backend, and cost estimates."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from irlbench.tables import MISSING, build_table, iqm_aggregate, load_paper, to_latex
+
+
+def rows(algo, task, finals, env_steps=10000, wall=100.0):
+    out = []
+    for seed, value in enumerate(finals):
+        for it, (ret, steps) in enumerate([(value / 2, env_steps // 2), (value, env_steps)]):
+            out.append({"algo": algo, "task": task, "seed": seed, "iteration": it, "env_steps": steps, "updates": steps,
+                        "wall_s": wall * (it + 1) / 2, "return_mean": ret, "return_std": 0.0, "length_mean": 100.0,
+                        "normalised": ret / 1000, "n_episodes": 5, "deterministic": True})
+    return out
+
+
+@pytest.fixture
+def synthetic():
+    data = rows("piro", "Hopper-v4", [3000, 3400]) + rows("gail", "Hopper-v4", [3500, 3300]) \
+        + rows("bc", "Hopper-v4", [1000, 1200], env_steps=0) + rows("piro", "Ant-v4", [5000, 6000]) \
+        + rows("gail", "Ant-v4", [900, 1100], wall=200.0)
+    return pd.DataFrame(data)
+
+
+def test_means_stds_missing_cells_and_gain(synthetic):
+    table = build_table(synthetic, ["bc", "gail", "piro"], ["Hopper-v4", "Ant-v4"], {"Hopper-v4": 3600.0}, "piro")
+    assert table.loc["Hopper-v4", "piro"] == "3200.0 ± 200.0"      # final rows only: mean, population std
+    assert table.loc["Hopper-v4", "gail"] == "3400.0 ± 100.0"
+    assert table.loc["Hopper-v4", "Gain"] == "-200.0"              # PIRO minus the best other (GAIL)
+    assert table.loc["Ant-v4", "bc"] == MISSING                    # a missing cell is shown as such
+    assert table.loc["Ant-v4", "Gain"] == "+4500.0"
+    assert table.loc["Ant-v4", "Expert"] == MISSING and table.loc["Hopper-v4", "Expert"] == "3600.0"
+    # runtime row: wall seconds per 5000 env steps, range over tasks; offline BC has none
+    assert table.loc["runtime per iteration (s)", "gail"] == "50-100"
+    assert table.loc["runtime per iteration (s)", "bc"] == MISSING
+
+
+def test_paper_rows_interleaved(synthetic, tmp_path):
+    from irlbench.sweep import TABLES_DIR
+
+    paper = load_paper(TABLES_DIR / "paper_table1.csv")
+    table = build_table(synthetic, ["gail", "piro"], ["Hopper-v4"], {}, "piro", paper, {"gail": "GAIL", "piro": "PIRO"})
+    assert table.loc["Hopper-v4 (paper)", "piro"] == "3362.0 (paper)"
+    assert table.loc["Hopper-v4 (paper)", "gail"] == "3535.7 (paper)"
+    assert table.loc["Hopper-v4 (paper)", "Gain"] == "-173.7 (paper)"
+    tex = to_latex(table, "caption")
+    assert r"\toprule" in tex and r"$\pm$" in tex
+
+
+def test_iqm_aggregate_with_bootstrap_ci(synthetic):
+    agg = iqm_aggregate(synthetic, ["gail", "piro", "bc"], ["Hopper-v4", "Ant-v4"], reps=200).set_index("algo")
+    assert set(agg.index) == {"gail", "piro"}  # bc misses Ant: not aggregated
+    piro_scores = np.array([3.0, 3.4, 5.0, 6.0])
+    trimmed = np.sort(piro_scores)[1:3].mean()
+    assert agg.loc["piro", "iqm"] == pytest.approx(trimmed)
+    assert agg.loc["piro", "ci_low"] <= agg.loc["piro", "iqm"] <= agg.loc["piro", "ci_high"]
+
+
+def test_suite_scales_and_every_algorithm_appears():
+    from irlbench.registry import algorithm_names
+    from irlbench.sweep import estimate, expand, load_suite
+
+    smoke = load_suite("table1", "smoke")
+    assert smoke.name == "table1-smoke" and set(smoke.tasks) == {"Pendulum-v1", "InvertedPendulum-v4"}
+    assert smoke.algo_names() == algorithm_names(include_tabular=False)
+    runs = expand(smoke)
+    assert len(runs) == len(smoke.algo_names()) * 2 * 2
+    assert {r.steps for r in runs if r.algo == "bc"} == {1000}
+    cost = estimate(runs)
+    assert cost["env_steps"] == 2000 * (len(runs) - cost["offline_runs"])
+    assert len(expand(load_suite("table1", "full", n_seeds=5))) == len(smoke.algo_names()) * 5 * 5
+
+
+def tiny_suite(tmp_path, monkeypatch, name="two"):
+    import irlbench.sweep as sweep
+
+    (tmp_path / f"{name}.yaml").write_text(
+        "algos: [bc, gail]\ntasks: [Pendulum-v1]\nseeds: [0]\nsteps: {bc: 100, gail: 200}\n"
+        "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 1}},\n"
+        "            gail: {chunk: 100, sac: {learning_starts: 50, batch_size: 16, hidden_sizes: [16, 16]},\n"
+        "                   run: {eval_every: 100, eval_episodes: 1}}}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    return sweep.load_suite(name)
+
+
+def test_interrupted_sweep_resumes_and_skips_finished(tmp_path, monkeypatch):
+    import irlbench.sweep as sweep
+    from irlbench.algorithms.gail import GAIL
+    from irlbench.runs import read_rows
+
+    suite = tiny_suite(tmp_path, monkeypatch)
+    ref_root, root = tmp_path / "ref", tmp_path / "res"
+    sweep.run_suite(suite, ref_root)
+    original, calls = GAIL.train_iteration, {"n": 0}
+
+    def crashing(self, max_steps):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt  # the sweep is stopped mid-way through the GAIL run
+        return original(self, max_steps)
+
+    monkeypatch.setattr(GAIL, "train_iteration", crashing)
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_suite(suite, root)
+    bc_csv = root / "two" / "bc" / "Pendulum-v1" / "seed0" / "evals.csv"
+    mtime = bc_csv.stat().st_mtime_ns
+    monkeypatch.setattr(GAIL, "train_iteration", original)
+    sweep.run_suite(suite, root)
+    assert bc_csv.stat().st_mtime_ns == mtime  # finished run skipped
+    for algo in ("bc", "gail"):
+        got = read_rows(root / "two" / algo / "Pendulum-v1" / "seed0" / "evals.csv")
+        want = read_rows(ref_root / "two" / algo / "Pendulum-v1" / "seed0" / "evals.csv")
+        assert [{k: v for k, v in r.items() if k != "wall_s"} for r in got] == \
+               [{k: v for k, v in r.items() if k != "wall_s"} for r in want]
+
+
+def test_ray_backend_with_a_local_instance(tmp_path, monkeypatch):
+    import irlbench.sweep as sweep
+    from irlbench.runs import read_rows
+
+    suite = tiny_suite(tmp_path, monkeypatch)
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setenv("PYTHONPATH", str(__import__("pathlib").Path(__file__).resolve().parent.parent))
+    outcome = sweep.run_suite(suite, tmp_path / "res", workers=2, backend="ray")
+    assert sorted(status for _, status in outcome) == ["ok", "ok"]
+    assert len(read_rows(tmp_path / "res" / "two" / "gail" / "Pendulum-v1" / "seed0" / "evals.csv")) == 3

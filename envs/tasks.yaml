@@ -26,7 +26,7 @@ InvertedPendulum-v4:
   eval_every: 2000
   eval_episodes: 10
   n_expert_trajs: 10
-  sac: {learning_starts: 1000}
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500}  # cheap-task profile, as Pendulum
   expert:
     # SAC (15k steps, SB3 defaults) plateaued at 136 here; SB3 PPO with its defaults balances it
     algo: ppo

@@ -236,7 +236,10 @@ def cmd_bench(args) -> int:
 
     if not args.speed:
         raise UserError("irlbench bench: choose what to measure, e.g. --speed")
+    from irlbench.sweep import measured_speed
+
     data = measure_speed(args.tasks or None, args.steps)
+    data["env_steps_per_s"] = {**measured_speed(), **data["env_steps_per_s"]}  # keep tasks not re-measured
     write_speed(TABLES_DIR / SPEED_FILE, data)
     print(f"written to {TABLES_DIR / SPEED_FILE}")
     return 0

@@ -1,8 +1,15 @@
 # written by `irlbench bench --speed`: SAC env steps/s per task on this machine
 env_steps_per_s:
-  InvertedPendulum-v4: 289.7
+  InvertedPendulum-v4: 286.7
+  Pendulum-v1: 289.0
+  Hopper-v4: 128.0
+  Walker2d-v4: 140.5
+  HalfCheetah-v4: 158.8
+  Ant-v4: 149.6
+  Humanoid-v4: 95.9
+  GridWorld-v0: 273.7
 machine: x86_64
-commit: aa66fc5cbca14b84f11b02efa284f95c37a7ff89-dirty
+commit: 77a59d58a26e5ac4ff117fdb593fc955ed999421
 versions:
   python: 3.11.7
   irlbench: 0.1.0

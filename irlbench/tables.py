@@ -35,19 +35,6 @@ def final_rows(df: pd.DataFrame) -> pd.DataFrame:
     return df.sort_values(["iteration", "env_steps", "updates"]).groupby(["algo", "task", "seed"], as_index=False).last()
 
 
-def summary_table(df: pd.DataFrame, value: str = "return_mean") -> pd.DataFrame:
-    """task x algo cells 'mean ± std (n seeds)' of the final evaluation."""
-    final = final_rows(df)
-    stats = final.groupby(["task", "algo"])[value].agg(["mean", "std", "count"]).reset_index()
-
-    def cell(r) -> str:
-        std = 0.0 if np.isnan(r["std"]) else r["std"]
-        return f"{r['mean']:.1f} ± {std:.1f} (n={int(r['count'])})"
-
-    stats["cell"] = stats.apply(cell, axis=1)
-    return stats.pivot(index="task", columns="algo", values="cell").fillna("—")
-
-
 def to_markdown(table: pd.DataFrame) -> str:
     cols = [table.index.name or "", *table.columns]
     lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
@@ -90,6 +77,10 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
     final = final_rows(df) if not df.empty else df
     stats = cell_stats(final) if not df.empty else pd.DataFrame(columns=["task", "algo", "mean", "std", "n"])
     lookup = {(r.task, r.algo): r for r in stats.itertuples()}
+    diverged = {}
+    if not df.empty and "status" in final.columns:
+        bad = final[final["status"] == "diverged"]
+        diverged = bad.groupby(["task", "algo"]).size().to_dict()
     columns = ["Expert", *algos] + (["Gain"] if highlight in algos else [])
     rows, index = [], []
     for task in tasks:
@@ -98,6 +89,8 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
         for algo in algos:
             r = lookup.get((task, algo))
             row[algo] = f"{r.mean:.1f} ± {r.std:.1f}" if r is not None else MISSING
+            if (task, algo) in diverged:  # a diverged run's last good evaluation counts, flagged
+                row[algo] += f" ({diverged[(task, algo)]} diverged)"
             if r is not None:
                 means[algo] = r.mean
         if "Gain" in columns:

@@ -11,9 +11,9 @@ paper_columns: {bc: BC, gail: GAIL, airl: AIRL, dac: DAC, iq_learn: IQ-Learn, ml
 highlight: piro                # the Gain column: this algorithm minus the best other one
 scales:
   full: {}                     # task-spec budgets (1M env steps), algorithm YAML budgets for offline methods
-  small:
-    steps: {default: 100000, bc: 10000}
-    seeds: [0, 1, 2]
+  small:                       # ~3 h with 2 workers here (irlbench sweep --suite table1 --scale small --dry-run)
+    steps: {default: 30000, bc: 10000}
+    seeds: [0, 1]
   smoke:
     tasks: [Pendulum-v1, InvertedPendulum-v4]
     steps: {default: 2000, bc: 1000}

@@ -59,7 +59,7 @@ def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
     out_md = tmp_path / "tiny.md"
     assert main(["table", "tiny", "--results", str(results), "--out", str(out_md)]) == 0
     text = out_md.read_text()
-    assert "| Pendulum-v1 |" in text and "(n=2)" in text
+    assert "| Pendulum-v1 |" in text and " ± " in text and "runtime per iteration" in text
     assert main(["plot", "curves", "--suite", "tiny", "--results", str(results), "--out", str(tmp_path / "c")]) == 0
     assert (tmp_path / "c.png").stat().st_size > 1000 and (tmp_path / "c.pdf").exists()
 
@@ -73,7 +73,7 @@ BAD_INPUTS = [
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "0"], "--steps must be a positive integer"),
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "run.demos=/nonexistent/d.npz"], "does not exist"),
     (["expert", "--env", "Pendulm-v1"], "unknown task 'Pendulm-v1' (did you mean 'Pendulum-v1'?)"),
-    (["table", "nosuchsuite"], "no results under"),
+    (["table", "nosuchsuite"], "unknown suite 'nosuchsuite'"),
 ]
 
 
@@ -106,3 +106,14 @@ def test_console_script_entry_point_and_debug_traceback():
     assert proc.returncode == 2 and proc.stderr.startswith("irlbench: error: unknown algorithm")
     proc = run_cli("--debug", "run", "--algo", "nope", "--env", "Pendulum-v1")
     assert proc.returncode != 0 and "Traceback" in proc.stderr
+
+
+def test_pin_and_bench_verbs(tmp_path, monkeypatch, capsys):
+    import irlbench.sweep as sweep
+
+    assert main(["pin"]) == 0
+    assert "pinned at" in capsys.readouterr().out
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "50"]) == 0
+    assert "Pendulum-v1" in (tmp_path / "measured_speed.yaml").read_text()
+    assert main(["bench"]) == 2

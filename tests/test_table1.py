@@ -38,6 +38,13 @@ def test_means_stds_missing_cells_and_gain(synthetic):
     assert table.loc["runtime per iteration (s)", "bc"] == MISSING
 
 
+def test_diverged_runs_are_flagged(synthetic):
+    df = synthetic.assign(status="complete")
+    df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "diverged"
+    table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
+    assert table.loc["Ant-v4", "gail"] == "1000.0 ± 100.0 (1 diverged)"
+
+
 def test_paper_rows_interleaved(synthetic, tmp_path):
     from irlbench.sweep import TABLES_DIR
 

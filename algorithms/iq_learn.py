@@ -22,7 +22,7 @@ import torch
 
 from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.errors import UserError
-from irlbench.sac import SAC, EnvStepper
+from irlbench.sac import online_agent
 
 
 @dataclass(frozen=True)
@@ -63,9 +63,7 @@ class IQLearn(Algorithm):
 
     def __init__(self, cfg: IQLearnConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        torch.manual_seed(ctx.seed)
-        self.sac = SAC(ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
-        self.stepper = EnvStepper(ctx.env, self.sac, ctx.seed)
+        self.sac, self.stepper = online_agent(ctx)
         t = ctx.demos.transitions()
         self.expert = {"obs": torch.as_tensor(t["obs"]), "act": torch.as_tensor(t["act"]),
                        "next_obs": torch.as_tensor(t["next_obs"]),

@@ -23,7 +23,7 @@ from irlbench.absorbing import AbsorbingIndicator, absorbing_transitions, with_i
 from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.errors import UserError
 from irlbench.networks import mlp
-from irlbench.sac import SAC, EnvStepper
+from irlbench.sac import online_agent
 
 REWARD_TYPES = ("gail", "log_d", "logit")
 
@@ -75,11 +75,9 @@ class AdversarialIRL(Algorithm):
 
     def __init__(self, cfg: AdversarialConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        torch.manual_seed(ctx.seed)
         self.obs_dim = ctx.obs_dim + (1 if cfg.absorbing else 0)
         env = AbsorbingIndicator(ctx.env) if cfg.absorbing else ctx.env
-        self.sac = SAC(self.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
-        self.stepper = EnvStepper(env, self.sac, ctx.seed, absorbing=cfg.absorbing)
+        self.sac, self.stepper = online_agent(ctx, self.obs_dim, env, absorbing=cfg.absorbing)
         expert = ctx.demos.transitions()
         expert = absorbing_transitions(expert) if cfg.absorbing else {
             "obs": expert["obs"], "act": expert["act"], "next_obs": expert["next_obs"],

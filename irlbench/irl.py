@@ -22,7 +22,7 @@ from torch import nn
 from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.envs import make_env
 from irlbench.networks import mlp
-from irlbench.sac import SAC, EnvStepper
+from irlbench.sac import SAC, online_agent
 
 
 @dataclass(frozen=True)
@@ -137,9 +137,7 @@ class SampleBasedIRL(Algorithm):
 
     def __init__(self, cfg: IRLConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        torch.manual_seed(ctx.seed)
-        self.sac = SAC(ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
-        self.stepper = EnvStepper(ctx.env, self.sac, ctx.seed)
+        self.sac, self.stepper = online_agent(ctx)
         self.reward_net = RewardNet(ctx.obs_dim, ctx.act_dim, cfg)
         self.reward_opt = torch.optim.Adam(self.reward_net.parameters(), lr=cfg.reward_lr,
                                            betas=(cfg.reward_beta1, 0.999), weight_decay=cfg.reward_weight_decay)

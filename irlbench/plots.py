@@ -8,6 +8,19 @@ import numpy as np
 import pandas as pd
 
 
+def save_figure(fig, out: Path) -> list[Path]:
+    """Write a figure as PNG and PDF next to each other and close it."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    paths = [out.with_suffix(".png"), out.with_suffix(".pdf")]
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    plt.close(fig)
+    return paths
+
+
 def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | None = None,
                 title: str = "") -> list[Path]:
     import matplotlib
@@ -36,13 +49,7 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    paths = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    for p in paths:
-        fig.savefig(p, dpi=120)
-    plt.close(fig)
-    return paths
+    return save_figure(fig, out)
 
 
 def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: list[int] | None = None) -> list[Path]:
@@ -79,10 +86,4 @@ def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: l
         ax.set_xticks([])
         ax.set_yticks([])
     fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    paths = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    for p in paths:
-        fig.savefig(p, dpi=120)
-    plt.close(fig)
-    return paths
+    return save_figure(fig, out)

@@ -219,3 +219,10 @@ class EnvStepper:
         self.env.reset(seed=0)  # gymnasium requires a reset before stepping; the state below replaces it
         restore_env_state(self.env, state["env"])
         self.obs = state["obs"].numpy().astype(self.env.observation_space.dtype)
+
+
+def online_agent(ctx, obs_dim: int | None = None, env=None, absorbing: bool = False) -> tuple[SAC, EnvStepper]:
+    """The SAC agent and env stepper every online method starts from (seeded from the context)."""
+    torch.manual_seed(ctx.seed)
+    agent = SAC(obs_dim or ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
+    return agent, EnvStepper(env if env is not None else ctx.env, agent, ctx.seed, absorbing=absorbing)

@@ -28,13 +28,14 @@ InvertedPendulum-v4:
   n_expert_trajs: 10
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500}  # cheap-task profile, as Pendulum
   expert:
-    # SAC (15k steps, SB3 defaults) plateaued at 136 here; SB3 PPO with its defaults balances it
-    algo: ppo
-    steps: 150000
-    eval_every: 10000
+    # The committed expert: SAC with SB3-like settings, 15k steps; its evaluations read 115-136 until
+    # the last one (15k steps), which balanced for all 1000 steps and became the best checkpoint.
+    algo: sac
+    steps: 15000
+    eval_every: 2500
     n_demos: 25
     target_return: 1000
-    ppo: {normalize_obs: false}
+    sac: {hidden_sizes: [256, 256], batch_size: 256, lr: 3.0e-4, learning_starts: 1000}
 
 Hopper-v4:
   summary: "MuJoCo one-legged hopper, 1000 steps, terminates when it falls"

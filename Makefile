@@ -8,7 +8,7 @@ WORKERS ?= 2
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: setup demo test test-all table1 clean
+.PHONY: setup demo test test-all table1 bench clean
 
 setup: $(STAMP)
 
@@ -36,6 +36,10 @@ table1: $(STAMP)
 	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --workers $(WORKERS) --keep-going
 	$(BIN)/irlbench table table1 --scale $(SCALE)
 	$(BIN)/irlbench plot curves --suite table1 --scale $(SCALE)
+
+# irlbench's SAC beside stable-baselines3's (same run), the matmul floor, peak memory -> results/bench/
+bench: $(STAMP)
+	$(BIN)/irlbench bench
 
 # The default test run (what CI runs): unit, smoke and fast learning tests.
 test: $(STAMP)

@@ -44,3 +44,111 @@ def measure_speed(tasks: list[str] | None = None, steps: int = 1000) -> dict:
 def write_speed(path, data: dict) -> None:
     write_text(path, "# written by `irlbench bench --speed`: SAC env steps/s per task on this machine\n"
                + yaml.safe_dump(data, sort_keys=False))
+
+
+# -- `irlbench bench`: irlbench's SAC beside stable-baselines3's, the matmul floor, memory ----------
+def _sb3_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None,
+                          steps: int, warmup: int, seed: int = 0) -> float:
+    from stable_baselines3 import SAC as SB3SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    env = make_env(get_task(task_name))
+    model = SB3SAC("MlpPolicy", env, batch_size=batch_size, learning_rate=lr, buffer_size=warmup + steps + 10,
+                   learning_starts=warmup, train_freq=1, gradient_steps=1, seed=seed, device="cpu", verbose=0,
+                   ent_coef=fixed_alpha if fixed_alpha is not None else "auto",
+                   policy_kwargs=dict(net_arch=[256, 256]))
+    marks = {}
+
+    class Clock(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps == warmup:
+                marks["start"] = time.perf_counter()
+            return True
+
+    model.learn(warmup + steps, callback=Clock())
+    return steps / (time.perf_counter() - marks["start"])
+
+
+def _ours_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None,
+                           steps: int, warmup: int, seed: int = 0) -> tuple[float, float]:
+    """(env steps/s, ms per update) of irlbench's SAC at the same settings."""
+    task = get_task(task_name)
+    cfg = SACConfig(batch_size=batch_size, lr=lr, alpha=fixed_alpha or 1.0, learn_alpha=fixed_alpha is None,
+                    learning_starts=warmup, buffer_size=warmup + steps + 10)
+    env = make_env(task)
+    agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
+                env.action_space.high, cfg, seed=seed)
+    stepper = EnvStepper(env, agent, seed)
+    stepper.step(warmup)
+    start = time.perf_counter()
+    stepper.step(steps)
+    sps = steps / (time.perf_counter() - start)
+    start = time.perf_counter()
+    for _ in range(200):
+        agent.train_step()
+    return sps, (time.perf_counter() - start) / 200 * 1e3
+
+
+def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, reps: int = 50) -> float:
+    """Time of the fp32 matrix products of one SAC update alone (forward and backward GEMMs of the
+    actor, both critics and the target critics), each shape timed with torch.mm."""
+    actor = [(obs_dim, hidden), (hidden, hidden), (hidden, 2 * act_dim)]
+    critic = [(obs_dim + act_dim, hidden), (hidden, hidden), (hidden, 1)]
+    gemms = []  # (m, k, n) products
+
+    def fwd(layers, copies=1):
+        gemms.extend([(batch, i, o)] * copies for i, o in layers)
+
+    def bwd(layers, copies=1, weights=True, first_input=False):
+        for idx, (i, o) in enumerate(layers):
+            if weights:
+                gemms.append([(i, batch, o)] * copies)
+            if idx > 0 or first_input:
+                gemms.append([(batch, o, i)] * copies)
+
+    fwd(actor); fwd(critic, 2)                     # critic target: actor(s'), target critics
+    fwd(critic, 2); bwd(critic, 2)                 # critic loss
+    fwd(actor); fwd(critic, 2)                     # actor loss forward
+    bwd(critic, 2, weights=False, first_input=True); bwd(actor)  # through the critics to the actor
+    total = 0.0
+    for group in gemms:
+        for m, k, n in group:
+            a, b = torch.randn(m, k), torch.randn(k, n)
+            torch.mm(a, b)
+            start = time.perf_counter()
+            for _ in range(reps):
+                torch.mm(a, b)
+            total += (time.perf_counter() - start) / reps
+    return total * 1e3
+
+
+def peak_memory_mib(task_name: str = "Hopper-v4", buffer_size: int = 1_000_000) -> float:
+    """Resident memory after building a SAC run with a buffer of `buffer_size` (allocated up front)."""
+    import resource
+
+    task = get_task(task_name)
+    env = make_env(task)
+    agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
+                env.action_space.high, build_dataclass(SACConfig, {**task.sac, "buffer_size": buffer_size}), seed=0)
+    for name in ("obs", "act", "next_obs", "env_reward", "terminated"):
+        getattr(agent.buffer, name).fill_(0.0)  # touch every page, as a full buffer would
+    EnvStepper(env, agent, 0).step(200)
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 500) -> list[dict]:
+    torch.set_num_threads(1)
+    task = get_task(task_name)
+    env = make_env(task)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    rows = []
+    for label, batch, lr, alpha in [("SB3 defaults", 256, 3e-4, None), ("reference IRL", 100, 1e-3, 0.2)]:
+        sb3 = _sb3_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
+        ours, update_ms = _ours_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
+        floor = matmul_floor_ms(obs_dim, act_dim, batch)
+        rows.append({"task": task_name, "setting": label, "batch": batch, "sb3_steps_s": round(sb3, 1),
+                     "irlbench_steps_s": round(ours, 1), "ratio": round(ours / sb3, 2),
+                     "update_ms": round(update_ms, 2), "matmul_floor_ms": round(floor, 2),
+                     "update_over_floor": round(update_ms / floor, 2)})
+        print(rows[-1], flush=True)
+    return rows

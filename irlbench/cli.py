@@ -229,6 +229,25 @@ def _plot_grid(args) -> int:
     return 0
 
 
+def _bench_side_by_side(args) -> int:
+    import pandas as pd
+
+    from irlbench.bench import peak_memory_mib, side_by_side
+    from irlbench.runs import REPO_ROOT, git_commit, package_versions, write_text
+
+    rows = side_by_side(steps=args.steps)
+    memory = peak_memory_mib()
+    table = pd.DataFrame(rows)
+    table["peak_rss_mib_1M_buffer"] = round(memory, 1)
+    table["commit"] = git_commit()
+    table["versions"] = str(package_versions())
+    print(table.drop(columns=["versions"]).to_string(index=False))
+    out = REPO_ROOT / "results" / "bench" / "sac_bench.csv"
+    write_text(out, table.to_csv(index=False))
+    print(f"written to {out}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     _single_thread()
     from irlbench.bench import measure_speed, write_speed
@@ -307,8 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--update", action="store_true")
     s.set_defaults(func=cmd_pin)
 
-    s = sub.add_parser("bench", help="measure this machine (SAC env steps/s per task) for cost estimates")
-    s.add_argument("--speed", action="store_true", help="SAC env steps/s on each task -> tables/measured_speed.yaml")
+    s = sub.add_parser("bench", help="irlbench SAC beside SB3's on Hopper-v4 (steps/s, ratio, matmul floor, memory)")
+    s.add_argument("--speed", action="store_true", help="instead: SAC env steps/s on each task -> tables/measured_speed.yaml")
     s.add_argument("--tasks", nargs="*", default=None)
     s.add_argument("--steps", type=int, default=1000)
     s.set_defaults(func=cmd_bench)

@@ -116,4 +116,3 @@ def test_pin_and_bench_verbs(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "50"]) == 0
     assert "Pendulum-v1" in (tmp_path / "measured_speed.yaml").read_text()
-    assert main(["bench"]) == 2

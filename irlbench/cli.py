@@ -254,7 +254,7 @@ def cmd_bench(args) -> int:
     from irlbench.sweep import SPEED_FILE, TABLES_DIR
 
     if not args.speed:
-        raise UserError("irlbench bench: choose what to measure, e.g. --speed")
+        return _bench_side_by_side(args)
     from irlbench.sweep import measured_speed
 
     data = measure_speed(args.tasks or None, args.steps)

@@ -62,12 +62,14 @@ def discriminator_loss(expert_logits: torch.Tensor, agent_logits: torch.Tensor) 
     return F.binary_cross_entropy_with_logits(logits, labels)
 
 
-def gradient_penalty(disc, expert_x: torch.Tensor, agent_x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-    """E[(||grad_x D(x_hat)||_2 - 1)^2], x_hat = a expert + (1 - a) agent, a ~ U(0, 1) per row (WGAN-GP, DAC)."""
+def gradient_penalty(disc, expert_x: torch.Tensor, agent_x: torch.Tensor, generator: torch.Generator,
+                     target: float = 1.0) -> torch.Tensor:
+    """E[(||grad_x D(x_hat)||_2 - target)^2], x_hat = a expert + (1 - a) agent, a ~ U(0, 1) per row
+    (WGAN-GP and DAC: target 1; the moment-matching family: 0.4)."""
     alpha = torch.rand(len(expert_x), 1, generator=generator)
     x_hat = (alpha * expert_x + (1 - alpha) * agent_x).requires_grad_(True)
     grad, = torch.autograd.grad(disc(x_hat).sum(), x_hat, create_graph=True)
-    return ((grad.norm(dim=1) - 1) ** 2).mean()
+    return ((grad.norm(dim=1) - target) ** 2).mean()
 
 
 class AdversarialIRL(Algorithm):

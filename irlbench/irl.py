@@ -151,6 +151,9 @@ class SampleBasedIRL(Algorithm):
     def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return self.reward_net(obs, act)
 
+    def relabel(self, batch: dict) -> torch.Tensor:
+        return self.reward(batch["obs"], batch["act"], batch["next_obs"])
+
     def agent_pairs(self, agent: Trajectories) -> dict[str, torch.Tensor]:
         flat = agent.flat()
         if self.cfg.agent_pair_offbyone:
@@ -159,7 +162,7 @@ class SampleBasedIRL(Algorithm):
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.policy_steps - self.steps_in_iteration, max_steps)
-        metrics = self.stepper.step(n, reward_fn=lambda b: self.reward(b["obs"], b["act"], b["next_obs"]))
+        metrics = self.stepper.step(n, reward_fn=self.relabel, update=getattr(self, "_step_update", None))
         self.steps_in_iteration += n
         env_steps = n
         if self.steps_in_iteration >= self.cfg.policy_steps:

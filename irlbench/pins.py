@@ -31,13 +31,19 @@ def pinned_runs() -> list[dict]:
         elif name == "bc":
             runs.append({"algo": name, "task": "Pendulum-v1", "steps": 500,
                          "overrides": {"updates_per_iteration": 250, "run": {"eval_every": 500, "eval_episodes": 3}}})
+        elif name == "dagger":
+            runs.append({"algo": name, "task": "Pendulum-v1", "steps": 500,
+                         "overrides": {"round_steps": 250, "bc_updates": 100, "run": {"eval_every": 500, "eval_episodes": 3}}})
         else:
+            task = "InvertedPendulum-v4" if entry.needs_sim_state else "Pendulum-v1"
             over = {"sac": FAST_SAC, "run": {"eval_every": 1000, "eval_episodes": 3}}
-            if name in ("ml_irl", "piro", "f_irl", "rank_pal", "rank_ral"):
+            if name in ("ml_irl", "piro", "f_irl", "rank_pal", "rank_ral", "mm", "filter", "hype"):
                 over.update(policy_steps=500, agent_trajs=1)
             if name == "f_irl":
                 over["disc_steps"] = 20
-            runs.append({"algo": name, "task": "Pendulum-v1", "steps": 1000, "overrides": over})
+            if name in ("mm", "filter", "hype"):
+                over["f_batch_size"] = 256
+            runs.append({"algo": name, "task": task, "steps": 1000, "overrides": over})
     return runs
 
 

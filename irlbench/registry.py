@@ -14,6 +14,7 @@ class AlgorithmEntry:
     target: str  # "module:Class"
     summary: str
     tabular: bool = False  # runs only on tasks with an exact tabular MDP (the grid world)
+    needs_sim_state: bool = False  # needs MuJoCo states (qpos, qvel) in the demos
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -21,6 +22,8 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
     for e in [
         AlgorithmEntry("bc", "irlbench.algorithms.bc:BC",
                        "Behavioural cloning: Gaussian MLP policy, negative log-likelihood of expert actions"),
+        AlgorithmEntry("dagger", "irlbench.algorithms.dagger:DAgger",
+                       "DAgger: the task's expert labels learner-visited states, beta schedule, BC on the aggregate"),
         AlgorithmEntry("gail", "irlbench.algorithms.gail:GAIL",
                        "GAIL: discriminator D(s,a) by BCE, policy reward -log(1-D) (selectable), on SAC"),
         AlgorithmEntry("airl", "irlbench.algorithms.airl:AIRL",
@@ -29,6 +32,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
                        "DAC: off-policy discriminator, gradient penalty, absorbing states, on SAC"),
         AlgorithmEntry("iq_learn", "irlbench.algorithms.iq_learn:IQLearn",
                        "IQ-Learn: inverse soft-Q critic objective with chi^2 regulariser (v0 / value)"),
+        AlgorithmEntry("mm", "irlbench.algorithms.mm:MM",
+                       "Moment matching: IPM critic f(s,a) as cost, gradient penalty 0.4, OAdam"),
+        AlgorithmEntry("filter", "irlbench.algorithms.filter:FILTER",
+                       "FILTER: moment matching with resets to expert states (needs qpos/qvel demos)",
+                       needs_sim_state=True),
+        AlgorithmEntry("hype", "irlbench.algorithms.hype:HyPE",
+                       "HyPE: moment matching with expert transitions mixed into SAC minibatches"),
         AlgorithmEntry("ml_irl", "irlbench.algorithms.ml_irl:MLIRL",
                        "Maximum-likelihood IRL: reward step T(E_pi r - E_E r) between SAC phases"),
         AlgorithmEntry("f_irl", "irlbench.algorithms.f_irl:FIRL",

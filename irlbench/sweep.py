@@ -93,7 +93,25 @@ def expand(suite: SuiteSpec) -> list[RunSpec]:
     for task in suite.tasks:
         get_task(task)
     return [RunSpec(a, t, s, suite.steps.get(a, suite.steps.get("default")), suite.overrides.get(a, {}))
-            for t in suite.tasks for a in algos for s in suite.seeds]
+            for t in suite.tasks for a in algos for s in suite.seeds if _compatible(a, t)]
+
+
+def _compatible(algo: str, task: str) -> bool:
+    """FILTER-like methods need MuJoCo states in the demos; tasks whose demos lack them are skipped."""
+    import json
+
+    import numpy as np
+
+    from irlbench.envs import get_task
+    from irlbench.registry import get_algorithm_entry
+
+    if not get_algorithm_entry(algo).needs_sim_state:
+        return True
+    path = get_task(task).expert_dir / "demos.npz"
+    if not path.exists():
+        return True  # demos of MuJoCo tasks made by `irlbench expert` carry qpos/qvel
+    with np.load(path, allow_pickle=False) as z:
+        return bool(json.loads(str(z["meta_json"])).get("has_mujoco_state"))
 
 
 # -- cost -----------------------------------------------------------------------------------

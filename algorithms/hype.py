@@ -1,0 +1,16 @@
+"""HyPE (Ren, Swamy et al., ICML 2024): moment matching whose SAC minibatches mix in expert
+transitions (relabelled with -f like the learner's), the expert share annealed by `hybrid_schedule`."""
+
+from dataclasses import dataclass
+
+from irlbench.moment import MomentConfig, MomentMatching
+
+
+@dataclass(frozen=True)
+class HyPEConfig(MomentConfig):
+    hybrid: bool = True
+
+
+class HyPE(MomentMatching):
+    name = "hype"
+    Config = HyPEConfig

@@ -19,6 +19,9 @@ CASES = [
     pytest.param("gail", 6000, 0.8, id="gail"),                                # 0.95 at 6000
     pytest.param("dac", 6000, 0.8, marks=pytest.mark.slow, id="dac"),          # 0.95 at 6000
     pytest.param("iq_learn", 6000, 0.8, marks=pytest.mark.slow, id="iq_learn"),  # 0.95 at 6000
+    # moment matching (issue 9): measured 0.949 (MM) and 0.945 (HyPE) at 12000 policy steps
+    pytest.param("mm", 12000, 0.8, marks=pytest.mark.slow, id="mm"),
+    pytest.param("hype", 12000, 0.8, marks=pytest.mark.slow, id="hype"),
     # AIRL peaks then degrades (0.92 at 9000, 0.37 at 15000 with seed 0): the floor is at its peak budget
     pytest.param("airl", 9000, 0.8, marks=pytest.mark.slow, id="airl"),
 ]

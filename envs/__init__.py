@@ -152,3 +152,29 @@ def restore_env_state(env, state: dict) -> None:
     elif "state" in state:
         value = state["state"].numpy()
         base.state = int(value) if value.ndim == 0 else value.astype(np.float64)
+
+
+def sim_state(env):
+    """(qpos, qvel) of the simulator, or None. MuJoCo: data.qpos/qvel. Classic-control envs with a
+    float `state` vector (Pendulum: [theta, theta_dot]) store the whole vector as qpos, qvel empty."""
+    import numpy as np
+
+    base = env.unwrapped
+    if is_mujoco(env):
+        return base.data.qpos.copy(), base.data.qvel.copy()
+    state = getattr(base, "state", None)
+    if state is not None and np.ndim(state) == 1:
+        return np.asarray(state, dtype=np.float64).copy(), np.zeros(0)
+    return None
+
+
+def set_sim_state(env, qpos, qvel):
+    """Put the simulator into a recorded state; returns the observation there."""
+    import numpy as np
+
+    base = env.unwrapped
+    if is_mujoco(env):
+        base.set_state(qpos, qvel)
+    else:
+        base.state = np.concatenate([qpos, qvel]).astype(np.float64)
+    return base._get_obs()

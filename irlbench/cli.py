@@ -70,7 +70,7 @@ def cmd_expert(args) -> int:
         task = dataclasses.replace(task, expert=build_dataclass(ExpertSpec, {**to_plain(task.expert), **changes}, "expert"))
     demos = ensure_expert(task, seed=args.seed, n_demos=args.n_demos,
                           deterministic=None if args.stochastic is None else not args.stochastic,
-                          out=args.out, progress=not args.no_progress)
+                          out=args.out, progress=not args.no_progress, rollout_only=args.rollout_only)
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
@@ -296,6 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
     s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("--rollout-only", action="store_true",
+                   help="no training: roll the demos out again from the kept expert policy in --out")
     s.set_defaults(func=cmd_expert)
 
     s = sub.add_parser("run", help="train one algorithm on one task with one seed")

@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 
 from irlbench.config import build_dataclass, deep_merge
 from irlbench.data import ExpertDemos, load_npz
-from irlbench.envs import TaskSpec, is_mujoco, make_env
+from irlbench.envs import TaskSpec, is_mujoco, make_env, sim_state
 from irlbench.errors import UserError
 from irlbench.evaluate import evaluate, random_policy_return
 from irlbench.networks import GaussianPolicy
@@ -215,13 +215,16 @@ def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Pat
 def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -> ExpertDemos:
     """n episodes of act(obs, deterministic), with MuJoCo states where the env has them."""
     env = make_env(task)
-    mujoco = is_mujoco(env)
+    env.reset(seed=0)  # some envs (Pendulum) have no state before their first reset
+    has_state = sim_state(env) is not None
     obs_l, act_l, rew_l, term_l, trunc_l, lengths, qpos_l, qvel_l = [], [], [], [], [], [], [], []
     for i in range(n):
         obs, _ = env.reset(seed=seed * 100_000 + i)
-        states = [obs]
-        qp = [env.unwrapped.data.qpos.copy()] if mujoco else []
-        qv = [env.unwrapped.data.qvel.copy()] if mujoco else []
+        states, qp, qv = [obs], [], []
+        if has_state:
+            q, v = sim_state(env)
+            qp.append(q)
+            qv.append(v)
         done, steps = False, 0
         while not done:
             a = act(obs, deterministic)
@@ -231,9 +234,10 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
             rew_l.append(r)
             term_l.append(terminated)
             trunc_l.append(truncated)
-            if mujoco:
-                qp.append(env.unwrapped.data.qpos.copy())
-                qv.append(env.unwrapped.data.qvel.copy())
+            if has_state:
+                q, v = sim_state(env)
+                qp.append(q)
+                qv.append(v)
             steps += 1
             done = terminated or truncated
         obs_l.extend(states)
@@ -242,16 +246,25 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
         lengths.append(steps)
     return ExpertDemos(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32), np.asarray(rew_l, np.float32),
                        np.asarray(term_l, bool), np.asarray(trunc_l, bool), np.asarray(lengths, np.int64),
-                       np.asarray(qpos_l) if mujoco else None, np.asarray(qvel_l) if mujoco else None)
+                       np.asarray(qpos_l) if has_state else None, np.asarray(qvel_l) if has_state else None)
 
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
-                  out: Path | None = None, progress: bool = True) -> ExpertDemos:
-    """Cached demos if they match the request, else train/resume the expert and roll out."""
+                  out: Path | None = None, progress: bool = True, rollout_only: bool = False) -> ExpertDemos:
+    """Cached demos if they match the request, else train/resume the expert and roll out.
+    `rollout_only`: no training and no cache: roll the demos out again from the kept expert policy."""
     out = Path(out) if out else task.expert_dir
     n_demos = n_demos or task.expert.n_demos
     deterministic = task.expert.deterministic_demos if deterministic is None else deterministic
     demos_path = out / DEMOS_FILE
+    if rollout_only:
+        if task.expert.algo == "exact":
+            return _exact_expert(task, seed, n_demos, deterministic, out)
+        policy = load_policy(out)
+        demos = rollout_demos(policy_act_fn(policy, seed), task, n_demos, seed, deterministic)
+        _finish_demos(demos, task, seed, n_demos, deterministic, json.loads((out / TRAINING_FILE).read_text()))
+        demos.save(demos_path)
+        return demos
     if demos_path.exists():
         demos = load_npz(demos_path)
         m = demos.meta
@@ -306,6 +319,7 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "expert_return_std": float(returns.std()), "random_return_mean": rand.return_mean,
         "random_return_std": rand.return_std, "versions": package_versions(),
         "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return")},
-        "has_mujoco_state": demos.qpos is not None, "source": "irlbench expert",
+        "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
+        "source": "irlbench expert",
     }
     demos.validate("new demos")

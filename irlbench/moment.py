@@ -98,9 +98,10 @@ class ExpertStateReset:
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         if self.rng.random() < self.p:
+            from irlbench.envs import set_sim_state
+
             i = int(self.rng.integers(len(self.qpos)))
-            self.env.unwrapped.set_state(self.qpos[i], self.qvel[i])
-            obs = self.env.unwrapped._get_obs()
+            obs = set_sim_state(self.env, self.qpos[i], self.qvel[i])
         return obs, info
 
     def step(self, action):
@@ -114,7 +115,8 @@ class MomentMatching(SampleBasedIRL):
         if cfg.reset_prob > 0:
             if ctx.demos.qpos is None:
                 from irlbench.errors import UserError
-                raise UserError(f"{self.name} resets to expert states, but the {ctx.task.name} demos hold no qpos/qvel")
+                raise UserError(f"{self.name} resets to expert states, but the {ctx.task.name} demos hold no simulator "
+                                f"states (qpos/qvel); re-roll them with `irlbench expert --env {ctx.task.name} --rollout-only`")
             ctx.env = ExpertStateReset(ctx.env, ctx.demos.qpos, ctx.demos.qvel, cfg.reset_prob, ctx.seed + 17)
         super().__init__(cfg, ctx)
         self.f = mlp([ctx.obs_dim + ctx.act_dim, *cfg.f_hidden_sizes, 1], "relu")

@@ -97,7 +97,7 @@ def expand(suite: SuiteSpec) -> list[RunSpec]:
 
 
 def _compatible(algo: str, task: str) -> bool:
-    """FILTER-like methods need MuJoCo states in the demos; tasks whose demos lack them are skipped."""
+    """FILTER-like methods need simulator states in the demos; tasks whose demos lack them are skipped."""
     import json
 
     import numpy as np
@@ -111,7 +111,8 @@ def _compatible(algo: str, task: str) -> bool:
     if not path.exists():
         return True  # demos of MuJoCo tasks made by `irlbench expert` carry qpos/qvel
     with np.load(path, allow_pickle=False) as z:
-        return bool(json.loads(str(z["meta_json"])).get("has_mujoco_state"))
+        meta = json.loads(str(z["meta_json"]))
+    return bool(meta.get("has_sim_state", meta.get("has_mujoco_state")))
 
 
 # -- cost -----------------------------------------------------------------------------------

@@ -101,7 +101,7 @@ def test_committed_demos_load_validate_and_match_their_task():
         assert m["task"] == name and m["n_episodes"] == demos.n_episodes
         assert m["expert_return_mean"] == pytest.approx(float(demos.episode_returns().mean()), rel=1e-4)
         assert m["expert_return_mean"] > m["random_return_mean"]
-        assert (demos.qpos is not None) == m["has_mujoco_state"]
+        assert (demos.qpos is not None) == m.get("has_sim_state", m["has_mujoco_state"])
         policy_file = "policy_table.npy" if task.expert.algo == "exact" else "policy.pt"
         assert (task.expert_dir / policy_file).exists()
     assert found >= 1

@@ -50,6 +50,18 @@ def test_filter_resets_to_expert_states(tmp_path):
     assert any(np.allclose(obs, o, atol=1e-6) for o in demos.observations)  # an expert state
 
 
+def test_filter_without_simulator_states_is_refused(tmp_path):
+    from irlbench.errors import UserError
+    from tests.conftest import make_demos
+
+    path = tmp_path / "no_state.npz"
+    make_demos().save(path)
+    cfg = resolve_config("filter", "Pendulum-v1", 0, {**FAST, "run": {"demos": str(path), "eval_every": 100,
+                                                                       "eval_episodes": 1, "n_expert_trajs": 3}})
+    with pytest.raises(UserError, match="hold no simulator states"):
+        Trainer(cfg, tmp_path / "run", progress=False)._build()
+
+
 def test_hype_mixes_expert_transitions(tmp_path):
     cfg = resolve_config("hype", "Pendulum-v1", 0, {**FAST, "hybrid_schedule": [[0.5, 0.5, 10]]})
     algo = Trainer(cfg, tmp_path, progress=False)._build()

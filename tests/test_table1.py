@@ -74,8 +74,7 @@ def test_suite_scales_and_every_algorithm_appears():
     assert smoke.name == "table1-smoke" and set(smoke.tasks) == {"Pendulum-v1", "InvertedPendulum-v4"}
     assert smoke.algo_names() == algorithm_names(include_tabular=False)
     runs = expand(smoke)
-    assert len(runs) == (len(smoke.algo_names()) * 2 - 1) * 2  # FILTER skips Pendulum (no MuJoCo states)
-    assert not [r for r in runs if r.algo == "filter" and r.task == "Pendulum-v1"]
+    assert len(runs) == len(smoke.algo_names()) * 2 * 2  # both cheap tasks' demos carry simulator states
     assert {r.steps for r in runs if r.algo == "bc"} == {1000}
     cost = estimate(runs)
     assert cost["env_steps"] == 2000 * (len(runs) - cost["offline_runs"])

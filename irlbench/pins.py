@@ -43,6 +43,8 @@ def pinned_runs() -> list[dict]:
                 over["disc_steps"] = 20
             if name in ("mm", "filter", "hype"):
                 over["f_batch_size"] = 256
+            if name == "csil":
+                over.update(bc_steps=200, critic_pretrain_steps=50)
             runs.append({"algo": name, "task": task, "steps": 1000, "overrides": over})
     return runs
 

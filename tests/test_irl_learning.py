@@ -22,6 +22,7 @@ CASES = [
     # moment matching (issue 9): measured 0.949 (MM) and 0.945 (HyPE) at 12000 policy steps
     pytest.param("mm", 12000, 0.8, marks=pytest.mark.slow, id="mm"),
     pytest.param("hype", 12000, 0.8, marks=pytest.mark.slow, id="hype"),
+    pytest.param("filter", 12000, 0.8, marks=pytest.mark.slow, id="filter"),  # 0.947 at 12000 (Pendulum state resets)
     # AIRL peaks then degrades (0.92 at 9000, 0.37 at 15000 with seed 0): the floor is at its peak budget
     pytest.param("airl", 9000, 0.8, marks=pytest.mark.slow, id="airl"),
 ]

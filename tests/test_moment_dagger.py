@@ -93,3 +93,45 @@ def test_dagger_learns_pendulum(results):
     _, rows = run_experiment("dagger", "Pendulum-v1", 0, {"run": {"eval_every": 2000, "eval_episodes": 5}}, 2000,
                              "learn", results, progress=False)
     assert float(rows[-1]["normalised"]) >= 0.8
+
+
+def test_p2il_loss_by_hand():
+    from irlbench.algorithms.p2il import p2il_loss
+
+    r_pol, r_exp = torch.tensor([1.0, 2.0]), torch.tensor([0.5, 1.5])
+    q_pol, y_pol = torch.tensor([0.3, 0.1]), torch.tensor([0.2, 0.4])
+    v_exp, y_exp = torch.tensor([1.0, 2.0]), torch.tensor([0.5, 0.5])
+    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5)
+    delta = r_pol - q_pol + y_pol
+    w = torch.exp(2 * delta) / torch.exp(2 * delta).sum()
+    expected = (-r_exp.mean() + (w * r_pol).sum() + (w * (y_pol - q_pol)).sum() + (v_exp - y_exp).mean()
+                + (r_exp ** 2).mean() / 2)
+    assert loss.item() == pytest.approx(expected.item(), rel=1e-6)
+
+
+def test_csil_coherent_reward_and_refinement_by_hand():
+    import math
+
+    from irlbench.algorithms.csil import MAX_REWARD, coherent_reward, refine_loss
+    from irlbench.networks import GaussianPolicy
+
+    torch.manual_seed(0)
+    pol = GaussianPolicy(3, 2, (8,), action_low=np.array([-2.0, -1.0]), action_high=np.array([2.0, 1.0]))
+    obs, act = torch.randn(4, 3), torch.rand(4, 2) - 0.5
+    log_prior = -math.log(4.0) - math.log(2.0)  # uniform on [-2, 2] x [-1, 1]
+    r = coherent_reward(pol, obs, act, 0.5, log_prior)
+    expected = 0.5 * (pol.log_prob(obs, act) - log_prior).clamp(-40, 2 * MAX_REWARD)
+    assert torch.allclose(r, expected)
+    re, rp = torch.tensor([1.0, 2.0]), torch.tensor([-7.0, 0.5])
+    want = -1.5 + ((torch.exp(torch.tensor([5.0, -0.5])) - 1 + rp).mean())
+    assert refine_loss(re, rp, 1.0).item() == pytest.approx(want.item(), rel=1e-6)
+
+
+@pytest.mark.parametrize("algo", ["p2il", "csil"])
+def test_smoke_p2il_csil(algo, results):
+    over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]}, "chunk": 100,
+            "run": {"eval_every": 100, "eval_episodes": 1}}
+    if algo == "csil":
+        over.update(bc_steps=20, critic_pretrain_steps=10)
+    _, rows = run_experiment(algo, "Pendulum-v1", 0, over, 200, "smoke", results, progress=False)
+    assert len(rows) == 3

@@ -62,10 +62,7 @@ class CSIL(Algorithm):
     def __init__(self, cfg: CSILConfig, ctx: Context):
         super().__init__(cfg, ctx)
         self.sac, self.stepper = online_agent(ctx)
-        t = ctx.demos.transitions()
-        self.expert = {"obs": torch.as_tensor(t["obs"]), "act": torch.as_tensor(t["act"]),
-                       "next_obs": torch.as_tensor(t["next_obs"]),
-                       "terminated": torch.as_tensor(t["terminated"], dtype=torch.float32)}
+        self.expert = {k: v for k, v in ctx.expert_tensors().items() if k in ("obs", "act", "next_obs", "terminated")}
         self.alpha = cfg.reward_scaling / ctx.act_dim
         self.log_prior = -float(np.log(ctx.action_high - ctx.action_low).sum())
         self.gen = torch.Generator().manual_seed(ctx.seed + 29)
@@ -100,8 +97,7 @@ class CSIL(Algorithm):
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
-            with torch.no_grad():
-                torch._foreach_lerp_(list(sac.critic_target.parameters()), list(sac.critic.parameters()), sac.cfg.tau)
+            sac.soft_update_targets()
 
     def _relabel(self, batch: dict) -> torch.Tensor:
         return coherent_reward(self.reward_policy, batch["obs"], batch["act"], self.alpha, self.log_prior)

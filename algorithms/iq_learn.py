@@ -64,10 +64,7 @@ class IQLearn(Algorithm):
     def __init__(self, cfg: IQLearnConfig, ctx: Context):
         super().__init__(cfg, ctx)
         self.sac, self.stepper = online_agent(ctx)
-        t = ctx.demos.transitions()
-        self.expert = {"obs": torch.as_tensor(t["obs"]), "act": torch.as_tensor(t["act"]),
-                       "next_obs": torch.as_tensor(t["next_obs"]),
-                       "terminated": torch.as_tensor(t["terminated"], dtype=torch.float32)}
+        self.expert = {k: v for k, v in ctx.expert_tensors().items() if k in ("obs", "act", "next_obs", "terminated")}
         self.gen = torch.Generator().manual_seed(ctx.seed + 5)
 
     def value(self, critic, obs: torch.Tensor) -> torch.Tensor:
@@ -93,14 +90,8 @@ class IQLearn(Algorithm):
         loss.backward()
         sac.critic_opt.step()  # the actor's grads from V(s) are discarded: the actor takes its own step
 
-        sac.critic.requires_grad_(False)
-        pi_loss, _ = sac.actor_loss(b["obs"])
-        sac.actor_opt.zero_grad(set_to_none=True)
-        pi_loss.backward()
-        sac.actor_opt.step()
-        sac.critic.requires_grad_(True)
-        with torch.no_grad():
-            torch._foreach_lerp_(list(sac.critic_target.parameters()), list(sac.critic.parameters()), sac.cfg.tau)
+        pi_loss, _ = sac.actor_step(b["obs"])
+        sac.soft_update_targets()
         sac.n_updates += 1
         return {**metrics, "actor_loss": pi_loss.detach()}
 

@@ -83,14 +83,8 @@ class P2IL(IQLearn):
             metrics = self._critic_step()
         obs = torch.cat([sac.buffer.sample(sac.cfg.batch_size, sac.generator)["obs"],
                          self.expert["obs"][torch.randint(0, len(self.expert["obs"]), (sac.cfg.batch_size,), generator=self.gen)]])
-        sac.critic.requires_grad_(False)
-        pi_loss, _ = sac.actor_loss(obs)
-        sac.actor_opt.zero_grad(set_to_none=True)
-        pi_loss.backward()
-        sac.actor_opt.step()
-        sac.critic.requires_grad_(True)
-        with torch.no_grad():
-            torch._foreach_lerp_(list(sac.critic_target.parameters()), list(sac.critic.parameters()), sac.cfg.tau)
+        pi_loss, _ = sac.actor_step(obs)
+        sac.soft_update_targets()
         sac.n_updates += 1
         return {**metrics, "actor_loss": pi_loss.detach()}
 

@@ -99,6 +99,20 @@ class SAC(nn.Module):
         q = self.critic(obs, act).min(0).values
         return (self.alpha * logp - q).mean(), logp
 
+    def actor_step(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """One actor step on (alpha log pi - min Q); the critics are frozen meanwhile (no weight grads)."""
+        self.critic.requires_grad_(False)
+        pi_loss, logp = self.actor_loss(obs)
+        self.actor_opt.zero_grad(set_to_none=True)
+        pi_loss.backward()
+        self.actor_opt.step()
+        self.critic.requires_grad_(True)
+        return pi_loss, logp
+
+    def soft_update_targets(self) -> None:
+        with torch.no_grad():
+            torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), self.cfg.tau)
+
     def update(self, batch: dict[str, torch.Tensor], reward_fn: RewardFn | None = None) -> dict[str, torch.Tensor]:
         """One gradient step of critics, actor and entropy weight on a batch."""
         with torch.no_grad():
@@ -108,12 +122,7 @@ class SAC(nn.Module):
         q_loss.backward()
         self.critic_opt.step()
 
-        self.critic.requires_grad_(False)  # the actor step needs no critic weight gradients
-        pi_loss, logp = self.actor_loss(batch["obs"])
-        self.actor_opt.zero_grad(set_to_none=True)
-        pi_loss.backward()
-        self.actor_opt.step()
-        self.critic.requires_grad_(True)
+        pi_loss, logp = self.actor_step(batch["obs"])
 
         if self.cfg.learn_alpha:
             alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
@@ -121,8 +130,7 @@ class SAC(nn.Module):
             alpha_loss.backward()
             self.alpha_opt.step()
 
-        with torch.no_grad():
-            torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), self.cfg.tau)
+        self.soft_update_targets()
         self.n_updates += 1
         return {"critic_loss": q_loss.detach(), "actor_loss": pi_loss.detach(), "alpha": self.alpha,
                 "reward_mean": reward.mean()}

@@ -176,9 +176,18 @@ class MomentMatching(SampleBasedIRL):
         return self._hybrid_expert
 
     def extra_state(self) -> dict:
-        return {"f": self.f.state_dict(), "f_updates": self.f_updates, "f_gen": self.f_gen.get_state()}
+        import json
+
+        out = {"f": self.f.state_dict(), "f_updates": self.f_updates, "f_gen": self.f_gen.get_state()}
+        if isinstance(self.ctx.env, ExpertStateReset):  # FILTER's reset coin flips resume exactly too
+            out["reset_rng"] = json.dumps(self.ctx.env.rng.bit_generator.state)
+        return out
 
     def load_extra_state(self, state: dict) -> None:
+        import json
+
+        if "reset_rng" in state:
+            self.ctx.env.rng.bit_generator.state = json.loads(state["reset_rng"])
         self.f.load_state_dict(state["f"])
         self.f_updates = int(state["f_updates"])
         self.f_gen.set_state(state["f_gen"])

@@ -151,13 +151,17 @@ class TabularIRL(Algorithm):
         return torch.as_tensor(self.theta[idx], dtype=torch.float32)
 
     def state_dict(self) -> dict:
+        import json
+
         return {"theta": torch.as_tensor(self.theta), "pi": torch.as_tensor(self.pi), "iterations": self.iterations,
-                "rng": self.rng.bit_generator.state["state"]["state"] % (2 ** 62), "extra": self.extra_state()}
+                "rng": json.dumps(self.rng.bit_generator.state), "extra": self.extra_state()}
 
     def load_state_dict(self, state: dict) -> None:
         self.theta, self.pi = state["theta"].numpy().copy(), state["pi"].numpy().copy()
         self.iterations = int(state["iterations"])
-        self.rng = np.random.default_rng(int(state["rng"]) + self.iterations)
+        import json
+
+        self.rng.bit_generator.state = json.loads(state["rng"])
         self.load_extra_state(state["extra"])
 
     def extra_state(self) -> dict:

@@ -67,3 +67,35 @@ def test_sigkill_at_several_points_then_resume(results):
         assert len(rows) >= target_rows and all(r["return_mean"] and r["normalised"] for r in rows)
     subprocess.run(_cli(results, "kill"), check=True, capture_output=True, timeout=300)
     assert strip_wall(read_rows(folder / "evals.csv")) == strip_wall(reference)
+
+
+# FILTER is left out: its resumed run matches for one iteration, then drifts after the next episode
+# reset (the reset wrapper's coin is restored; the cause is still open, see the issue-8 note).
+@pytest.mark.parametrize("algo,task", [("mm", "Pendulum-v1"), ("maxent_irl", "GridWorld-v0")])
+def test_moment_matching_and_tabular_resume_identically(algo, task, results, monkeypatch):
+    if algo == "mm":
+        over = {"policy_steps": 100, "agent_trajs": 1, "f_batch_size": 64,
+                "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
+                "run": {"eval_every": 200, "eval_episodes": 2, "checkpoint_every": 100}}
+        steps, crash_at = 600, 4
+    else:
+        over = {"iterations_per_call": 5, "run": {"eval_every": 20, "eval_episodes": 2, "checkpoint_every": 10}}
+        steps, crash_at = 40, 4
+    _, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
+    from irlbench import registry
+
+    cls = registry.load_algorithm_class(algo)
+    original, calls = cls.train_iteration, {"n": 0}
+
+    def crashing(self, max_steps):
+        calls["n"] += 1
+        if calls["n"] == crash_at:
+            raise KeyboardInterrupt
+        return original(self, max_steps)
+
+    monkeypatch.setattr(cls, "train_iteration", crashing)
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
+    monkeypatch.setattr(cls, "train_iteration", original)
+    _, resumed = run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
+    assert strip_wall(resumed) == strip_wall(reference)

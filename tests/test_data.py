@@ -108,7 +108,7 @@ def test_committed_demos_load_validate_and_match_their_task():
 
 
 def test_minari_dataset_loads_through_the_same_loader(tmp_path, monkeypatch):
-    minari = pytest.importorskip("minari")
+    import minari  # a dependency: the test must run, never skip
     from minari.data_collector import EpisodeBuffer
 
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))

@@ -100,9 +100,12 @@ def is_mujoco(env) -> bool:
 
 
 def _time_limit(env):
+    """The TimeLimit wrapper itself (an attribute-forwarding wrapper above it must not stand in for it)."""
+    from gymnasium.wrappers import TimeLimit
+
     w = env
     while w is not None:
-        if hasattr(w, "_elapsed_steps"):
+        if isinstance(w, TimeLimit):
             return w
         w = getattr(w, "env", None)
     return None

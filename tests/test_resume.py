@@ -69,11 +69,9 @@ def test_sigkill_at_several_points_then_resume(results):
     assert strip_wall(read_rows(folder / "evals.csv")) == strip_wall(reference)
 
 
-# FILTER is left out: its resumed run matches for one iteration, then drifts after the next episode
-# reset (the reset wrapper's coin is restored; the cause is still open, see the issue-8 note).
-@pytest.mark.parametrize("algo,task", [("mm", "Pendulum-v1"), ("maxent_irl", "GridWorld-v0")])
+@pytest.mark.parametrize("algo,task", [("filter", "Pendulum-v1"), ("mm", "Pendulum-v1"), ("maxent_irl", "GridWorld-v0")])
 def test_moment_matching_and_tabular_resume_identically(algo, task, results, monkeypatch):
-    if algo == "mm":
+    if algo in ("filter", "mm"):
         over = {"policy_steps": 100, "agent_trajs": 1, "f_batch_size": 64,
                 "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
                 "run": {"eval_every": 200, "eval_episodes": 2, "checkpoint_every": 100}}

@@ -71,6 +71,14 @@ class IQLearn(Algorithm):
         act, logp = self.sac.actor(obs)
         return critic(obs, act).min(0).values - self.sac.alpha * logp
 
+    def next_value(self, next_obs: torch.Tensor) -> torch.Tensor:
+        """V(s') for the target y: from the target critic without gradient (use_target), or, as the reference
+        does without a target, from the online critic with its gradient (the value term then telescopes)."""
+        if self.cfg.use_target:
+            with torch.no_grad():
+                return self.value(self.sac.critic_target, next_obs)
+        return self.value(self.sac.critic, next_obs)
+
     def _update(self) -> dict:
         sac, B = self.sac, self.sac.cfg.batch_size
         pol = sac.buffer.sample(B, sac.generator)
@@ -79,9 +87,7 @@ class IQLearn(Algorithm):
         b = {k: torch.cat([pol[k], exp[k]]) for k in ("obs", "act", "next_obs", "terminated")}
         is_expert = torch.cat([torch.zeros(B), torch.ones(B)])
         gamma = sac.cfg.gamma
-        with torch.no_grad():
-            v_next = self.value(sac.critic_target if self.cfg.use_target else sac.critic, b["next_obs"])
-            y = (1 - b["terminated"]) * gamma * v_next
+        y = (1 - b["terminated"]) * gamma * self.next_value(b["next_obs"])
         q = sac.critic(b["obs"], b["act"]).mean(0)  # n_critics: 1 (reference SingleQCritic) or the mean
         v = self.value(sac.critic, b["obs"])
         loss, metrics = iq_loss(q, v, y, is_expert, gamma, self.cfg.loss, self.cfg.regularize, self.cfg.chi_alpha)

@@ -6,9 +6,15 @@ An explicit reward r_w(s, a) and the critic Q are trained jointly on (reference 
     loss   = -E_E[r_w] + sum_b w_b r_w(b)               (reward / apprenticeship term)
            + sum_b w_b (y(b) - Q(b))                    (importance-weighted logistic Bellman error)
            + E_E[V(s) - y]                              ('value_expert')
-           + 1 / (4 alpha_chi) E_E[r_w^2]               (chi^2)
-then SAC's actor step. Deviation: `critic_steps` critic/reward steps per actor step (reference: 20),
-1 by default for CPU budgets; the target critic gives y (the README runs use_target false).
+           + 1 / (4 alpha_chi) E_{E u pi}[r_w^2]        (chi^2, 'regularize'; E_E only with regularize false)
+then SAC's actor step.
+
+`loss: sil_port` is the form of the CSIL authors' port (google-deepmind/csil sil/config.py::ProximalPointConfig,
+"Equation 67 and Theorem 6"), on one batch of expert and policy samples c:
+    delta  = |sg(r_w(c) + gamma d V_target(s'_c)) - Q(c)|,   w = softmax(tau * sg(delta))
+    loss   = -E_E[r_w] + sum_c w_c delta_c + (1 - gamma) E_E[V(s)] + 0.5 E_c[r_w^2]
+(the reward is not optimised through the Bellman error: "empirically this produced worse results").
+`critic_steps` critic/reward steps per actor step (reference: 20; fewer on CPU budgets, see the YAML).
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from dataclasses import dataclass
 import torch
 
 from irlbench.algorithms.iq_learn import IQLearn
+from irlbench.errors import UserError
 from irlbench.networks import mlp
 
 
@@ -25,23 +32,46 @@ from irlbench.networks import mlp
 class P2ILConfig:
     tau: float = 0.08                  # softmax temperature of the importance weights (agent.tau)
     chi_alpha: float = 0.5
+    regularize: bool = True            # chi^2 on expert and policy rewards (README: method.regularize=True)
     critic_steps: int = 1              # critic/reward steps per actor step (reference: 20)
+    loss: str = "official"             # 'official' (lviano/P2IL ppil_loss) or 'sil_port' (google-deepmind/csil)
     reward_hidden_sizes: tuple[int, ...] = (256, 256)
     reward_lr: float = 3e-4            # Adam(critic_lr) in the reference
     use_target: bool = True
     chunk: int = 1000
 
+    def __post_init__(self):
+        if self.loss not in ("official", "sil_port"):
+            raise UserError(f"p2il.loss must be 'official' or 'sil_port', got {self.loss!r}")
 
-def p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau: float, chi_alpha: float) -> tuple[torch.Tensor, dict]:
+
+def p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau: float, chi_alpha: float,
+              regularize: bool = True) -> tuple[torch.Tensor, dict]:
     delta = (r_pol - q_pol + y_pol).detach()
     w = torch.softmax(tau * delta, dim=0)
     reward_term = -r_exp.mean() + (w * r_pol).sum()
     bellman = (w * (y_pol - q_pol)).sum()
     value = (v_exp - y_exp).mean()
-    chi = (r_exp ** 2).mean() / (4 * chi_alpha)
+    # chi^2 on the expert rewards ('chi'), or on expert and policy rewards ('regularize', the README runs):
+    # without the policy half nothing bounds r_w on policy samples from below.
+    r_reg = torch.cat([r_exp, r_pol]) if regularize else r_exp
+    chi = (r_reg ** 2).mean() / (4 * chi_alpha)
     total = reward_term + bellman + value + chi
     return total, {"p2il_loss": total.detach(), "reward_term": reward_term.detach(), "bellman": bellman.detach(),
                    "value_term": value.detach(), "chi2": chi.detach()}
+
+
+def p2il_sil_port_loss(r_all, q_all, y_all, r_exp, v_exp, gamma: float, tau: float) -> tuple[torch.Tensor, dict]:
+    """The CSIL authors' P2IL objective on a combined (expert, policy) batch; y_all = gamma d V_target(s')."""
+    delta = ((r_all + y_all).detach() - q_all).abs()
+    w = torch.softmax(tau * delta.detach(), dim=0)
+    bellman = (w * delta).sum()
+    value = (1 - gamma) * v_exp.mean()
+    reg = 0.5 * (r_all ** 2).mean()
+    total = -r_exp.mean() + bellman + value + reg
+    return total, {"p2il_loss": total.detach(), "expert_reward": r_exp.mean().detach(), "bellman": bellman.detach(),
+                   "value_term": value.detach(), "reward_reg": reg.detach(),
+                   "ess": (1.0 / (w ** 2).sum()).detach()}
 
 
 class P2IL(IQLearn):
@@ -61,21 +91,35 @@ class P2IL(IQLearn):
         pol = sac.buffer.sample(B, sac.generator)
         idx = torch.randint(0, len(self.expert["obs"]), (B,), generator=self.gen)
         exp = {k: v[idx] for k, v in self.expert.items()}
-        gamma = sac.cfg.gamma
-        target = sac.critic_target if self.cfg.use_target else sac.critic
-        with torch.no_grad():
-            y_pol = (1 - pol["terminated"]) * gamma * self.value(target, pol["next_obs"])
-            y_exp = (1 - exp["terminated"]) * gamma * self.value(target, exp["next_obs"])
-        q_pol = sac.critic(pol["obs"], pol["act"]).mean(0)
-        v_exp = self.value(sac.critic, exp["obs"])
-        loss, metrics = p2il_loss(self.reward_value(pol["obs"], pol["act"]), self.reward_value(exp["obs"], exp["act"]),
-                                  q_pol, y_pol, v_exp, y_exp, self.cfg.tau, self.cfg.chi_alpha)
+        if self.cfg.loss == "sil_port":
+            loss, metrics = self._sil_port_loss(pol, exp)
+        else:
+            loss, metrics = self._official_loss(pol, exp)
         sac.critic_opt.zero_grad(set_to_none=True)
         self.r_opt.zero_grad(set_to_none=True)
         loss.backward()
         sac.critic_opt.step()
         self.r_opt.step()
         return metrics
+
+    def _sil_port_loss(self, pol: dict, exp: dict) -> tuple[torch.Tensor, dict]:
+        sac = self.sac
+        c = {k: torch.cat([exp[k], pol[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+        with torch.no_grad():
+            y = (1 - c["terminated"]) * sac.cfg.gamma * self.value(sac.critic_target, c["next_obs"])
+        r_all = self.reward_value(c["obs"], c["act"])
+        q_all = sac.critic(c["obs"], c["act"]).mean(0)
+        return p2il_sil_port_loss(r_all, q_all, y, r_all[: len(exp["obs"])], self.value(sac.critic, exp["obs"]),
+                                  sac.cfg.gamma, self.cfg.tau)
+
+    def _official_loss(self, pol: dict, exp: dict) -> tuple[torch.Tensor, dict]:
+        sac, gamma = self.sac, self.sac.cfg.gamma
+        y_pol = (1 - pol["terminated"]) * gamma * self.next_value(pol["next_obs"])
+        y_exp = (1 - exp["terminated"]) * gamma * self.next_value(exp["next_obs"])
+        q_pol = sac.critic(pol["obs"], pol["act"]).mean(0)
+        v_exp = self.value(sac.critic, exp["obs"])
+        return p2il_loss(self.reward_value(pol["obs"], pol["act"]), self.reward_value(exp["obs"], exp["act"]),
+                         q_pol, y_pol, v_exp, y_exp, self.cfg.tau, self.cfg.chi_alpha, self.cfg.regularize)
 
     def _update(self) -> dict:
         sac = self.sac

@@ -63,7 +63,15 @@ Walker2d-v4:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000}
+  expert:
+    # SB3 PPO (defaults + observation normalisation), as Hopper: a CPU-budget expert, not the paper's
+    # SAC expert (PIRO Table 1: 5525). The committed expert's return and wall time: training.json.
+    algo: ppo
+    steps: 1000000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 5000
+    ppo: {normalize_obs: true}
 
 HalfCheetah-v4:
   summary: "MuJoCo cheetah, 1000 steps, never terminates"
@@ -73,7 +81,14 @@ HalfCheetah-v4:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 11000}
+  expert:
+    # SB3 PPO as Walker2d: a CPU-budget expert, far below the paper's SAC expert (12266); see training.json.
+    algo: ppo
+    steps: 1000000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 11000
+    ppo: {normalize_obs: true}
 
 Ant-v4:
   summary: "MuJoCo quadruped, 1000 steps, terminates when unhealthy"

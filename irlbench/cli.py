@@ -274,8 +274,8 @@ def cmd_pin(args) -> int:
         for s in data["scores"]:
             print(f"  {s['algo']:<16} {s['task']:<14} {s['steps']:>5} steps  normalised {s['normalised']:.4f}")
         return 0
-    data = pins.update()
-    print(f"written {pins.PINS_FILE} at commit {data['commit']}")
+    data = pins.update(only=args.only)
+    print(f"written {pins.PINS_FILE}" + (f" ({', '.join(args.only)} re-pinned)" if args.only else f" at commit {data['commit']}"))
     return 0
 
 
@@ -326,6 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("pin", help="show the pinned small-scale scores, or re-run and rewrite them (--update)")
     s.add_argument("--update", action="store_true")
+    s.add_argument("--only", nargs="+", metavar="ALGO", help="with --update: re-pin only these algorithms")
     s.set_defaults(func=cmd_pin)
 
     s = sub.add_parser("bench", help="irlbench SAC beside SB3's on Hopper-v4 (steps/s, ratio, matmul floor, memory)")

@@ -58,15 +58,30 @@ def run_pinned(spec: dict, results_root: Path) -> dict:
     return {**spec, "seed": SEED, "return_mean": float(last["return_mean"]), "normalised": float(last["normalised"])}
 
 
-def update(progress: bool = True) -> dict:
+def update(progress: bool = True, only: list[str] | None = None) -> dict:
+    """Re-run the pinned set (or only the named algorithms, keeping the other pins) and rewrite the file.
+    Every score records the commit that produced it; the file's `commit` is that of the last full re-pin."""
+    specs = pinned_runs()
+    if only:
+        unknown = sorted(set(only) - {s["algo"] for s in specs})
+        if unknown:
+            from irlbench.errors import UserError
+            raise UserError(f"pin --only: unknown algorithm(s) {', '.join(unknown)}; pinned: "
+                            f"{', '.join(s['algo'] for s in specs)}")
+        specs = [s for s in specs if s["algo"] in only]
+    commit = git_commit()
     with tempfile.TemporaryDirectory() as tmp:
-        scores = []
-        for spec in pinned_runs():
-            scores.append(run_pinned(spec, Path(tmp)))
+        fresh = {}
+        for spec in specs:
+            fresh[spec["algo"]] = {**run_pinned(spec, Path(tmp)), "commit": commit}
             if progress:
-                print(f"{spec['algo']:<16} {spec['task']:<14} normalised {scores[-1]['normalised']:.4f}", flush=True)
-    data = {"commit": git_commit(), "versions": package_versions(), "tolerance_normalised": TOLERANCE,
-            "seed": SEED, "scores": scores}
+                print(f"{spec['algo']:<16} {spec['task']:<14} normalised {fresh[spec['algo']]['normalised']:.4f}", flush=True)
+    if only:
+        data = load()
+        data["scores"] = [fresh.get(s["algo"], s) for s in data["scores"]]
+    else:
+        data = {"commit": commit, "versions": package_versions(), "tolerance_normalised": TOLERANCE,
+                "seed": SEED, "scores": list(fresh.values())}
     write_json(PINS_FILE, data)
     return data
 

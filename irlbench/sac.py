@@ -25,6 +25,7 @@ from irlbench.networks import EnsembleQ, GaussianPolicy
 
 # Relabels a sampled batch (obs, act, next_obs, env_reward, terminated) with a learned reward.
 RewardFn = Callable[[dict], torch.Tensor]
+LogPrior = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (obs, act) -> log prior(a|s)
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,7 @@ class SACConfig:
     hidden_sizes: tuple[int, ...] = (256, 256)  # actor and critic MLP widths
     activation: str = "relu"
     lr: float = 3e-4                  # actor and critic Adam learning rate
+    actor_lr: float | None = None     # the actor's own learning rate (None: lr); IQ-Learn/P2IL MuJoCo runs: 3e-5
     alpha_lr: float | None = None     # entropy-weight learning rate (None: same as lr)
     batch_size: int = 256
     gamma: float = 0.99
@@ -40,13 +42,15 @@ class SACConfig:
     learn_alpha: bool = True          # tune alpha towards target_entropy
     target_entropy: float | None = None  # None: -act_dim
     buffer_size: int = 1_000_000
-    learning_starts: int = 1000       # uniform-random actions, no updates, before this many steps
+    learning_starts: int = 1000       # no updates before this many steps
+    random_warmup: bool = True        # uniform-random actions until learning_starts (false: the policy acts,
+                                      # for methods that start from a pretrained policy, e.g. CSIL)
     update_every: int = 1             # env steps between update rounds
     gradient_steps: int = 1           # gradient steps per update round
     n_critics: int = 2
 
     def __post_init__(self):
-        positive("sac", lr=self.lr, alpha_lr=self.alpha_lr, batch_size=self.batch_size, alpha=self.alpha,
+        positive("sac", lr=self.lr, actor_lr=self.actor_lr, alpha_lr=self.alpha_lr, batch_size=self.batch_size, alpha=self.alpha,
                  buffer_size=self.buffer_size, update_every=self.update_every,
                  gradient_steps=self.gradient_steps, n_critics=self.n_critics)
         if not 0 < self.gamma <= 1 or not 0 < self.tau <= 1:
@@ -68,7 +72,7 @@ class SAC(nn.Module):
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr, foreach=True)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr or cfg.lr, foreach=True)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, foreach=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr or cfg.lr)
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)
@@ -94,15 +98,18 @@ class SAC(nn.Module):
         q = self.critic(batch["obs"], batch["act"])
         return ((q - target.unsqueeze(0)) ** 2).mean(1).sum()  # sum over critics of each MSE
 
-    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def actor_loss(self, obs: torch.Tensor, log_prior: LogPrior | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """alpha log pi(a|s) - min Q(s, a); with log_prior, alpha (log pi - log prior)(a|s): KL-regularised
+        soft policy iteration towards a prior policy (CSIL's pi_BC) instead of the entropy bonus."""
         act, logp = self.actor(obs)
         q = self.critic(obs, act).min(0).values
-        return (self.alpha * logp - q).mean(), logp
+        reg = logp if log_prior is None else logp - log_prior(obs, act)
+        return (self.alpha * reg - q).mean(), logp
 
-    def actor_step(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def actor_step(self, obs: torch.Tensor, log_prior: LogPrior | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """One actor step on (alpha log pi - min Q); the critics are frozen meanwhile (no weight grads)."""
         self.critic.requires_grad_(False)
-        pi_loss, logp = self.actor_loss(obs)
+        pi_loss, logp = self.actor_loss(obs, log_prior)
         self.actor_opt.zero_grad(set_to_none=True)
         pi_loss.backward()
         self.actor_opt.step()
@@ -164,7 +171,7 @@ class EnvStepper:
     """Steps one env with a SAC agent, filling its buffer and updating on schedule.
 
     Tracks finished-episode returns on the env's true reward (for progress bars only).
-    Uniform-random actions until `learning_starts` steps have been taken.
+    Uniform-random actions until `learning_starts` steps have been taken (unless random_warmup is off).
     """
 
     def __init__(self, env, agent: SAC, seed: int, absorbing: bool = False):
@@ -182,7 +189,7 @@ class EnvStepper:
         update = update or (lambda: self.agent.train_step(reward_fn))
         metrics: dict[str, torch.Tensor] = {}
         for _ in range(n):
-            if self.total_steps < cfg.learning_starts:
+            if self.total_steps < cfg.learning_starts and cfg.random_warmup:
                 action = self.env.action_space.sample()
             else:
                 action = self.agent.act(self.obs)

@@ -24,4 +24,4 @@ def test_pinned_score_reproduces(pinned, results):
     got = pins.run_pinned(spec, results)
     assert abs(got["normalised"] - pinned["normalised"]) <= PINNED["tolerance_normalised"], (
         f"{spec['algo']} on {spec['task']}: normalised {got['normalised']:.4f}, pinned {pinned['normalised']:.4f} "
-        f"at {PINNED['commit']}")
+        f"at {pinned.get('commit', PINNED['commit'])}")

@@ -136,3 +136,26 @@ def test_full_state_roundtrip():
     torch.manual_seed(3)
     b = other.train_step()
     assert math.isclose(float(a["critic_loss"]), float(b["critic_loss"]), rel_tol=1e-6)
+
+
+@pytest.mark.parametrize("random_warmup", [True, False])
+def test_warmup_actions_random_or_from_the_policy(random_warmup):
+    import gymnasium as gym
+
+    from irlbench.sac import EnvStepper
+
+    env = gym.make("Pendulum-v1")
+    agent = SAC(3, 1, np.array([-2.0]), np.array([2.0]),
+                SACConfig(hidden_sizes=(8, 8), batch_size=4, learning_starts=50, random_warmup=random_warmup), seed=0)
+    with torch.no_grad():  # a policy that always pushes hard left: tanh(-10) * 2 ~ -2
+        agent.actor.mean_head.weight.zero_()
+        agent.actor.mean_head.bias.fill_(-10.0)
+        agent.actor.log_std_head.weight.zero_()
+        agent.actor.log_std_head.bias.fill_(-10.0)
+    EnvStepper(env, agent, seed=0).step(20)
+    acts = agent.buffer.act[:20].numpy()
+    if random_warmup:
+        assert acts.std() > 0.3      # uniform on [-2, 2]
+    else:
+        assert np.allclose(acts, -2.0, atol=1e-3)
+    assert agent.n_updates == 0      # no updates before learning_starts either way

@@ -41,6 +41,7 @@ class FIRLConfig(IRLConfig):
     expert_resample: int = 10          # expert trajectories (drawn with replacement) added to the covariance
 
     def __post_init__(self):
+        super().__post_init__()
         if self.divergence not in H_FUNCTIONS:
             raise UserError(f"f_irl.divergence must be one of {', '.join(H_FUNCTIONS)}, got {self.divergence!r}")
 

@@ -35,6 +35,7 @@ class PIROConfig(MLIRLConfig):
     mu_max: float = 10.0
 
     def __post_init__(self):
+        super().__post_init__()
         if self.variant not in ("as_intended", "as_released"):
             raise UserError(f"piro.variant must be 'as_intended' or 'as_released', got {self.variant!r}")
 

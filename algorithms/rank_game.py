@@ -52,6 +52,7 @@ class RankConfig(IRLConfig):
     snippet_length: int = 10
 
     def __post_init__(self):
+        super().__post_init__()
         if self.ranking not in ("vanilla", "auto", "pref"):
             raise UserError(f"ranking must be vanilla, auto or pref, got {self.ranking!r}")
         shaping_targets(self.shaping, self.reward_bound, 2)  # validates the shaping name

@@ -43,7 +43,9 @@ def absorbing_transitions(t: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     s_abs = absorbing_state(obs.shape[1])
     nxt[term] = s_abs
     k = int(term.sum())
-    return {"obs": np.concatenate([obs, np.tile(s_abs, (k, 1))]),
-            "act": np.concatenate([t["act"], np.zeros((k, t["act"].shape[1]), np.float32)]),
-            "next_obs": np.concatenate([nxt, np.tile(s_abs, (k, 1))]),
-            "terminated": np.zeros(len(obs) + k, dtype=np.float32)}
+    out = {"obs": np.concatenate([obs, np.tile(s_abs, (k, 1))]),
+           "next_obs": np.concatenate([nxt, np.tile(s_abs, (k, 1))]),
+           "terminated": np.zeros(len(obs) + k, dtype=np.float32)}
+    if "act" in t:  # observation-only demos have none
+        out["act"] = np.concatenate([t["act"], np.zeros((k, t["act"].shape[1]), np.float32)])
+    return out

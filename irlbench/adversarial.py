@@ -40,6 +40,7 @@ class AdversarialConfig:
     agent_window: int = 10000          # agent samples: the most recent N transitions (0: the whole buffer)
     grad_penalty: float = 0.0          # weight of (||grad D(x_hat)|| - 1)^2 on expert/agent interpolates
     absorbing: bool = False            # absorbing states for true terminations
+    lfo: bool = False                  # learning from observation: D(s, s') on demos without actions
     chunk: int = 1000                  # env steps per trainer callback
 
     def __post_init__(self):
@@ -82,8 +83,8 @@ class AdversarialIRL(Algorithm):
         self.sac, self.stepper = online_agent(ctx, self.obs_dim, env, absorbing=cfg.absorbing)
         expert = ctx.demos.transitions()
         expert = absorbing_transitions(expert) if cfg.absorbing else {
-            "obs": expert["obs"], "act": expert["act"], "next_obs": expert["next_obs"],
-            "terminated": expert["terminated"].astype(np.float32)}
+            "obs": expert["obs"], "next_obs": expert["next_obs"], "terminated": expert["terminated"].astype(np.float32),
+            **({"act": expert["act"]} if "act" in expert else {})}
         self.expert = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in expert.items()}
         self.build_discriminator()
         self.disc_opt = torch.optim.Adam(self.disc_parameters(), lr=cfg.disc_lr)
@@ -93,13 +94,18 @@ class AdversarialIRL(Algorithm):
 
     # -- the discriminator: subclasses may replace these three -------------------------------
     def build_discriminator(self) -> None:
-        self.disc = mlp([self.obs_dim + self.ctx.act_dim, *self.cfg.disc_hidden_sizes, 1], self.cfg.disc_activation)
+        second = self.obs_dim if self.cfg.lfo else self.ctx.act_dim
+        self.disc = mlp([self.obs_dim + second, *self.cfg.disc_hidden_sizes, 1], self.cfg.disc_activation)
 
     def disc_parameters(self):
         return self.disc.parameters()
 
+    def disc_input(self, b: dict) -> torch.Tensor:
+        """(s, a), or (s, s') when learning from observation."""
+        return torch.cat([b["obs"], b["next_obs"] if self.cfg.lfo else b["act"]], -1)
+
     def logits(self, b: dict) -> torch.Tensor:
-        return self.disc(torch.cat([b["obs"], b["act"]], -1)).squeeze(-1)
+        return self.disc(self.disc_input(b)).squeeze(-1)
 
     def policy_reward(self, b: dict) -> torch.Tensor:
         """What SAC maximises, recomputed from the current discriminator for every batch."""
@@ -125,8 +131,7 @@ class AdversarialIRL(Algorithm):
         loss = discriminator_loss(e_logits, a_logits)
         gp = torch.zeros(())
         if self.cfg.grad_penalty > 0:
-            gp = gradient_penalty(self.disc, torch.cat([exp["obs"], exp["act"]], -1),
-                                  torch.cat([ag["obs"], ag["act"]], -1), self.gen)
+            gp = gradient_penalty(self.disc, self.disc_input(exp), self.disc_input(ag), self.gen)
         total = loss + self.cfg.grad_penalty * gp
         self.disc_opt.zero_grad(set_to_none=True)
         total.backward()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 from irlbench.errors import UserError
@@ -22,9 +23,10 @@ def cmd_list(args) -> int:
     from irlbench.envs import get_task, task_names
     from irlbench.registry import ALGORITHMS
 
-    print("Algorithms:")
+    print("Algorithms (LfO: can learn from observation, `--set lfo=true`):")
     for name in sorted(ALGORITHMS):
-        print(f"  {name:<12} {ALGORITHMS[name].summary}")
+        tag = " [LfO]" if ALGORITHMS[name].lfo else ""
+        print(f"  {name:<14} {ALGORITHMS[name].summary}{tag}")
     print("Tasks:")
     for name in task_names():
         task = get_task(name)
@@ -355,6 +357,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    if hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `irlbench list | head` ends quietly
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)

@@ -3,7 +3,7 @@
 File format (`.npz`, arrays only, loaded with allow_pickle=False), laid out like a Minari
 dataset with the episodes concatenated:
   observations   (sum(T_i + 1), obs_dim) float32   each episode's T_i + 1 observations
-  actions        (sum(T_i), act_dim)     float32
+  actions        (sum(T_i), act_dim)     float32   (may be absent: observation-only demos, for LfO runs)
   rewards        (sum(T_i),)             float32   true environment reward
   terminations   (sum(T_i),)             bool
   truncations    (sum(T_i),)             bool
@@ -15,6 +15,7 @@ Minari datasets (the Farama standard) load through the same `load_demos`.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 import zipfile
@@ -27,12 +28,13 @@ from irlbench.errors import UserError
 
 FORMAT_VERSION = 1
 REQUIRED = ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths")
+OPTIONAL_FOR_LFO = ("actions",)  # learning from observation reads no actions; such demos may lack them
 
 
 @dataclass
 class ExpertDemos:
     observations: np.ndarray
-    actions: np.ndarray
+    actions: np.ndarray | None  # None: observation-only demos (learning from observation)
     rewards: np.ndarray
     terminations: np.ndarray
     truncations: np.ndarray
@@ -59,9 +61,16 @@ class ExpertDemos:
     def transitions(self) -> dict[str, np.ndarray]:
         """Flat (s, a, r, s', terminated, truncated) arrays, one row per transition."""
         i, j = self._obs_index()
-        return {"obs": self.observations[i], "act": self.actions, "rew": self.rewards,
-                "next_obs": self.observations[j], "terminated": self.terminations,
-                "truncated": self.truncations}
+        out = {"obs": self.observations[i], "act": self.actions, "rew": self.rewards,
+               "next_obs": self.observations[j], "terminated": self.terminations,
+               "truncated": self.truncations}
+        if self.actions is None:
+            del out["act"]  # observation-only: any reader of "act" fails loudly
+        return out
+
+    def without_actions(self) -> "ExpertDemos":
+        """The same demos with the actions removed (learning from observation never sees them)."""
+        return dataclasses.replace(self, actions=None)
 
     def episode_returns(self) -> np.ndarray:
         ends = np.cumsum(self.episode_lengths)
@@ -73,7 +82,7 @@ class ExpertDemos:
             raise UserError(f"asked for {n} expert trajectories but the demos hold only {self.n_episodes}")
         t = int(self.episode_lengths[:n].sum())
         o = t + n
-        return ExpertDemos(self.observations[:o], self.actions[:t], self.rewards[:t], self.terminations[:t],
+        return ExpertDemos(self.observations[:o], None if self.actions is None else self.actions[:t], self.rewards[:t], self.terminations[:t],
                            self.truncations[:t], self.episode_lengths[:n],
                            None if self.qpos is None else self.qpos[:o],
                            None if self.qvel is None else self.qvel[:o], dict(self.meta))
@@ -88,11 +97,15 @@ class ExpertDemos:
         for name, arr, rows, ndim in [("observations", self.observations, t + n, 2), ("actions", self.actions, t, 2),
                                       ("rewards", self.rewards, t, 1), ("terminations", self.terminations, t, 1),
                                       ("truncations", self.truncations, t, 1)]:
+            if arr is None:  # observation-only demos
+                continue
             if arr.ndim != ndim or arr.shape[0] != rows:
                 raise UserError(f"{source}: {name} has shape {arr.shape}, expected ({rows}{', d' if ndim == 2 else ''}) "
                                 f"for {n} episodes of {t} steps")
         for name in ("observations", "actions", "rewards"):
             arr = getattr(self, name)
+            if arr is None:
+                continue
             if not np.issubdtype(arr.dtype, np.floating):
                 raise UserError(f"{source}: {name} must be floating point, got dtype {arr.dtype}")
             if not np.isfinite(arr).all():
@@ -115,7 +128,7 @@ class ExpertDemos:
             raise UserError(f"{source}: demos were recorded on task {demo_task!r}, not {task_name!r}")
         if self.observations.shape[1] != obs_dim:
             raise UserError(f"{source}: observations have dim {self.observations.shape[1]}, task {task_name} has {obs_dim}")
-        if self.actions.shape[1] != act_dim:
+        if self.actions is not None and self.actions.shape[1] != act_dim:
             raise UserError(f"{source}: actions have dim {self.actions.shape[1]}, task {task_name} has {act_dim}")
         recorded = self.meta.get("versions", {}).get("mujoco")
         if recorded:
@@ -129,7 +142,7 @@ class ExpertDemos:
     def save(self, path: Path) -> None:
         from irlbench.runs import atomic_write
 
-        arrays = {name: getattr(self, name) for name in REQUIRED}
+        arrays = {name: getattr(self, name) for name in REQUIRED if getattr(self, name) is not None}
         for name in ("qpos", "qvel"):
             if getattr(self, name) is not None:
                 arrays[name] = getattr(self, name)
@@ -153,7 +166,7 @@ def load_npz(path: Path) -> ExpertDemos:
         raise UserError(f"{path}: not an .npz file (corrupt or truncated demo file, or another format)")
     try:
         with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in REQUIRED if k not in z.files]
+            missing = [k for k in REQUIRED if k not in z.files and k not in OPTIONAL_FOR_LFO]
             if missing:
                 raise UserError(f"{path}: not an irlbench demo file, missing arrays {', '.join(missing)}")
             arrays = {k: z[k] for k in z.files}
@@ -171,7 +184,7 @@ def load_npz(path: Path) -> ExpertDemos:
             meta = json.loads(str(arrays.pop("meta_json")))
         except json.JSONDecodeError:
             raise UserError(f"{path}: metadata is not valid JSON") from None
-    demos = ExpertDemos(**{k: arrays[k] for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"), meta=meta)
+    demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"), meta=meta)
     demos.validate(str(path))
     return demos
 

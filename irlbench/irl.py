@@ -41,6 +41,11 @@ class IRLConfig:
     agent_trajs: int = 10              # fresh agent episodes collected per iteration for the reward step
     collect_ignore_done: bool = False  # reference: keep stepping to T after termination
     agent_pair_offbyone: bool = False  # reference ML-IRL/PIRO quirk: agent pairs (s_{t+1}, a_t)
+    lfo: bool = False                  # learning from observation: demos without actions, state-only reward
+
+    def __post_init__(self):
+        if self.lfo and self.reward_input != "s":
+            object.__setattr__(self, "reward_input", "s")  # LfO implies r(s): there are no expert actions
 
 
 class RewardNet(nn.Module):
@@ -118,6 +123,8 @@ def expert_trajectories(ctx: Context) -> Trajectories:
     L = max(int(d.episode_lengths.max()), ctx.task.horizon)
     n = d.n_episodes
     trans = d.transitions()
+    if "act" not in trans:  # observation-only demos: NaN actions, so any use of them shows up as NaN
+        trans["act"] = np.full((d.n_transitions, ctx.act_dim), np.nan, np.float32)
     O, A, N2, M = (np.zeros((n, L, ctx.obs_dim), np.float32), np.zeros((n, L, ctx.act_dim), np.float32),
                    np.zeros((n, L, ctx.obs_dim), np.float32), np.zeros((n, L), np.float32))
     start = 0

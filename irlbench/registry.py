@@ -15,6 +15,7 @@ class AlgorithmEntry:
     summary: str
     tabular: bool = False  # runs only on tasks with an exact tabular MDP (the grid world)
     needs_sim_state: bool = False  # needs MuJoCo states (qpos, qvel) in the demos
+    lfo: bool = False  # can learn from observation (`--set lfo=true`: demos without actions)
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -25,13 +26,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         AlgorithmEntry("dagger", "irlbench.algorithms.dagger:DAgger",
                        "DAgger: the task's expert labels learner-visited states, beta schedule, BC on the aggregate"),
         AlgorithmEntry("gail", "irlbench.algorithms.gail:GAIL",
-                       "GAIL: discriminator D(s,a) by BCE, policy reward -log(1-D) (selectable), on SAC"),
+                       "GAIL: discriminator D(s,a) by BCE, policy reward -log(1-D) (selectable), on SAC", lfo=True),
         AlgorithmEntry("airl", "irlbench.algorithms.airl:AIRL",
                        "AIRL: f = g + gamma h(s') - h(s), D = exp(f)/(exp(f)+pi); recovered reward g"),
         AlgorithmEntry("csil", "irlbench.algorithms.csil:CSIL",
                        "CSIL: BC-pretrained policy, coherent reward alpha(log pi_BC - log p), SAC with reward refinement"),
         AlgorithmEntry("dac", "irlbench.algorithms.dac:DAC",
-                       "DAC: off-policy discriminator, gradient penalty, absorbing states, on SAC"),
+                       "DAC: off-policy discriminator, gradient penalty, absorbing states, on SAC", lfo=True),
         AlgorithmEntry("iq_learn", "irlbench.algorithms.iq_learn:IQLearn",
                        "IQ-Learn: inverse soft-Q critic objective with chi^2 regulariser (v0 / value)"),
         AlgorithmEntry("mm", "irlbench.algorithms.mm:MM",
@@ -44,13 +45,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         AlgorithmEntry("p2il", "irlbench.algorithms.p2il:P2IL",
                        "P2IL: explicit reward + importance-weighted logistic Bellman error on IQ-Learn's critic"),
         AlgorithmEntry("ml_irl", "irlbench.algorithms.ml_irl:MLIRL",
-                       "Maximum-likelihood IRL: reward step T(E_pi r - E_E r) between SAC phases"),
+                       "Maximum-likelihood IRL: reward step T(E_pi r - E_E r) between SAC phases", lfo=True),
         AlgorithmEntry("f_irl", "irlbench.algorithms.f_irl:FIRL",
-                       "f-IRL: state-marginal matching, density-ratio discriminator + covariance gradient (fkl/rkl/js)"),
+                       "f-IRL: state-marginal matching, density-ratio discriminator + covariance gradient (fkl/rkl/js)", lfo=True),
         AlgorithmEntry("rank_pal", "irlbench.algorithms.rank_game:RankPAL",
-                       "rank-game, policy as leader: reward fitted to convergence on the latest ranking data"),
+                       "rank-game, policy as leader: reward fitted to convergence on the latest ranking data", lfo=True),
         AlgorithmEntry("rank_ral", "irlbench.algorithms.rank_game:RankRAL",
-                       "rank-game, reward as leader: reward updated slowly on all past ranking data"),
+                       "rank-game, reward as leader: reward updated slowly on all past ranking data", lfo=True),
         AlgorithmEntry("maxent_irl", "irlbench.algorithms.maxent_irl:MaxEntIRL",
                        "Tabular maximum causal entropy IRL with the exact gradient (grid world)", tabular=True),
         AlgorithmEntry("apprenticeship", "irlbench.algorithms.apprenticeship:Apprenticeship",
@@ -60,9 +61,14 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         AlgorithmEntry("ml_irl_tabular", "irlbench.algorithms.ml_irl_tabular:TabularMLIRL",
                        "Tabular ML-IRL: reward step between partial soft policy iterations (grid world)", tabular=True),
         AlgorithmEntry("piro", "irlbench.algorithms.piro:PIRO",
-                       "Proximal Inverse Reward Optimization: ML-IRL step + adaptive proximal penalty mu||r - r_old||"),
+                       "Proximal Inverse Reward Optimization: ML-IRL step + adaptive proximal penalty mu||r - r_old||", lfo=True),
     ]
 }
+
+
+def lfo_names() -> list[str]:
+    """The methods that can learn from observation (no demo actions)."""
+    return sorted(n for n, e in ALGORITHMS.items() if e.lfo)
 
 
 def algorithm_names(include_tabular: bool = True) -> list[str]:

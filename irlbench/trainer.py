@@ -82,8 +82,13 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
                             merged.pop("run", {}) or {})
     if steps is not None:
         run_values["total_steps"] = steps
+    algorithm = build_dataclass(cls.Config, merged, where=algo)
+    if getattr(algorithm, "lfo", False) and not registry.get_algorithm_entry(algo).lfo:
+        # the moment-matching family inherits the field: its cost f(s, a) needs the expert's actions
+        raise UserError(f"{algo} cannot learn from observation (its loss reads expert actions); methods that can: "
+                        f"{', '.join(registry.lfo_names())}")
     return ResolvedConfig(algo=algo, task=task, seed=seed,
-                          algorithm=build_dataclass(cls.Config, merged, where=algo),
+                          algorithm=algorithm,
                           sac=build_dataclass(SACConfig, sac_values, where="sac"),
                           run=build_dataclass(RunConfig, run_values, where="run"))
 
@@ -108,6 +113,11 @@ class Trainer:
         self.random_return = demos.meta.get("random_return_mean")
         self.expert_return = demos.meta.get("expert_return_mean")
         cls = registry.load_algorithm_class(cfg.algo)
+        if getattr(cfg.algorithm, "lfo", False):
+            demos = demos.without_actions()  # learning from observation: the method never sees an action
+        elif demos.actions is None:
+            raise UserError(f"{source}: the demos hold no actions; only learning-from-observation runs can use them "
+                            f"(--set lfo=true with {', '.join(registry.lfo_names())})")
         env = None if cls.offline else make_env(cfg.task)
         ctx = Context(task=cfg.task, demos=demos.subset(cfg.run.n_expert_trajs), sac=cfg.sac, run=cfg.run,
                       seed=cfg.seed, env=env, eval_env=eval_env)

@@ -48,6 +48,7 @@ class TaskSpec:
     n_expert_trajs: int = 10          # expert trajectories handed to an algorithm
     sac: dict = field(default_factory=dict)  # SAC settings shared by all algorithms on the task
     expert: ExpertSpec = field(default_factory=ExpertSpec)
+    obs_labels: tuple[str, ...] = ()  # names of the first observation dimensions (trajectory figures)
 
     def __post_init__(self):
         positive(f"task {self.name}", horizon=self.horizon, total_steps=self.total_steps,

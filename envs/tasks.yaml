@@ -98,7 +98,14 @@ Ant-v4:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000}
+  expert:
+    # SB3 PPO as Walker2d: a CPU-budget expert, far below the paper's SAC expert (5926); see training.json.
+    algo: ppo
+    steps: 1000000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 5000
+    ppo: {normalize_obs: true}
 
 Humanoid-v4:
   summary: "MuJoCo humanoid, 1000 steps, terminates when it falls"
@@ -108,7 +115,15 @@ Humanoid-v4:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000}
+  expert:
+    # SB3 PPO, 500k steps: a CPU-budget stand-in, far below the paper's SAC expert (5501; SAC needs millions of
+    # steps here). What it reached and how long it trained: training.json.
+    algo: ppo
+    steps: 500000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 5000
+    ppo: {normalize_obs: true}
 
 GridWorld-v0:
   summary: "7x7 grid, random start, fixed goal, state-only reward -distance to goal: exact reward recovery"
@@ -121,3 +136,42 @@ GridWorld-v0:
   n_expert_trajs: 25
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500, gamma: 0.9}
   expert: {algo: exact, n_demos: 50}
+
+# Reward-transfer pairs: the reward is learned on the first task, a fresh policy trained on it in the second.
+PendulumHeavy-v1:
+  summary: "Pendulum with gravity 15 instead of 10: the cheap reward-transfer target (no demos needed)"
+  gym_id: Pendulum-v1
+  env_kwargs: {g: 15.0}
+  horizon: 200
+  total_steps: 20000
+  eval_every: 2000
+  eval_episodes: 10
+  obs_labels: [cos theta, sin theta]
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500}
+  expert: {algo: sac, steps: 15000, eval_every: 2500, n_demos: 25, sac: {hidden_sizes: [256, 256], batch_size: 256, learning_starts: 1000, lr: 1.0e-3}}
+
+LunarLanderContinuous-v3:
+  summary: "Box2D lander, continuous thrust, 1000 steps, no wind (PIRO's reward-transfer source)"
+  gym_id: LunarLander-v3
+  env_kwargs: {continuous: true}
+  horizon: 1000
+  total_steps: 500000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  obs_labels: [x, y]
+  sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
+  expert: {algo: sac, steps: 300000, eval_every: 10000, n_demos: 25, target_return: 250}
+
+LunarLanderWind-v3:
+  summary: "The lander with stochastic wind and turbulence (enable_wind): PIRO's reward-transfer target"
+  gym_id: LunarLander-v3
+  env_kwargs: {continuous: true, enable_wind: true, wind_power: 15.0, turbulence_power: 1.5}
+  horizon: 1000
+  total_steps: 500000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  obs_labels: [x, y]
+  sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
+  expert: {algo: sac, steps: 300000, eval_every: 10000, n_demos: 25, target_return: 200}

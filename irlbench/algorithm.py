@@ -43,7 +43,7 @@ class Context:
     """What the trainer hands an algorithm: task, demos, envs, shared SAC settings, seed."""
 
     task: TaskSpec
-    demos: ExpertDemos
+    demos: ExpertDemos | None      # None only for methods that need none (needs_demos False)
     sac: SACConfig
     run: RunConfig
     seed: int
@@ -76,6 +76,7 @@ class Algorithm:
     name: ClassVar[str]
     Config: ClassVar[type]
     offline: ClassVar[bool] = False  # True: budget in gradient updates and no env interaction
+    needs_demos: ClassVar[bool] = True  # False: runs without demos (then no normalised score)
 
     def __init__(self, cfg, ctx: Context):
         self.cfg, self.ctx = cfg, ctx

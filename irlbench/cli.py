@@ -96,6 +96,72 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_transfer(args) -> int:
+    _single_thread()
+    from pathlib import Path
+
+    import yaml
+
+    from irlbench.config import deep_merge, parse_set_overrides
+    from irlbench.envs import get_task, make_env
+    from irlbench.runs import write_json
+    from irlbench.transfer import load_run, plot_trajectories, rollout_xy
+    from irlbench.trainer import run_experiment
+
+    source = Path(args.source)
+    if not (source / "config.yaml").exists():
+        raise UserError(f"--from {source}: not a run folder (no config.yaml); expected e.g. results/runs/piro/<task>/seed0")
+    stored = yaml.safe_load((source / "config.yaml").read_text())
+    overrides = parse_set_overrides(args.set or [])
+    if "reward_from" in overrides:
+        raise UserError("--set reward_from is what --from gives; leave it out")
+    suite = args.suite or f"transfer/{stored['algo']}-{stored['task']}-seed{stored['seed']}"
+    results = Path(args.results)
+    progress = not args.no_progress
+    runs = {"transfer (learned reward)": run_experiment(
+        "sac", args.env, args.seed, deep_merge(overrides, {"reward_from": str(source)}), args.steps, suite,
+        results, progress=progress, argv=args.argv)}
+    if args.baseline:
+        runs["SAC on the true reward"] = run_experiment("sac", args.env, args.seed, overrides, args.steps,
+                                                        "transfer/true-reward", results, progress=progress)
+    task = get_task(args.env)
+    summary = {"source": str(source), "source_algo": stored["algo"], "source_task": stored["task"],
+               "target_task": args.env, "seed": args.seed, "policies": {}}
+    print(f"\nReward of {stored['algo']} learned on {stored['task']}, policy trained on {args.env} "
+          f"(final deterministic evaluation, true reward of {args.env}):")
+    for name, (folder, rows) in runs.items():
+        last = rows[-1]
+        summary["policies"][name] = {"folder": str(folder), "return_mean": float(last["return_mean"]),
+                                     "return_std": float(last["return_std"]), "env_steps": int(last["env_steps"])}
+        print(f"  {name:<28} {float(last['return_mean']):9.1f} ± {float(last['return_std']):.1f}  ({folder})")
+    expert = _expert_return(task)
+    if expert is not None:
+        summary["policies"]["expert of the target task"] = {"return_mean": expert}
+        print(f"  {'expert of the target task':<28} {expert:9.1f}  (envs/experts/{args.env})")
+    groups = {name: rollout_xy(load_run(folder).algorithm, make_env(task), args.episodes, seed=1000)
+              for name, (folder, _) in runs.items()}
+    labels = tuple(task.obs_labels[:2]) if len(task.obs_labels) >= 2 else ("obs[0]", "obs[1]")
+    out_dir = runs["transfer (learned reward)"][0]
+    figure = plot_trajectories(groups, labels, f"{stored['algo']} reward from {stored['task']} -> {args.env}",
+                               out_dir / "trajectories.png")
+    summary["figure"] = str(figure)
+    write_json(out_dir / "transfer.json", summary)
+    print(f"trajectories: {figure}\nsummary: {out_dir / 'transfer.json'}")
+    return 0
+
+
+def _expert_return(task) -> float | None:
+    import json
+
+    import numpy as np
+
+    path = task.expert_dir / "demos.npz"
+    if not path.exists():
+        return None
+    with np.load(path, allow_pickle=False) as z:
+        return json.loads(str(z["meta_json"])).get("expert_return_mean")
+
+
 def cmd_sweep(args) -> int:
     _single_thread()
     from pathlib import Path
@@ -313,6 +379,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--results", default="results", help="results root folder")
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("transfer", help="train a fresh SAC policy on a frozen learned reward in another task")
+    s.add_argument("--from", dest="source", required=True, help="a finished run folder of a reward-learning method")
+    s.add_argument("--env", required=True, help="target task (e.g. one with altered dynamics)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--steps", type=int, default=None, help="policy env steps (default: the target task's budget)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help="sac.KEY / run.KEY overrides for the new policy")
+    s.add_argument("--baseline", action="store_true", help="also train SAC on the target's true reward, same budget")
+    s.add_argument("--episodes", type=int, default=5, help="trajectories drawn per policy in the figure")
+    s.add_argument("--suite", default=None, help="default: transfer/<algo>-<source task>-seed<k>")
+    s.add_argument("--results", default="results", help="results root folder")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=cmd_transfer)
 
     s = sub.add_parser("sweep", help="run a suite (tables/<suite>.yaml); finished runs are skipped, others resume")
     s.add_argument("--suite", required=True)

@@ -23,6 +23,8 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
     for e in [
         AlgorithmEntry("bc", "irlbench.algorithms.bc:BC",
                        "Behavioural cloning: Gaussian MLP policy, negative log-likelihood of expert actions"),
+        AlgorithmEntry("sac", "irlbench.algorithms.sac_rl:SACRL",
+                       "SAC on the true reward (the RL reference), or on a frozen learned reward (reward_from; transfer)"),
         AlgorithmEntry("dagger", "irlbench.algorithms.dagger:DAgger",
                        "DAgger: the task's expert labels learner-visited states, beta schedule, BC on the aggregate"),
         AlgorithmEntry("gail", "irlbench.algorithms.gail:GAIL",

@@ -107,20 +107,22 @@ class Trainer:
     def _build(self) -> Algorithm:
         cfg = self.cfg
         source = cfg.run.demos or str(cfg.task.expert_dir / "demos.npz")
-        demos = load_demos(source)
-        eval_env = make_env(cfg.task)
-        demos.check_task(cfg.task.name, eval_env.observation_space.shape[0], eval_env.action_space.shape[0], source)
-        self.random_return = demos.meta.get("random_return_mean")
-        self.expert_return = demos.meta.get("expert_return_mean")
         cls = registry.load_algorithm_class(cfg.algo)
-        if getattr(cfg.algorithm, "lfo", False):
-            demos = demos.without_actions()  # learning from observation: the method never sees an action
-        elif demos.actions is None:
-            raise UserError(f"{source}: the demos hold no actions; only learning-from-observation runs can use them "
-                            f"(--set lfo=true with {', '.join(registry.lfo_names())})")
+        eval_env = make_env(cfg.task)
+        demos, self.random_return, self.expert_return = None, None, None
+        if cls.needs_demos or Path(source).exists():  # a method that needs none runs without (no normalised score)
+            demos = load_demos(source)
+            demos.check_task(cfg.task.name, eval_env.observation_space.shape[0], eval_env.action_space.shape[0], source)
+            self.random_return = demos.meta.get("random_return_mean")
+            self.expert_return = demos.meta.get("expert_return_mean")
+            if getattr(cfg.algorithm, "lfo", False):
+                demos = demos.without_actions()  # learning from observation: the method never sees an action
+            elif demos.actions is None:
+                raise UserError(f"{source}: the demos hold no actions; only learning-from-observation runs can use "
+                                f"them (--set lfo=true with {', '.join(registry.lfo_names())})")
+            demos = demos.subset(cfg.run.n_expert_trajs)
         env = None if cls.offline else make_env(cfg.task)
-        ctx = Context(task=cfg.task, demos=demos.subset(cfg.run.n_expert_trajs), sac=cfg.sac, run=cfg.run,
-                      seed=cfg.seed, env=env, eval_env=eval_env)
+        ctx = Context(task=cfg.task, demos=demos, sac=cfg.sac, run=cfg.run, seed=cfg.seed, env=env, eval_env=eval_env)
         torch.manual_seed(cfg.seed)
         np.random.seed(cfg.seed)
         self.eval_env = eval_env

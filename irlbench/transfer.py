@@ -1,0 +1,109 @@
+"""Reward transfer: a learned reward, frozen, trains a fresh SAC policy in a task with altered dynamics
+(PIRO's case: reward learned in LunarLander, policy trained with stochastic wind), evaluated on that task's
+true reward beside SAC trained on the true reward and the task's own expert."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+import yaml
+
+from irlbench.errors import UserError
+
+
+@dataclass
+class LoadedRun:
+    algo_name: str
+    task_name: str
+    seed: int
+    algorithm: object                  # the trained Algorithm, state restored from checkpoint.pt
+    obs_dim: int
+    act_dim: int
+
+
+def load_run(folder: str | Path) -> LoadedRun:
+    """Rebuild a run's algorithm from its folder (config.yaml + checkpoint.pt), trained state restored."""
+    from irlbench.trainer import Trainer, resolve_config
+
+    folder = Path(folder)
+    cfg_path, ckpt = folder / "config.yaml", folder / "checkpoint.pt"
+    if not cfg_path.exists():
+        raise UserError(f"{folder}: not a run folder (no config.yaml); expected e.g. results/runs/piro/<task>/seed0")
+    if not ckpt.exists():
+        raise UserError(f"{folder}: the run has no checkpoint.pt yet (run it first: `irlbench run ...`)")
+    stored = yaml.safe_load(cfg_path.read_text())
+    cfg = resolve_config(stored["algo"], stored["task"], stored["seed"],
+                         {**stored["algorithm"], "sac": stored["sac"], "run": stored["run"]})
+    trainer = Trainer(cfg, folder, progress=False)
+    algo = trainer._build()
+    state = torch.load(ckpt, weights_only=True)
+    algo.load_state_dict(state["algorithm"])
+    return LoadedRun(stored["algo"], stored["task"], stored["seed"], algo, algo.ctx.obs_dim, algo.ctx.act_dim)
+
+
+@dataclass
+class LearnedReward:
+    source: LoadedRun
+    reward: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
+
+
+def load_learned_reward(folder: str | Path, obs_dim: int, act_dim: int) -> LearnedReward:
+    """The frozen reward of a finished reward-learning run, checked against the target task's spaces."""
+    from irlbench.algorithm import Algorithm
+
+    run = load_run(folder)
+    if type(run.algorithm).reward is Algorithm.reward:
+        raise UserError(f"{folder}: {run.algo_name} learns no reward; transfer needs a run of a reward-learning "
+                        "method (e.g. piro, ml_irl, airl, gail)")
+    if (run.obs_dim, run.act_dim) != (obs_dim, act_dim):
+        raise UserError(f"{folder}: its reward was learned on {run.task_name} (obs {run.obs_dim}, act {run.act_dim}); "
+                        f"the target task has obs {obs_dim}, act {act_dim}")
+    algo = run.algorithm
+
+    def reward(obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            return algo.reward(obs, act, next_obs).reshape(-1)
+
+    return LearnedReward(run, reward)
+
+
+def rollout_xy(algo, env, episodes: int, seed: int, dims: tuple[int, int] = (0, 1)) -> list[np.ndarray]:
+    """Deterministic episodes of a trained policy: the two observation dimensions `dims` at each step."""
+    paths = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        xs = [obs[list(dims)]]
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(algo.act(obs, deterministic=True))
+            xs.append(obs[list(dims)])
+            done = terminated or truncated
+        paths.append(np.asarray(xs))
+    return paths
+
+
+def plot_trajectories(groups: dict[str, list[np.ndarray]], labels: tuple[str, str], title: str, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from irlbench.runs import atomic_write
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    for (name, paths), color in zip(groups.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
+        for k, p in enumerate(paths):
+            ax.plot(p[:, 0], p[:, 1], color=color, alpha=0.8, lw=1.2, label=name if k == 0 else None)
+            ax.plot(p[-1, 0], p[-1, 1], "o", color=color, ms=4)
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_write(out, lambda f: fig.savefig(f, format="png", dpi=120), binary=True)
+    plt.close(fig)
+    return out

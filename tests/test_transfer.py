@@ -1,0 +1,57 @@
+"""Reward transfer: `irlbench transfer` trains SAC on a frozen learned reward in another task."""
+
+import json
+
+import pytest
+import torch
+
+from irlbench.cli import main
+from irlbench.errors import UserError
+from irlbench.trainer import Trainer, resolve_config, run_experiment
+from irlbench.transfer import load_learned_reward
+
+TINY_SAC = {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]}
+TINY_RUN = {"eval_every": 100, "eval_episodes": 1}
+
+
+@pytest.fixture
+def gail_run(results):
+    over = {"sac": TINY_SAC, "run": TINY_RUN, "disc_every": 50, "disc_steps": 1, "disc_batch_size": 16}
+    folder, _ = run_experiment("gail", "Pendulum-v1", 0, over, 200, "src", results, progress=False)
+    return folder
+
+
+def test_transfer_command_on_the_cheap_pair(gail_run, results, capsys):
+    rc = main(["transfer", "--from", str(gail_run), "--env", "PendulumHeavy-v1", "--steps", "200", "--baseline",
+               "--episodes", "1", "--results", str(results), "--no-progress",
+               "--set", "sac.learning_starts=50", "--set", "sac.batch_size=16", "--set", "run.eval_every=100",
+               "--set", "run.eval_episodes=1"])
+    assert rc == 0
+    out = results / "transfer" / "gail-Pendulum-v1-seed0" / "sac" / "PendulumHeavy-v1" / "seed0"
+    summary = json.loads((out / "transfer.json").read_text())
+    assert set(summary["policies"]) == {"transfer (learned reward)", "SAC on the true reward"}
+    assert summary["source_algo"] == "gail" and summary["target_task"] == "PendulumHeavy-v1"
+    assert (out / "trajectories.png").stat().st_size > 1000
+    assert "transfer (learned reward)" in capsys.readouterr().out
+
+
+def test_transferred_policy_trains_on_the_frozen_learned_reward(gail_run, tmp_path):
+    cfg = resolve_config("sac", "PendulumHeavy-v1", 0, {"reward_from": str(gail_run), "sac": TINY_SAC})
+    algo = Trainer(cfg, tmp_path / "run", progress=False)._build()
+    algo.train_iteration(100)
+    batch = algo.sac.buffer.sample(16, torch.Generator().manual_seed(0))
+    source = load_learned_reward(gail_run, 3, 1)
+    want = source.source.algorithm.reward(batch["obs"], batch["act"], batch["next_obs"])
+    assert torch.allclose(algo._relabel(batch), want)
+    assert not torch.allclose(algo._relabel(batch), batch["env_reward"])  # not the true reward
+
+
+def test_transfer_refuses_bad_sources(gail_run, results):
+    with pytest.raises(UserError, match="not a run folder"):
+        load_learned_reward(results / "nowhere", 3, 1)
+    with pytest.raises(UserError, match="obs 3, act 1.*obs 4, act 1"):
+        load_learned_reward(gail_run, 4, 1)  # InvertedPendulum's spaces
+    bc, _ = run_experiment("bc", "Pendulum-v1", 0, {"updates_per_iteration": 10, "run": {"eval_every": 10, "eval_episodes": 1}},
+                           10, "src", results, progress=False)
+    with pytest.raises(UserError, match="learns no reward"):
+        load_learned_reward(bc, 3, 1)

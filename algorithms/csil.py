@@ -1,14 +1,23 @@
 """CSIL: coherent soft imitation learning (Watson, Huang, Heess, NeurIPS 2023), on the shared SAC backend.
 
+Reference: google-deepmind/csil (sil/learning.py, sil/config.py::CoherentConfig, run_csil.py).
 1. BC pretraining of a heteroscedastic policy pi_BC (SAC's tanh-Gaussian actor, state-dependent std),
-   negative log-likelihood of the demos; it is also the initial actor.
-2. The coherent reward r(s, a) = alpha (log pi_psi(a|s) - log p(a)), p uniform on the action box,
-   alpha = reward_scaling / |A|, with pi_psi initialised as a copy of pi_BC.
+   negative log-likelihood of the demos. It is the initial actor, the initial reward policy, and the
+   frozen prior of the KL-regularised policy iteration.
+2. The coherent reward r(s, a) = alpha_r (log pi_psi(a|s) - log p(a)), p uniform on the action box,
+   alpha_r = reward_scaling / |A|, pi_psi initialised as a copy of pi_BC.
 3. Critic pretraining on the demos with that reward (soft policy evaluation of pi_BC).
-4. Online soft policy iteration (SAC, fixed entropy weight 0.01) on the coherent reward, with the
-   reward refined jointly:  -E_E[r] + refine_scale E_pi[exp(-max(r, -5)) - 1 + r].
-Deviations: no LayerNorm critic, no SARSA next-action target, no dQ/da gradient penalty (weight 0 here;
-its reference weight was not recovered), no distributed actors.
+4. Online soft policy iteration with a fixed weight alpha (0.01) on KL(pi || pi_BC), on batches of expert
+   and replay samples together:
+     V(s)   = min_i Q_i(s, a') - alpha (log pi(a'|s) - log pi_BC(a'|s)),  a' ~ pi
+     critic = E_c[(min_i Q_i(c) - (sg r(c) + gamma d min(V_target(s'), r_max / (1 - gamma))))^2]
+            + grad_norm_scale sqrt(E_E ||dQ/da||^2)
+            - E_E[r] + refine_scale E_pi[exp(-max(r, -5)) - 1 + r]        (reward refinement)
+     actor  = E_c[alpha (log pi - log pi_BC)(a|s) - min_i Q_i(s, a)]
+   The critic and the reward policy take their own Adam steps on that one loss.
+Deviations: SAC's tanh-Gaussian MLP instead of the stationary heteroscedastic network (HETSTATTRI) and
+no LayerNorm critic; the critic-pretraining target uses pi_BC's sampled next action, not the demo's
+(SARSA) one; the KL weight is fixed (the reference's entropy_coefficient 0.01), not constrained.
 """
 
 from __future__ import annotations
@@ -21,6 +30,8 @@ import numpy as np
 import torch
 
 from irlbench.algorithm import Algorithm, Context, IterationInfo
+from irlbench.errors import UserError
+from irlbench.networks import StationaryHeteroscedasticPolicy
 from irlbench.sac import online_agent
 
 
@@ -35,10 +46,20 @@ class CSILConfig:
     refine_reward: bool = True
     refine_scale: float = 1.0
     reward_lr: float = 1e-3
+    policy: str = "stationary"         # 'stationary' (reference HETSTATTRI) or 'mlp' (SAC's tanh-Gaussian MLP)
+    bottleneck: int = 12               # stationary policy: MLP -> 12 -> 256 periodic features (reference)
+    n_features: int = 256
+    prior_variance: float = 0.75
+    grad_norm_scale: float = 1.0       # weight of sqrt(E_E ||dQ/da||^2) (reference grad_norm_scale_factor)
     chunk: int = 1000
 
+    def __post_init__(self):
+        if self.policy not in ("stationary", "mlp"):
+            raise UserError(f"csil.policy must be 'stationary' or 'mlp', got {self.policy!r}")
 
-MAX_REWARD = -0.5 * math.log(1e-5) + math.log(2)  # per action dimension (reference sil/networks.py)
+
+MIN_VAR = 1e-5  # variance floor of the policies (reference sil/config.py), which bounds the reward
+MAX_REWARD = -0.5 * math.log(MIN_VAR) + math.log(2)  # per action dimension
 
 
 def coherent_reward(policy, obs, act, alpha: float, log_prior: float) -> torch.Tensor:
@@ -63,10 +84,19 @@ class CSIL(Algorithm):
         super().__init__(cfg, ctx)
         self.sac, self.stepper = online_agent(ctx)
         self.expert = {k: v for k, v in ctx.expert_tensors().items() if k in ("obs", "act", "next_obs", "terminated")}
-        self.alpha = cfg.reward_scaling / ctx.act_dim
+        self.alpha_r = cfg.reward_scaling / ctx.act_dim
         self.log_prior = -float(np.log(ctx.action_high - ctx.action_low).sum())
+        self.max_value = cfg.reward_scaling * MAX_REWARD / (1 - self.sac.cfg.gamma)  # bounds rogue target values
         self.gen = torch.Generator().manual_seed(ctx.seed + 29)
+        if cfg.policy == "stationary":
+            self.sac.actor = StationaryHeteroscedasticPolicy(
+                ctx.obs_dim, ctx.act_dim, tuple(self.sac.cfg.hidden_sizes), cfg.bottleneck, cfg.n_features,
+                cfg.prior_variance, action_low=ctx.action_low, action_high=ctx.action_high)
+            self.sac.actor_opt = torch.optim.Adam(self.sac.actor.parameters(), lr=self.sac.cfg.actor_lr or self.sac.cfg.lr)
+        else:
+            self.sac.actor.log_std_min = 0.5 * math.log(MIN_VAR)
         self.pretrain_metrics = self._pretrain()
+        self.bc_policy = copy.deepcopy(self.sac.actor).requires_grad_(False)  # the frozen prior pi_BC
         self.reward_policy = copy.deepcopy(self.sac.actor)  # pi_psi, refined online
         self.reward_opt = torch.optim.Adam(self.reward_policy.parameters(), lr=cfg.reward_lr)
         self._critic_pretrain()
@@ -80,39 +110,83 @@ class CSIL(Algorithm):
         nll = torch.zeros(())
         for _ in range(self.cfg.bc_steps):
             b = self._expert_batch(self.cfg.bc_batch_size)
-            nll = -self.sac.actor.log_prob(b["obs"], b["act"]).mean()
+            actor = self.sac.actor
+            if isinstance(actor, StationaryHeteroscedasticPolicy):
+                loss = actor.faithful_loss(b["obs"], b["act"])
+            else:
+                loss = -actor.log_prob(b["obs"], b["act"]).mean()
             opt.zero_grad(set_to_none=True)
-            nll.backward()
+            loss.backward()
             opt.step()
+        with torch.no_grad():
+            nll = -self.sac.actor.log_prob(self.expert["obs"], self.expert["act"]).mean()
         return {"bc_nll": nll.item()}
 
+    def _prior_log_prob(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        return self.bc_policy.log_prob(obs, act)
+
+    def soft_value(self, critic, obs: torch.Tensor) -> torch.Tensor:
+        act, logp = self.sac.actor(obs)
+        return critic(obs, act).min(0).values - self.sac.alpha * (logp - self._prior_log_prob(obs, act))
+
+    def _bellman_error(self, batch: dict, reward: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            v_next = self.soft_value(self.sac.critic_target, batch["next_obs"]).clamp(max=self.max_value)
+            target = reward + self.sac.cfg.gamma * (1 - batch["terminated"]) * v_next
+        return ((self.sac.critic(batch["obs"], batch["act"]).min(0).values - target) ** 2).mean()
+
     def _critic_pretrain(self) -> None:
-        sac = self.sac
-        opt = torch.optim.Adam(sac.critic.parameters(), lr=self.cfg.critic_pretrain_lr)
+        opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.critic_pretrain_lr)
         for _ in range(self.cfg.critic_pretrain_steps):
-            b = self._expert_batch(sac.cfg.batch_size)
+            b = self._expert_batch(self.sac.cfg.batch_size)
             with torch.no_grad():
                 r = self.reward(b["obs"], b["act"], b["next_obs"])
-            loss = sac.critic_loss(b, r)
+            loss = self._bellman_error(b, r)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
-            sac.soft_update_targets()
+            self.sac.soft_update_targets()
 
     def _relabel(self, batch: dict) -> torch.Tensor:
-        return coherent_reward(self.reward_policy, batch["obs"], batch["act"], self.alpha, self.log_prior)
+        return coherent_reward(self.reward_policy, batch["obs"], batch["act"], self.alpha_r, self.log_prior)
+
+    def _action_grad_norm(self, exp: dict) -> torch.Tensor:
+        act = exp["act"].clone().requires_grad_(True)
+        q = self.sac.critic(exp["obs"], act).min(0).values
+        (grad,) = torch.autograd.grad(q.sum(), act, create_graph=True)
+        return torch.sqrt((grad ** 2).sum(-1).mean() + 1e-12)
+
+    def critic_objective(self, exp: dict, pol: dict) -> tuple[torch.Tensor, dict]:
+        batch = {k: torch.cat([exp[k], pol[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+        r = self._relabel(batch)
+        sbe = self._bellman_error(batch, r.detach())
+        loss = sbe
+        metrics = {"sq_bellman_error": sbe.detach()}
+        if self.cfg.refine_reward:
+            n = len(exp["obs"])
+            refine = refine_loss(r[:n], r[n:], self.cfg.refine_scale)
+            loss = loss + refine
+            metrics["refine_loss"] = refine.detach()
+        if self.cfg.grad_norm_scale:
+            gn = self._action_grad_norm(exp)
+            loss = loss + self.cfg.grad_norm_scale * gn
+            metrics["critic_action_grad_norm"] = gn.detach()
+        metrics.update(expert_reward=r[: len(exp["obs"])].mean().detach(), online_reward=r[len(exp["obs"]):].mean().detach())
+        return loss, metrics
 
     def _update(self) -> dict:
-        metrics = self.sac.train_step(self._relabel)
-        if self.cfg.refine_reward:
-            exp = self._expert_batch(self.sac.cfg.batch_size)
-            pol = self.sac.buffer.sample(self.sac.cfg.batch_size, self.gen)
-            loss = refine_loss(self._relabel(exp), self._relabel(pol), self.cfg.refine_scale)
-            self.reward_opt.zero_grad(set_to_none=True)
-            loss.backward()
-            self.reward_opt.step()
-            metrics["refine_loss"] = loss.detach()
-        return metrics
+        sac, B = self.sac, self.sac.cfg.batch_size
+        exp, pol = self._expert_batch(B), sac.buffer.sample(B, sac.generator)
+        loss, metrics = self.critic_objective(exp, pol)
+        sac.critic_opt.zero_grad(set_to_none=True)
+        self.reward_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        sac.critic_opt.step()
+        self.reward_opt.step()
+        sac.soft_update_targets()
+        pi_loss, _ = sac.actor_step(torch.cat([exp["obs"], pol["obs"]]), log_prior=self._prior_log_prob)
+        sac.n_updates += 1
+        return {**metrics, "critic_loss": loss.detach(), "actor_loss": pi_loss.detach()}
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.chunk, max_steps)
@@ -125,15 +199,17 @@ class CSIL(Algorithm):
     def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         policy = getattr(self, "reward_policy", self.sac.actor)  # before refinement: pi_BC itself
         with torch.no_grad():
-            return coherent_reward(policy, obs, act, self.alpha, self.log_prior)
+            return coherent_reward(policy, obs, act, self.alpha_r, self.log_prior)
 
     def state_dict(self) -> dict:
         return {"sac": self.sac.state_dict_full(), "stepper": self.stepper.state_dict(), "gen": self.gen.get_state(),
+                "bc_policy": self.bc_policy.state_dict(),
                 "reward_policy": self.reward_policy.state_dict(), "reward_opt": self.reward_opt.state_dict()}
 
     def load_state_dict(self, state: dict) -> None:
         self.sac.load_state_dict_full(state["sac"])
         self.stepper.load_state_dict(state["stepper"])
         self.gen.set_state(state["gen"])
+        self.bc_policy.load_state_dict(state["bc_policy"])
         self.reward_policy.load_state_dict(state["reward_policy"])
         self.reward_opt.load_state_dict(state["reward_opt"])

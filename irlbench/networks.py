@@ -50,6 +50,7 @@ class GaussianPolicy(nn.Module):
         self.register_buffer("obs_mean", torch.zeros(obs_dim))
         self.register_buffer("obs_std", torch.ones(obs_dim))
         self.register_buffer("obs_clip", torch.tensor(float("inf")))
+        self.log_std_min = LOG_STD_MIN  # CSIL raises it: a variance floor bounds its log-likelihood reward
 
     @property
     def _scale(self) -> torch.Tensor:
@@ -64,9 +65,9 @@ class GaussianPolicy(nn.Module):
         h = self.trunk(x)
         mean = self.mean_head(h)
         if self.arch["state_dependent_std"]:
-            log_std = self.log_std_head(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+            log_std = self.log_std_head(h).clamp(self.log_std_min, LOG_STD_MAX)
         else:
-            log_std = self.log_std.clamp(LOG_STD_MIN, LOG_STD_MAX).expand_as(mean)
+            log_std = self.log_std.clamp(self.log_std_min, LOG_STD_MAX).expand_as(mean)
         return mean, log_std
 
     def forward(self, obs: torch.Tensor, deterministic: bool = False,
@@ -140,3 +141,67 @@ class EnsembleQ(nn.Module):
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         return self.net(torch.cat([obs, act], dim=-1)).squeeze(-1)
+
+
+def triangle_wave(x: torch.Tensor) -> torch.Tensor:
+    """Periodic piecewise-linear activation (period 2 pi, unit variance under wide inputs)."""
+    z = torch.floor(x / math.pi + 0.5)
+    sign = 1.0 - 2.0 * torch.remainder(z, 2.0)
+    return 1.1107207345 * (x - math.pi * z) * sign
+
+
+class StationaryHeteroscedasticPolicy(GaussianPolicy):
+    """CSIL's stationary heteroscedastic tanh-Gaussian policy (Watson et al. 2023, 'hetstattri').
+
+    An ELU MLP down to a bottleneck, then periodic (triangle-wave) random features of learnt length
+    scales, a linear mean and a variance  prior_var tanh^2(sqrt(eps + ||f L_d||^2))  per action dimension
+    (L_d lower triangular): away from the data the features decorrelate, so the policy falls back towards
+    its wide prior instead of extrapolating a confident action. That keeps CSIL's log-likelihood reward
+    near zero off the demonstrations.
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] = (256, 256),
+                 bottleneck: int = 12, n_features: int = 256, prior_variance: float = 0.75,
+                 action_low=None, action_high=None):
+        super().__init__(obs_dim, act_dim, (*hidden_sizes, bottleneck), "elu", squash=True,
+                         action_low=action_low, action_high=action_high)
+        del self.mean_head, self.log_std_head
+        self.arch.update(kind="stationary", bottleneck=bottleneck, n_features=n_features,
+                         prior_variance=prior_variance)
+        self.prior_std = math.sqrt(prior_variance)
+        self.random_weights = nn.Parameter(torch.randn(bottleneck, n_features // 2))
+        self.log_lengthscales = nn.Parameter(torch.full((bottleneck,), -5.0))
+        self.loc_weights = nn.Parameter(torch.zeros(n_features, act_dim))
+        self.scale_tril = nn.Parameter(torch.eye(n_features).repeat(act_dim, 1, 1))
+        self.faithful = False  # BC pretraining: variance fitted on detached features and mean
+
+    def features(self, obs: torch.Tensor) -> torch.Tensor:
+        x = ((obs - self.obs_mean) / self.obs_std).clamp(-self.obs_clip, self.obs_clip)
+        wx = (self.trunk(x) * self.log_lengthscales.exp()) @ self.random_weights
+        f = torch.cat([triangle_wave(wx + math.pi / 4), triangle_wave(wx - math.pi / 4)], -1)
+        return f / math.sqrt(f.shape[-1])
+
+    def distribution_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        f = self.features(obs)
+        mean = f @ self.loc_weights
+        f_var = f.detach() if self.faithful else f
+        v = torch.einsum("dij,bi->bdj", torch.tril(self.scale_tril), f_var.reshape(-1, f.shape[-1]))
+        var = (v ** 2).sum(-1).reshape(*f.shape[:-1], -1)
+        std = self.prior_std * torch.tanh(torch.sqrt(1e-5 + var))
+        if self.faithful:
+            mean = mean.detach()
+        return mean, torch.log(std)
+
+    def faithful_loss(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """'Faithful' heteroscedastic regression: MSE of the mode plus the NLL with mean and variance
+        features cut (reference sil/pretraining.py::faithful_loss)."""
+        self.faithful = False
+        mean, _ = self.distribution_params(obs)
+        target = ((act - self._bias) / self._scale).clamp(-1.0, 1.0)
+        mse = ((torch.tanh(mean) - target) ** 2).mean()
+        self.faithful = True
+        try:
+            nll = -self.log_prob(obs, act).mean()
+        finally:
+            self.faithful = False
+        return mse + nll

@@ -1,5 +1,6 @@
 """MM / FILTER / HyPE and DAgger: losses and schedules by hand, resets to expert states, smoke runs."""
 
+import math
 import numpy as np
 import pytest
 import torch
@@ -101,12 +102,36 @@ def test_p2il_loss_by_hand():
     r_pol, r_exp = torch.tensor([1.0, 2.0]), torch.tensor([0.5, 1.5])
     q_pol, y_pol = torch.tensor([0.3, 0.1]), torch.tensor([0.2, 0.4])
     v_exp, y_exp = torch.tensor([1.0, 2.0]), torch.tensor([0.5, 0.5])
-    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5)
     delta = r_pol - q_pol + y_pol
     w = torch.exp(2 * delta) / torch.exp(2 * delta).sum()
-    expected = (-r_exp.mean() + (w * r_pol).sum() + (w * (y_pol - q_pol)).sum() + (v_exp - y_exp).mean()
-                + (r_exp ** 2).mean() / 2)
+    common = -r_exp.mean() + (w * r_pol).sum() + (w * (y_pol - q_pol)).sum() + (v_exp - y_exp).mean()
+    chi_expert = (r_exp ** 2).mean() / 2                       # 1 / (4 * 0.5) E_E[r^2]
+    chi_both = (torch.cat([r_exp, r_pol]) ** 2).mean() / 2      # on expert and policy rewards
+    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5, regularize=False)
+    assert loss.item() == pytest.approx((common + chi_expert).item(), rel=1e-6)
+    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5, regularize=True)
+    assert loss.item() == pytest.approx((common + chi_both).item(), rel=1e-6)
+
+
+def test_p2il_sil_port_loss_by_hand():
+    from irlbench.algorithms.p2il import p2il_sil_port_loss
+
+    # combined batch: two expert samples then two policy samples
+    r_all = torch.tensor([1.0, 0.5, -0.5, 0.2], requires_grad=True)
+    q_all = torch.tensor([3.0, 2.0, 1.0, 0.0], requires_grad=True)
+    y_all = torch.tensor([2.5, 1.0, 2.0, -1.0])
+    v_exp = torch.tensor([4.0, 2.0])
+    loss, _ = p2il_sil_port_loss(r_all, q_all, y_all, r_all[:2], v_exp, gamma=0.9, tau=0.5)
+    delta = torch.tensor([0.5, 0.5, 0.5, 0.8])  # |r + y - q|
+    w = torch.exp(0.5 * delta) / torch.exp(0.5 * delta).sum()
+    expected = -0.75 + (w * delta).sum() + 0.1 * 3.0 + 0.5 * (torch.tensor([1.0, 0.25, 0.25, 0.04]).mean())
     assert loss.item() == pytest.approx(expected.item(), rel=1e-6)
+    loss.backward()
+    # the reward gets no gradient through the Bellman error: only -E_E[r] and the squared penalty
+    want_r = torch.tensor([-0.5, -0.5, 0.0, 0.0]) + r_all.detach() / 4
+    assert torch.allclose(r_all.grad, want_r, atol=1e-6)
+    # Q is pulled towards r + y with the importance weights (sign of q - (r + y))
+    assert torch.allclose(q_all.grad, w * torch.tensor([-1.0, 1.0, -1.0, 1.0]), atol=1e-6)
 
 
 def test_csil_coherent_reward_and_refinement_by_hand():
@@ -135,3 +160,37 @@ def test_smoke_p2il_csil(algo, results):
         over.update(bc_steps=20, critic_pretrain_steps=10)
     _, rows = run_experiment(algo, "Pendulum-v1", 0, over, 200, "smoke", results, progress=False)
     assert len(rows) == 3
+
+
+def test_triangle_wave_is_periodic_odd_and_bounded():
+    from irlbench.networks import triangle_wave
+
+    x = torch.linspace(-10, 10, 401)
+    assert torch.allclose(triangle_wave(x + 2 * math.pi), triangle_wave(x), atol=1e-5)
+    assert torch.allclose(triangle_wave(-x), -triangle_wave(x), atol=1e-5)
+    assert triangle_wave(torch.tensor(math.pi / 2)).item() == pytest.approx(1.1107207345 * math.pi / 2, rel=1e-6)
+    assert triangle_wave(x).abs().max().item() <= 1.1107207345 * math.pi / 2 + 1e-5
+
+
+def test_stationary_policy_faithful_loss_cuts_the_nll_from_the_mean():
+    from irlbench.networks import StationaryHeteroscedasticPolicy
+
+    torch.manual_seed(0)
+    pol = StationaryHeteroscedasticPolicy(3, 2, (16, 16), bottleneck=4, n_features=8,
+                                          action_low=np.array([-2.0, -1.0]), action_high=np.array([2.0, 1.0]))
+    with torch.no_grad():
+        pol.loc_weights.normal_()
+        pol.log_lengthscales.zero_()
+    obs, act = torch.randn(32, 3), torch.rand(32, 2) - 0.5
+    pol.faithful_loss(obs, act).backward()
+    grads = {n: p.grad.clone() for n, p in pol.named_parameters()}
+    pol.zero_grad()
+    mean, _ = pol.distribution_params(obs)
+    target = (act - pol._bias) / pol._scale
+    ((torch.tanh(mean) - target) ** 2).mean().backward()  # the MSE part alone
+    for name in ("loc_weights", "random_weights", "log_lengthscales"):
+        assert torch.allclose(grads[name], dict(pol.named_parameters())[name].grad, atol=1e-6), name
+    assert grads["scale_tril"].abs().sum() > 0  # the variance is fitted by the (cut) NLL only
+    # the predictive std never exceeds the prior's
+    _, log_std = pol.distribution_params(100 * torch.randn(64, 3))
+    assert (log_std.exp() <= math.sqrt(0.75) + 1e-6).all()

@@ -78,7 +78,9 @@ def update(progress: bool = True, only: list[str] | None = None) -> dict:
                 print(f"{spec['algo']:<16} {spec['task']:<14} normalised {fresh[spec['algo']]['normalised']:.4f}", flush=True)
     if only:
         data = load()
-        data["scores"] = [fresh.get(s["algo"], s) for s in data["scores"]]
+        kept = {s["algo"]: s for s in data["scores"]}
+        kept.update(fresh)  # re-pinned ones replaced, new algorithms added
+        data["scores"] = [kept[name] for name in sorted(kept)]
     else:
         data = {"commit": commit, "versions": package_versions(), "tolerance_normalised": TOLERANCE,
                 "seed": SEED, "scores": list(fresh.values())}

@@ -65,7 +65,9 @@ Walker2d-v4:
   sac: *irl_sac
   expert:
     # SB3 PPO (defaults + observation normalisation), as Hopper: a CPU-budget expert, not the paper's
-    # SAC expert (PIRO Table 1: 5525). The committed expert's return and wall time: training.json.
+    # SAC expert (PIRO Table 1: 5525). Committed: 1M steps in 30 min here, best evaluation 4777 (at 1M
+    # steps); its 25 deterministic demos 4624.5 +- 667.6 (24 walk the full 1000 steps at 4682-4813, the
+    # first falls at step 342 with 1357).
     algo: ppo
     steps: 1000000
     eval_every: 10000

@@ -19,3 +19,7 @@ InvertedPendulum-v4:
   agent_trajs: 2
 Ant-v4: {reward_hidden_sizes: [128, 128]}
 Humanoid-v4: {reward_hidden_sizes: [128, 128], reward_beta1: 0.0}
+AdroitHandPen-v1: {reward_hidden_sizes: [256, 256], reward_lr: 3.0e-5, agent_trajs: 10, policy_steps: 1000}
+AntMaze_UMazeDense-v4: {reward_hidden_sizes: [128, 128], policy_steps: 3500}
+AntMaze_MediumDense-v4: {reward_hidden_sizes: [128, 128]}
+AntMaze_LargeDense-v4: {reward_hidden_sizes: [128, 128]}

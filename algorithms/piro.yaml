@@ -27,3 +27,9 @@ InvertedPendulum-v4:
 HalfCheetah-v4: {mu_init: 0.003, mu_min: 1.0e-4, mu_max: 2.0}
 Ant-v4: {reward_hidden_sizes: [128, 128], mu_init: 0.003, mu_min: 1.0e-4, mu_max: 2.0}
 Humanoid-v4: {reward_hidden_sizes: [128, 128], reward_beta1: 0.0, mu_init: 0.003, mu_min: 1.0e-4, mu_max: 2.0}
+# Gymnasium Robotics (reference table: Adroit pen 10 agent trajs, reward 256x256, lr 3e-5, target 1.0;
+# AntMaze reward 128x128, target 1 / 0.5 / 1.0); policy steps 5 x T.
+AdroitHandPen-v1: {reward_hidden_sizes: [256, 256], reward_lr: 3.0e-5, agent_trajs: 10, policy_steps: 1000, target_distance: 1.0}
+AntMaze_UMazeDense-v4: {reward_hidden_sizes: [128, 128], policy_steps: 3500, target_distance: 1.0}
+AntMaze_MediumDense-v4: {reward_hidden_sizes: [128, 128], target_distance: 0.5}
+AntMaze_LargeDense-v4: {reward_hidden_sizes: [128, 128], target_distance: 1.0}

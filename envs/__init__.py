@@ -82,7 +82,7 @@ def get_task(name: str, overrides: dict | None = None) -> TaskSpec:
 
 
 def make_env(task: TaskSpec, render_mode: str | None = None):
-    """The task's gymnasium env with its horizon as the time limit. Nothing else is wrapped."""
+    """The task's gymnasium env with its horizon as the time limit; dict observations flattened. Nothing else."""
     import warnings
 
     import gymnasium as gym
@@ -91,7 +91,16 @@ def make_env(task: TaskSpec, render_mode: str | None = None):
         import irlbench.envs.gridworld  # noqa: F401  (registers irlbench/GridWorld-v0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gymnasium's "v4 is out of date" notice: v4 is what the paper uses
-        return gym.make(task.env_id, max_episode_steps=task.horizon, render_mode=render_mode, **task.env_kwargs)
+        if task.env_id not in gym.registry:  # AntMaze, Adroit: Gymnasium Robotics registers them on request
+            import gymnasium_robotics
+
+            gym.register_envs(gymnasium_robotics)
+        env = gym.make(task.env_id, max_episode_steps=task.horizon, render_mode=render_mode, **task.env_kwargs)
+    if isinstance(env.observation_space, gym.spaces.Dict):
+        # the one documented flattening: gymnasium.spaces.flatten, keys in the Dict space's (sorted) order;
+        # AntMaze: achieved_goal (2), desired_goal (2), observation (27) -> 31 dims
+        env = gym.wrappers.FlattenObservation(env)
+    return env
 
 
 def is_mujoco(env) -> bool:

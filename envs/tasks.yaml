@@ -177,3 +177,46 @@ LunarLanderWind-v3:
   obs_labels: [x, y]
   sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
   expert: {algo: sac, steps: 300000, eval_every: 10000, n_demos: 25, target_return: 200}
+
+# Gymnasium Robotics tasks of PIRO's Table 1 (v4 ids as in the paper). Dict observations are flattened by
+# make_env with gymnasium.spaces.flatten: achieved_goal (2), desired_goal (2), observation (27) -> 31 dims.
+# No committed experts yet (see `irlbench list`); SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.
+AntMaze_UMazeDense-v4:
+  summary: "Ant in the U-maze, dense reward (exp of minus the goal distance), 700 steps"
+  horizon: 700
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 1
+  sac: &robotics_sac {lr: 3.0e-5, batch_size: 256, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
+  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 35.6}
+
+AntMaze_MediumDense-v4:
+  summary: "Ant in the medium maze, dense reward, 1000 steps"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 1
+  sac: *robotics_sac
+  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 26.9}
+
+AntMaze_LargeDense-v4:
+  summary: "Ant in the large maze, dense reward, 1000 steps"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 1
+  sac: *robotics_sac
+  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 11.5}
+
+AdroitHandPen-v1:
+  summary: "Adroit hand reorienting a pen, dense reward, 200 steps (demos: minari:D4RL/pen/human-v2 where present)"
+  horizon: 200
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  sac: *robotics_sac
+  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25}

@@ -28,10 +28,11 @@ def cmd_list(args) -> int:
         tag = " [LfO]" if ALGORITHMS[name].lfo else ""
         print(f"  {name:<14} {ALGORITHMS[name].summary}{tag}")
     print("Tasks:")
+    width = max(len(n) for n in task_names())
     for name in task_names():
         task = get_task(name)
-        print(f"  {name:<22} {task.summary}")
-        print(f"  {'':<22} demos: {_demo_status(task)}")
+        print(f"  {name:<{width}} {task.summary}")
+        print(f"  {'':<{width}} demos: {_demo_status(task)}")
     return 0
 
 

@@ -189,6 +189,17 @@ def load_npz(path: Path) -> ExpertDemos:
     return demos
 
 
+def flatten_dict_observations(space, observations: dict) -> np.ndarray:
+    """(T, sum d_k) rows of a dict of (T, ...) arrays, in the order gymnasium.spaces.flatten uses for `space`
+    (its keys' order: sorted), so demos and make_env's FlattenObservation agree."""
+    keys = list(space.spaces.keys())
+    missing = [k for k in keys if k not in observations]
+    if missing:
+        raise UserError(f"dict observations lack the key(s) {', '.join(missing)} of their space")
+    n = len(observations[keys[0]])
+    return np.concatenate([np.asarray(observations[k], dtype=np.float32).reshape(n, -1) for k in keys], axis=1)
+
+
 def load_minari(dataset_id: str) -> ExpertDemos:
     """A local Minari dataset (offline), e.g. `minari:D4RL/pen/human-v2`."""
     try:
@@ -199,9 +210,10 @@ def load_minari(dataset_id: str) -> ExpertDemos:
         raise UserError(f"cannot load Minari dataset {dataset_id!r}: {exc}") from None
     obs, act, rew, term, trunc, lengths = [], [], [], [], [], []
     for ep in dataset.iterate_episodes():
-        if isinstance(ep.observations, dict):
-            raise UserError(f"Minari dataset {dataset_id!r} has dict observations; flatten them first")
-        obs.append(np.asarray(ep.observations, dtype=np.float32))
+        if isinstance(ep.observations, dict):  # the same flattening as make_env (AntMaze datasets)
+            obs.append(flatten_dict_observations(dataset.observation_space, ep.observations))
+        else:
+            obs.append(np.asarray(ep.observations, dtype=np.float32))
         act.append(np.asarray(ep.actions, dtype=np.float32).reshape(len(ep.actions), -1))
         rew.append(np.asarray(ep.rewards, dtype=np.float32))
         term.append(np.asarray(ep.terminations, dtype=bool))

@@ -152,3 +152,36 @@ def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 5
                      "update_over_floor": round(update_ms / floor, 2)})
         print(rows[-1], flush=True)
     return rows
+
+
+def irl_iteration_phases(algo_name: str, task_name: str = "Hopper-v4", iterations: int = 2, seed: int = 0) -> dict:
+    """Seconds of one outer iteration of a sample-based IRL method at its reference settings (the YAML's),
+    split into SAC updates, policy env steps, agent rollouts, the reward step and one evaluation (the task's
+    deterministic episodes). The last of `iterations` is reported: the first also holds the random warm-up."""
+    import tempfile
+    from pathlib import Path
+
+    from irlbench.evaluate import evaluate
+    from irlbench.trainer import Trainer, resolve_config
+
+    torch.set_num_threads(1)
+    cfg = resolve_config(algo_name, task_name, seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        algo = Trainer(cfg, Path(tmp) / "run", progress=False)._build()
+        for _ in range(iterations):
+            phases: dict[str, float] = {}
+            done = algo.outer_iterations + 1
+            while algo.outer_iterations < done:
+                info = algo.train_iteration(cfg.algorithm.policy_steps)
+                for k, v in info.metrics.items():
+                    if k.startswith("time_"):
+                        phases[k] = phases.get(k, 0.0) + v
+        start = time.perf_counter()
+        evaluate(algo.act, algo.ctx.eval_env, cfg.run.eval_episodes)
+        phases["time_evaluation_s"] = time.perf_counter() - start
+    row = {"algo": algo_name, "task": task_name, "policy_steps": cfg.algorithm.policy_steps,
+           **{k[len("time_"):-len("_s")] + "_s": round(v, 2) for k, v in phases.items()}}
+    row["iteration_s"] = round(sum(v for k, v in phases.items()), 2)
+    row["evaluation_share"] = round(phases["time_evaluation_s"] / row["iteration_s"], 3)
+    print(row, flush=True)
+    return row

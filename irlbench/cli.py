@@ -304,16 +304,28 @@ def _bench_side_by_side(args) -> int:
     from irlbench.bench import peak_memory_mib, side_by_side
     from irlbench.runs import REPO_ROOT, git_commit, package_versions, write_text
 
+    import platform
+
     rows = side_by_side(steps=args.steps)
     memory = peak_memory_mib()
     table = pd.DataFrame(rows)
     table["peak_rss_mib_1M_buffer"] = round(memory, 1)
-    table["commit"] = git_commit()
-    table["versions"] = str(package_versions())
+    stamp = {"machine": platform.processor() or platform.machine(), "commit": git_commit(),
+             "versions": str(package_versions())}
+    table = table.assign(**stamp)
     print(table.drop(columns=["versions"]).to_string(index=False))
     out = REPO_ROOT / "results" / "bench" / "sac_bench.csv"
     write_text(out, table.to_csv(index=False))
     print(f"written to {out}")
+    if not args.no_phases:
+        from irlbench.bench import irl_iteration_phases
+
+        phases = pd.DataFrame([irl_iteration_phases(a) for a in ("piro", "ml_irl")]).assign(**stamp)
+        print("\nOne outer iteration at the reference settings (Hopper-v4, seconds):")
+        print(phases.drop(columns=["versions"]).to_string(index=False))
+        out = REPO_ROOT / "results" / "bench" / "irl_iteration_phases.csv"
+        write_text(out, phases.to_csv(index=False))
+        print(f"written to {out}")
     return 0
 
 
@@ -415,6 +427,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--speed", action="store_true", help="instead: SAC env steps/s on each task -> tables/measured_speed.yaml")
     s.add_argument("--tasks", nargs="*", default=None)
     s.add_argument("--steps", type=int, default=1000)
+    s.add_argument("--no-phases", action="store_true",
+                   help="skip the PIRO / ML-IRL outer-iteration phase split (two iterations each, a few minutes)")
     s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser("table", help="write tables/<suite>.md, .tex and .csv from result rows")

@@ -23,6 +23,7 @@ from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.envs import make_env
 from irlbench.networks import mlp
 from irlbench.sac import SAC, online_agent
+from irlbench.timing import PhaseTimes
 
 
 @dataclass(frozen=True)
@@ -169,17 +170,26 @@ class SampleBasedIRL(Algorithm):
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.policy_steps - self.steps_in_iteration, max_steps)
-        metrics = self.stepper.step(n, reward_fn=self.relabel, update=getattr(self, "_step_update", None))
+        times = PhaseTimes()
+        update = getattr(self, "_step_update", None) or (lambda: self.sac.train_step(self.relabel))
+        with times.phase("policy"):
+            metrics = self.stepper.step(n, update=times.timed("policy_updates", update))
         self.steps_in_iteration += n
         env_steps = n
         if self.steps_in_iteration >= self.cfg.policy_steps:
-            agent = collect_trajectories(self.collect_env, self.sac, self.cfg.agent_trajs, self.ctx.task.horizon,
-                                         self.cfg.collect_ignore_done, seed=self.ctx.seed * 1_000_003 + 7 * self.outer_iterations)
-            metrics.update(self.update_reward(agent, self.expert))
+            with times.phase("rollouts"):
+                agent = collect_trajectories(self.collect_env, self.sac, self.cfg.agent_trajs, self.ctx.task.horizon,
+                                             self.cfg.collect_ignore_done,
+                                             seed=self.ctx.seed * 1_000_003 + 7 * self.outer_iterations)
+            with times.phase("reward_step"):
+                metrics.update(self.update_reward(agent, self.expert))
             metrics["agent_return"] = float(agent.returns.mean())
             env_steps += int(agent.mask.numel()) if self.cfg.collect_ignore_done else agent.n_steps
             self.steps_in_iteration = 0
             self.outer_iterations += 1
+        phases = times.pop()
+        phases["time_policy_env_steps_s"] = phases.pop("time_policy_s") - phases.get("time_policy_updates_s", 0.0)
+        metrics.update(phases)
         return IterationInfo(steps=n, env_steps=env_steps, updates=n, metrics={k: float(v) for k, v in metrics.items()})
 
     def update_reward(self, agent: Trajectories, expert: Trajectories) -> dict[str, float]:

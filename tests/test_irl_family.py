@@ -161,3 +161,25 @@ def test_learned_reward_is_exposed(tmp_path):
     assert algo.reward(obs, act, obs).shape == (4,)
     with pytest.raises(NotImplementedError):
         Trainer(resolve_config("bc", "Pendulum-v1", 0), tmp_path / "bc", progress=False)._build().reward(obs, act, obs)
+
+
+def test_iteration_reports_its_phases(tmp_path):
+    algo = build("ml_irl", tmp_path)
+    info = algo.train_iteration(algo.cfg.policy_steps)  # one full outer iteration
+    phases = {k: v for k, v in info.metrics.items() if k.startswith("time_")}
+    assert set(phases) == {"time_policy_updates_s", "time_policy_env_steps_s", "time_rollouts_s", "time_reward_step_s"}
+    assert all(v >= 0 for v in phases.values()) and phases["time_policy_updates_s"] > 0
+
+
+def test_phase_times_accumulate_and_reset():
+    import time
+
+    from irlbench.timing import PhaseTimes
+
+    t = PhaseTimes()
+    f = t.timed("work", lambda x: time.sleep(0.01) or x + 1)
+    assert f(1) == 2 and f(2) == 3
+    with t.phase("other"):
+        pass
+    out = t.pop()
+    assert out["time_work_s"] >= 0.02 and set(out) == {"time_work_s", "time_other_s"} and t.pop() == {}

@@ -159,3 +159,73 @@ def test_warmup_actions_random_or_from_the_policy(random_warmup):
     else:
         assert np.allclose(acts, -2.0, atol=1e-3)
     assert agent.n_updates == 0      # no updates before learning_starts either way
+
+
+def _plain_critics(ensemble: EnsembleQ) -> list[torch.nn.Sequential]:
+    """Two ordinary nn.Linear MLPs holding copies of the ensemble's weights."""
+    layers = [m for m in ensemble.net if hasattr(m, "weight")]
+    nets = []
+    for i in range(layers[0].weight.shape[0]):
+        mods = []
+        for k, layer in enumerate(layers):
+            lin = torch.nn.Linear(layer.weight.shape[1], layer.weight.shape[2])
+            with torch.no_grad():
+                lin.weight.copy_(layer.weight[i].T)
+                lin.bias.copy_(layer.bias[i, 0])
+            mods.append(lin)
+            if k < len(layers) - 1:
+                mods.append(torch.nn.ReLU())
+        nets.append(torch.nn.Sequential(*mods))
+    return nets
+
+
+def test_optimised_update_equals_a_plain_reference_update():
+    """SAC.update (batched twin critics, foreach Adam and lerp targets, frozen critics in the actor step)
+    against the textbook update written with separate critics and per-parameter Adam, same batch and seed."""
+    import copy
+
+    sac = small_sac(learn_alpha=True, gamma=0.9, tau=0.1)
+    actor = copy.deepcopy(sac.actor)
+    critics, targets = _plain_critics(sac.critic), _plain_critics(sac.critic_target)
+    log_alpha = torch.nn.Parameter(sac.log_alpha.detach().clone())
+    lr = sac.cfg.lr
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=lr, foreach=False)
+    critic_opt = torch.optim.Adam([p for c in critics for p in c.parameters()], lr=lr, foreach=False)
+    alpha_opt = torch.optim.Adam([log_alpha], lr=lr, foreach=False)
+    b = batch()
+    for step in range(3):
+        torch.manual_seed(100 + step)
+        sac.update(b)
+        torch.manual_seed(100 + step)
+        alpha = log_alpha.detach().exp()
+        with torch.no_grad():
+            a2, logp2 = actor(b["next_obs"])
+            x2 = torch.cat([b["next_obs"], a2], -1)
+            q_next = torch.minimum(targets[0](x2), targets[1](x2)).squeeze(-1)
+            y = b["env_reward"] + 0.9 * (1 - b["terminated"]) * (q_next - alpha * logp2)
+        x = torch.cat([b["obs"], b["act"]], -1)
+        q_loss = sum(((c(x).squeeze(-1) - y) ** 2).mean() for c in critics)
+        critic_opt.zero_grad()
+        q_loss.backward()
+        critic_opt.step()
+        a, logp = actor(b["obs"])
+        xa = torch.cat([b["obs"], a], -1)
+        pi_loss = (alpha * logp - torch.minimum(critics[0](xa), critics[1](xa)).squeeze(-1)).mean()
+        actor_opt.zero_grad()
+        pi_loss.backward()  # also fills critic grads, which the next critic step zeroes first
+        actor_opt.step()
+        alpha_loss = -(log_alpha * (logp.detach() + sac.target_entropy)).mean()
+        alpha_opt.zero_grad()
+        alpha_loss.backward()
+        alpha_opt.step()
+        with torch.no_grad():
+            for c, t in zip(critics, targets):
+                for p, tp in zip(c.parameters(), t.parameters()):
+                    tp.mul_(0.9).add_(0.1 * p)
+    for got, want in zip(sac.actor.parameters(), actor.parameters()):
+        assert torch.allclose(got, want, atol=1e-6)
+    for mine, ref in ((sac.critic, critics), (sac.critic_target, targets)):
+        for got, want in zip(_plain_critics(mine), ref):
+            for p, q in zip(got.parameters(), want.parameters()):
+                assert torch.allclose(p, q, atol=1e-6)
+    assert torch.allclose(sac.log_alpha, log_alpha, atol=1e-6)

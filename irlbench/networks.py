@@ -125,16 +125,31 @@ class EnsembleLinear(nn.Module):
         return torch.baddbmm(self.bias, x, self.weight)
 
 
+class EnsembleLayerNorm(nn.Module):
+    """LayerNorm over features with its own scale and offset per ensemble member: input (n, B, d)."""
+
+    def __init__(self, n: int, features: int):
+        super().__init__()
+        self.weight = nn.Parameter(torch.ones(n, 1, features))
+        self.bias = nn.Parameter(torch.zeros(n, 1, features))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.layer_norm(x, x.shape[-1:]) * self.weight + self.bias
+
+
 class EnsembleQ(nn.Module):
-    """n Q-functions Q_i(s, a); forward returns (n, B)."""
+    """n Q-functions Q_i(s, a); forward returns (n, B). `layer_norm`: LayerNorm after the first layer
+    (Acme's LayerNormMLP, CSIL's critic: Linear -> LayerNorm -> activation ...)."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] = (256, 256),
-                 n: int = 2, activation: str = "relu"):
+                 n: int = 2, activation: str = "relu", layer_norm: bool = False):
         super().__init__()
         sizes = [obs_dim + act_dim, *hidden_sizes, 1]
         layers: list[nn.Module] = []
         for i in range(len(sizes) - 1):
             layers.append(EnsembleLinear(n, sizes[i], sizes[i + 1]))
+            if i == 0 and layer_norm:
+                layers.append(EnsembleLayerNorm(n, sizes[1]))
             if i < len(sizes) - 2:
                 layers.append(ACTIVATIONS[activation]())
         self.net = nn.Sequential(*layers)

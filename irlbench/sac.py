@@ -48,6 +48,7 @@ class SACConfig:
     update_every: int = 1             # env steps between update rounds
     gradient_steps: int = 1           # gradient steps per update round
     n_critics: int = 2
+    critic_layer_norm: bool = False   # LayerNorm after the critics' first layer (CSIL's reference critic)
 
     def __post_init__(self):
         positive("sac", lr=self.lr, actor_lr=self.actor_lr, alpha_lr=self.alpha_lr, batch_size=self.batch_size, alpha=self.alpha,
@@ -68,12 +69,13 @@ class SAC(nn.Module):
         torch.manual_seed(seed)
         self.actor = GaussianPolicy(obs_dim, act_dim, cfg.hidden_sizes, cfg.activation, squash=True,
                                     action_low=action_low, action_high=action_high)
-        self.critic = EnsembleQ(obs_dim, act_dim, cfg.hidden_sizes, cfg.n_critics, cfg.activation)
+        self.critic = EnsembleQ(obs_dim, act_dim, cfg.hidden_sizes, cfg.n_critics, cfg.activation, cfg.critic_layer_norm)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr or cfg.lr, foreach=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, foreach=True)
+        # fused Adam: one kernel per step over all tensors (measured faster than foreach on this CPU)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr or cfg.lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, fused=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr or cfg.lr)
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)
         self.generator = torch.Generator().manual_seed(seed)

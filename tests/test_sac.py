@@ -229,3 +229,20 @@ def test_optimised_update_equals_a_plain_reference_update():
             for p, q in zip(got.parameters(), want.parameters()):
                 assert torch.allclose(p, q, atol=1e-6)
     assert torch.allclose(sac.log_alpha, log_alpha, atol=1e-6)
+
+
+def test_ensemble_layer_norm_equals_one_layer_norm_per_critic():
+    from irlbench.networks import EnsembleLayerNorm
+
+    torch.manual_seed(0)
+    ln = EnsembleLayerNorm(2, 5)
+    with torch.no_grad():
+        ln.weight.normal_()
+        ln.bias.normal_()
+    x = torch.randn(2, 4, 5)
+    for i in range(2):
+        ref = torch.nn.LayerNorm(5)
+        with torch.no_grad():
+            ref.weight.copy_(ln.weight[i, 0])
+            ref.bias.copy_(ln.bias[i, 0])
+        assert torch.allclose(ln(x)[i], ref(x[i]), atol=1e-6)

@@ -49,6 +49,7 @@ class TaskSpec:
     sac: dict = field(default_factory=dict)  # SAC settings shared by all algorithms on the task
     expert: ExpertSpec = field(default_factory=ExpertSpec)
     obs_labels: tuple[str, ...] = ()  # names of the first observation dimensions (trajectory figures)
+    paper_expert_return: float | None = None  # PIRO Table 1's expert, beside ours wherever ours is shown
 
     def __post_init__(self):
         positive(f"task {self.name}", horizon=self.horizon, total_steps=self.total_steps,

@@ -39,6 +39,7 @@ InvertedPendulum-v4:
 
 Hopper-v4:
   summary: "MuJoCo one-legged hopper, 1000 steps, terminates when it falls"
+  paper_expert_return: 3632.8
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -57,6 +58,7 @@ Hopper-v4:
 
 Walker2d-v4:
   summary: "MuJoCo biped walker, 1000 steps, terminates when it falls"
+  paper_expert_return: 5524.5
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -77,6 +79,7 @@ Walker2d-v4:
 
 HalfCheetah-v4:
   summary: "MuJoCo cheetah, 1000 steps, never terminates"
+  paper_expert_return: 12266.1
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -84,7 +87,8 @@ HalfCheetah-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # SB3 PPO as Walker2d: a CPU-budget expert, far below the paper's SAC expert (12266); see training.json.
+    # SB3 PPO as Walker2d: a CPU-budget expert, far below the paper's SAC expert (12266). Committed: 1M
+    # steps in 25 min here, best evaluation 1858.5; 25 deterministic demos 1847.2 +- 26.4.
     algo: ppo
     steps: 1000000
     eval_every: 10000
@@ -94,6 +98,7 @@ HalfCheetah-v4:
 
 Ant-v4:
   summary: "MuJoCo quadruped, 1000 steps, terminates when unhealthy"
+  paper_expert_return: 5926.2
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -101,7 +106,9 @@ Ant-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # SB3 PPO as Walker2d: a CPU-budget expert, far below the paper's SAC expert (5926); see training.json.
+    # SB3 PPO as Walker2d: a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in
+    # 38 min here, best evaluation 4490.4; 25 deterministic demos 3657.1 +- 1388.8 (18 walk at 4000-4850; 7 fall or
+    # stall at 406-1629).
     algo: ppo
     steps: 1000000
     eval_every: 10000
@@ -111,6 +118,7 @@ Ant-v4:
 
 Humanoid-v4:
   summary: "MuJoCo humanoid, 1000 steps, terminates when it falls"
+  paper_expert_return: 5501.0
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -119,7 +127,8 @@ Humanoid-v4:
   sac: *irl_sac
   expert:
     # SB3 PPO, 500k steps: a CPU-budget stand-in, far below the paper's SAC expert (5501; SAC needs millions of
-    # steps here). What it reached and how long it trained: training.json.
+    # steps here). Committed: 500k steps in 19 min, best evaluation 737.0; 25 deterministic demos 616.9 +- 125.8,
+    # all falling within 88-176 steps: a placeholder that lets the pipeline run, not a Humanoid expert.
     algo: ppo
     steps: 500000
     eval_every: 10000
@@ -183,6 +192,7 @@ LunarLanderWind-v3:
 # No committed experts yet (see `irlbench list`); SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.
 AntMaze_UMazeDense-v4:
   summary: "Ant in the U-maze, dense reward (exp of minus the goal distance), 700 steps"
+  paper_expert_return: 35.6
   horizon: 700
   total_steps: 1000000
   eval_every: 5000
@@ -193,6 +203,7 @@ AntMaze_UMazeDense-v4:
 
 AntMaze_MediumDense-v4:
   summary: "Ant in the medium maze, dense reward, 1000 steps"
+  paper_expert_return: 26.9
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -203,6 +214,7 @@ AntMaze_MediumDense-v4:
 
 AntMaze_LargeDense-v4:
   summary: "Ant in the large maze, dense reward, 1000 steps"
+  paper_expert_return: 11.5
   horizon: 1000
   total_steps: 1000000
   eval_every: 5000
@@ -213,6 +225,7 @@ AntMaze_LargeDense-v4:
 
 AdroitHandPen-v1:
   summary: "Adroit hand reorienting a pen, dense reward, 200 steps (demos: minari:D4RL/pen/human-v2 where present)"
+  paper_expert_return: 1062.5
   horizon: 200
   total_steps: 1000000
   eval_every: 5000

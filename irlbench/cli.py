@@ -52,9 +52,10 @@ def _demo_status(task) -> str:
     except Exception:
         return f"unreadable file {path}"
     train = meta.get("expert_training", {})
+    paper = f"; the paper's expert: {task.paper_expert_return:g}" if task.paper_expert_return is not None else ""
     return (f"{meta.get('n_episodes')} episodes, expert return {meta.get('expert_return_mean', float('nan')):.1f}"
             f" ± {meta.get('expert_return_std', float('nan')):.1f} (random {meta.get('random_return_mean', float('nan')):.1f}),"
-            f" {train.get('algo')} {train.get('steps')} steps, {meta.get('source')}")
+            f" {train.get('algo')} {train.get('steps')} steps, {meta.get('source')}{paper}")
 
 
 def cmd_expert(args) -> int:

@@ -73,9 +73,10 @@ class SAC(nn.Module):
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
-        # fused Adam: one kernel per step over all tensors (measured faster than foreach on this CPU)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr or cfg.lr, fused=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, fused=True)
+        # foreach Adam. Fused Adam measured 3-8% faster per update here, but its different rounding moved seed-0
+        # learning curves enough to fail two learning tests (rank-PAL 0.92 -> 0.14 at 3k steps): not adopted
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr or cfg.lr, foreach=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, foreach=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr or cfg.lr)
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)
         self.generator = torch.Generator().manual_seed(seed)

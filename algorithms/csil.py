@@ -32,7 +32,7 @@ import torch
 from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.errors import UserError
 from irlbench.networks import StationaryHeteroscedasticPolicy
-from irlbench.sac import online_agent
+from irlbench.sac import joint_step, online_agent
 
 
 @dataclass(frozen=True)
@@ -178,11 +178,7 @@ class CSIL(Algorithm):
         sac, B = self.sac, self.sac.cfg.batch_size
         exp, pol = self._expert_batch(B), sac.buffer.sample(B, sac.generator)
         loss, metrics = self.critic_objective(exp, pol)
-        sac.critic_opt.zero_grad(set_to_none=True)
-        self.reward_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        sac.critic_opt.step()
-        self.reward_opt.step()
+        joint_step(loss, sac.critic_opt, self.reward_opt)
         sac.soft_update_targets()
         pi_loss, _ = sac.actor_step(torch.cat([exp["obs"], pol["obs"]]), log_prior=self._prior_log_prob)
         sac.n_updates += 1

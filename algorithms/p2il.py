@@ -26,6 +26,7 @@ import torch
 from irlbench.algorithms.iq_learn import IQLearn
 from irlbench.errors import UserError
 from irlbench.networks import mlp
+from irlbench.sac import joint_step
 
 
 @dataclass(frozen=True)
@@ -95,11 +96,7 @@ class P2IL(IQLearn):
             loss, metrics = self._sil_port_loss(pol, exp)
         else:
             loss, metrics = self._official_loss(pol, exp)
-        sac.critic_opt.zero_grad(set_to_none=True)
-        self.r_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        sac.critic_opt.step()
-        self.r_opt.step()
+        joint_step(loss, sac.critic_opt, self.r_opt)
         return metrics
 
     def _sil_port_loss(self, pol: dict, exp: dict) -> tuple[torch.Tensor, dict]:

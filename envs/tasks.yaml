@@ -172,7 +172,14 @@ LunarLanderContinuous-v3:
   n_expert_trajs: 10
   obs_labels: [x, y]
   sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
-  expert: {algo: sac, steps: 300000, eval_every: 10000, n_demos: 25, target_return: 250}
+  expert: &lunar_ppo
+    # SB3 PPO with rl-baselines3-zoo's LunarLanderContinuous settings, one env (SAC is ~80 steps/s here)
+    algo: ppo
+    steps: 400000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 200
+    ppo: {n_steps: 1024, batch_size: 64, gae_lambda: 0.98, gamma: 0.999, n_epochs: 4, ent_coef: 0.01}
 
 LunarLanderWind-v3:
   summary: "The lander with stochastic wind and turbulence (enable_wind): PIRO's reward-transfer target"
@@ -185,7 +192,7 @@ LunarLanderWind-v3:
   n_expert_trajs: 10
   obs_labels: [x, y]
   sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
-  expert: {algo: sac, steps: 300000, eval_every: 10000, n_demos: 25, target_return: 200}
+  expert: *lunar_ppo
 
 # Gymnasium Robotics tasks of PIRO's Table 1 (v4 ids as in the paper). Dict observations are flattened by
 # make_env with gymnasium.spaces.flatten: achieved_goal (2), desired_goal (2), observation (27) -> 31 dims.

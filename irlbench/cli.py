@@ -125,7 +125,7 @@ def cmd_transfer(args) -> int:
         results, progress=progress, argv=args.argv)}
     if args.baseline:
         runs["SAC on the true reward"] = run_experiment("sac", args.env, args.seed, overrides, args.steps,
-                                                        "transfer/true-reward", results, progress=progress)
+                                                        f"{suite}/true-reward", results, progress=progress)
     task = get_task(args.env)
     summary = {"source": str(source), "source_algo": stored["algo"], "source_task": stored["task"],
                "target_task": args.env, "seed": args.seed, "policies": {}}

@@ -173,7 +173,9 @@ LunarLanderContinuous-v3:
   obs_labels: [x, y]
   sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
   expert: &lunar_ppo
-    # SB3 PPO with rl-baselines3-zoo's LunarLanderContinuous settings, one env (SAC is ~80 steps/s here)
+    # SB3 PPO with rl-baselines3-zoo's LunarLanderContinuous settings, one env (SAC is ~80 steps/s here).
+    # Committed (400k steps, 6 min each): no wind, best evaluation 261, 25 demos 226.4 +- 66.7; with wind
+    # (trained directly in the windy task), best 244, 25 demos 154.7 +- 126.3.
     algo: ppo
     steps: 400000
     eval_every: 10000

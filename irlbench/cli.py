@@ -144,7 +144,7 @@ def cmd_transfer(args) -> int:
               for name, (folder, _) in runs.items()}
     labels = tuple(task.obs_labels[:2]) if len(task.obs_labels) >= 2 else ("obs[0]", "obs[1]")
     out_dir = runs["transfer (learned reward)"][0]
-    figure = plot_trajectories(groups, labels, f"{stored['algo']} reward from {stored['task']} -> {args.env}",
+    figure = plot_trajectories(groups, labels, f"{stored['algo']} reward from {stored['task']}\n-> policy in {args.env}",
                                out_dir / "trajectories.png")
     summary["figure"] = str(figure)
     write_json(out_dir / "transfer.json", summary)

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import torch
 
 from irlbench.adversarial import AdversarialConfig, AdversarialIRL
-from irlbench.errors import UserError
 from irlbench.networks import mlp
 
 
@@ -22,14 +21,6 @@ class AIRLConfig(AdversarialConfig):
     reward_hidden_sizes: tuple[int, ...] = (32,)       # g(s, a) (imitation's BasicShapedRewardNet)
     potential_hidden_sizes: tuple[int, ...] = (32, 32)  # h(s)
     g_state_only: bool = False                          # g(s): the disentangled form of the paper
-
-    def __post_init__(self):
-        super().__post_init__()
-        if self.lfo:
-            from irlbench.registry import lfo_names
-
-            raise UserError("airl cannot learn from observation: its discriminator needs log pi(a|s) of the "
-                            f"expert's actions; methods that can: {', '.join(lfo_names())}")
 
 
 class AIRL(AdversarialIRL):

@@ -107,12 +107,12 @@ Ant-v4:
   sac: *irl_sac
   expert:
     # SB3 PPO as Walker2d: a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in
-    # 38 min here, best evaluation 4490.4; 25 deterministic demos 3657.1 +- 1388.8 (18 walk at 4000-4850; 7 fall or
-    # stall at 406-1629).
+    # 38 min here, best evaluation 4490.4; 15 deterministic demos (not 25: with float64 qpos/qvel 25 made a
+    # 7.6 MB file, 15 make 4.4 MB) 3526.2 +- 1465.2 (10 walk at 4213-4650; 5 fall or stall at 406-3573).
     algo: ppo
     steps: 1000000
     eval_every: 10000
-    n_demos: 25
+    n_demos: 15
     target_return: 5000
     ppo: {normalize_obs: true}
 

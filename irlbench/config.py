@@ -149,11 +149,6 @@ def build_dataclass(cls: type, values: Mapping[str, Any], where: str = "config")
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     kwargs = {}
     for key, value in values.items():
-        if key not in fields and key == "lfo":
-            from irlbench.registry import lfo_names  # lazy: the registry imports this module's helpers
-
-            raise UserError(f"{where} cannot learn from observation (no lfo option); methods that can: "
-                            f"{', '.join(lfo_names())}")
         if key not in fields:
             raise UserError(
                 f"unknown config key {where}.{key}{did_you_mean(key, list(fields))}; "

@@ -82,11 +82,12 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
                             merged.pop("run", {}) or {})
     if steps is not None:
         run_values["total_steps"] = steps
-    algorithm = build_dataclass(cls.Config, merged, where=algo)
-    if getattr(algorithm, "lfo", False) and not registry.get_algorithm_entry(algo).lfo:
-        # the moment-matching family inherits the field: its cost f(s, a) needs the expert's actions
+    if merged.get("lfo") and not registry.get_algorithm_entry(algo).lfo:
+        # one check for all: methods without the option and those that inherit it (AIRL, the moment-matching
+        # family) but whose losses read the expert's actions
         raise UserError(f"{algo} cannot learn from observation (its loss reads expert actions); methods that can: "
                         f"{', '.join(registry.lfo_names())}")
+    algorithm = build_dataclass(cls.Config, merged, where=algo)
     return ResolvedConfig(algo=algo, task=task, seed=seed,
                           algorithm=algorithm,
                           sac=build_dataclass(SACConfig, sac_values, where="sac"),

@@ -6,7 +6,8 @@ Reference: google-deepmind/csil (sil/learning.py, sil/config.py::CoherentConfig,
    frozen prior of the KL-regularised policy iteration.
 2. The coherent reward r(s, a) = alpha_r (log pi_psi(a|s) - log p(a)), p uniform on the action box,
    alpha_r = reward_scaling / |A|, pi_psi initialised as a copy of pi_BC.
-3. Critic pretraining on the demos with that reward (soft policy evaluation of pi_BC).
+3. Critic pretraining on the demos with that reward: SARSA policy evaluation of the demonstrator with the
+   demos' next actions and the target critic, plus the action-gradient penalty.
 4. Online soft policy iteration with a fixed weight alpha (0.01) on KL(pi || pi_BC), on batches of expert
    and replay samples together:
      V(s)   = min_i Q_i(s, a') - alpha (log pi(a'|s) - log pi_BC(a'|s)),  a' ~ pi
@@ -15,9 +16,11 @@ Reference: google-deepmind/csil (sil/learning.py, sil/config.py::CoherentConfig,
             - E_E[r] + refine_scale E_pi[exp(-max(r, -5)) - 1 + r]        (reward refinement)
      actor  = E_c[alpha (log pi - log pi_BC)(a|s) - min_i Q_i(s, a)]
    The critic and the reward policy take their own Adam steps on that one loss.
-Deviations: SAC's tanh-Gaussian MLP instead of the stationary heteroscedastic network (HETSTATTRI) and
-no LayerNorm critic; the critic-pretraining target uses pi_BC's sampled next action, not the demo's
-(SARSA) one; the KL weight is fixed (the reference's entropy_coefficient 0.01), not constrained.
+The policy is the reference's stationary heteroscedastic network (HETSTATTRI; `policy: mlp` gives SAC's
+tanh-Gaussian MLP instead); the KL weight is fixed (the reference's entropy_coefficient 0.01); online
+updates start after `sac.learning_starts` steps collected by pi_BC itself (the reference's Acme replay
+starts sampling at min_replay_size 10k). Deviation: the critic is SAC's plain MLP unless
+`sac.critic_layer_norm` (the reference's LayerNorm critic) is set.
 """
 
 from __future__ import annotations
@@ -84,6 +87,7 @@ class CSIL(Algorithm):
         super().__init__(cfg, ctx)
         self.sac, self.stepper = online_agent(ctx)
         self.expert = {k: v for k, v in ctx.expert_tensors().items() if k in ("obs", "act", "next_obs", "terminated")}
+        self.sarsa = self._sarsa_transitions(ctx)
         self.alpha_r = cfg.reward_scaling / ctx.act_dim
         self.log_prior = -float(np.log(ctx.action_high - ctx.action_low).sum())
         self.max_value = cfg.reward_scaling * MAX_REWARD / (1 - self.sac.cfg.gamma)  # bounds rogue target values
@@ -101,9 +105,18 @@ class CSIL(Algorithm):
         self.reward_opt = torch.optim.Adam(self.reward_policy.parameters(), lr=cfg.reward_lr)
         self._critic_pretrain()
 
-    def _expert_batch(self, n: int) -> dict:
-        idx = torch.randint(0, len(self.expert["obs"]), (n,), generator=self.gen)
-        return {k: v[idx] for k, v in self.expert.items()}
+    def _sarsa_transitions(self, ctx: Context) -> dict:
+        """Demo transitions with the demo's next action (the reference's SARSA dataset). Rows that end in a
+        truncation have no next action and no target, so they are left out; terminal rows need none."""
+        next_act, has_next = ctx.demos.next_actions()
+        keep = torch.as_tensor(has_next) | self.expert["terminated"].bool()
+        return {**{k: v[keep] for k, v in self.expert.items()},
+                "next_act": torch.as_tensor(next_act, dtype=torch.float32)[keep]}
+
+    def _expert_batch(self, n: int, data: dict | None = None) -> dict:
+        data = self.expert if data is None else data
+        idx = torch.randint(0, len(data["obs"]), (n,), generator=self.gen)
+        return {k: v[idx] for k, v in data.items()}
 
     def _pretrain(self) -> dict:
         opt = torch.optim.Adam(self.sac.actor.parameters(), lr=self.cfg.bc_lr)
@@ -135,13 +148,21 @@ class CSIL(Algorithm):
             target = reward + self.sac.cfg.gamma * (1 - batch["terminated"]) * v_next
         return ((self.sac.critic(batch["obs"], batch["act"]).min(0).values - target) ** 2).mean()
 
+    def sarsa_loss(self, batch: dict) -> torch.Tensor:
+        """Critic pretraining (reference sil/pretraining.py::critic_pretraining): policy evaluation of the
+        demonstrator on the demos, E[(Q(s,a) - (r + gamma d min_i Q_target_i(s', a'_demo)))^2] with the
+        coherent reward of pi_BC, plus the same sqrt(E||dQ/da||^2) penalty as online."""
+        with torch.no_grad():
+            r = self.reward(batch["obs"], batch["act"], batch["next_obs"])
+            q_next = self.sac.critic_target(batch["next_obs"], batch["next_act"]).min(0).values
+            target = r + self.sac.cfg.gamma * (1 - batch["terminated"]) * q_next
+        sq_error = ((self.sac.critic(batch["obs"], batch["act"]) - target) ** 2).mean()
+        return sq_error + self.cfg.grad_norm_scale * self._action_grad_norm(batch)
+
     def _critic_pretrain(self) -> None:
         opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.critic_pretrain_lr)
         for _ in range(self.cfg.critic_pretrain_steps):
-            b = self._expert_batch(self.sac.cfg.batch_size)
-            with torch.no_grad():
-                r = self.reward(b["obs"], b["act"], b["next_obs"])
-            loss = self._bellman_error(b, r)
+            loss = self.sarsa_loss(self._expert_batch(self.sac.cfg.batch_size, self.sarsa))
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()

@@ -198,7 +198,7 @@ LunarLanderWind-v3:
 
 # Gymnasium Robotics tasks of PIRO's Table 1 (v4 ids as in the paper). Dict observations are flattened by
 # make_env with gymnasium.spaces.flatten: achieved_goal (2), desired_goal (2), observation (27) -> 31 dims.
-# No committed experts yet (see `irlbench list`); SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.
+# Experts by SB3 PPO (below); the IRL methods' SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.
 AntMaze_UMazeDense-v4:
   summary: "Ant in the U-maze, dense reward (exp of minus the goal distance), 700 steps"
   paper_expert_return: 35.6
@@ -208,7 +208,15 @@ AntMaze_UMazeDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: &robotics_sac {lr: 3.0e-5, batch_size: 256, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 35.6}
+  expert:
+    # SB3 PPO (defaults + observation and reward normalisation), as the MuJoCo tasks: SAC runs ~100 env
+    # steps/s here, PPO ~10x that. Evaluations every 50k steps (a 5-episode evaluation is 3500 steps).
+    algo: ppo
+    steps: 2000000
+    eval_every: 50000
+    n_demos: 25
+    target_return: 35.6
+    ppo: {normalize_obs: true}
 
 AntMaze_MediumDense-v4:
   summary: "Ant in the medium maze, dense reward, 1000 steps"
@@ -241,4 +249,14 @@ AdroitHandPen-v1:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *robotics_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25}
+  expert:
+    # SB3 PPO (defaults + observation and reward normalisation), as the MuJoCo tasks. Committed: 300k steps
+    # in 11 min here (evaluations swing 170-2356 from 40k steps on: 5 episodes with random goal orientations);
+    # its 25 deterministic demos 975.6 +- 1777.3 (6 of 25 score 1700-7500 holding the goal orientation, most
+    # others -130..800). The paper's pen expert (D4RL) reads 1062.5.
+    algo: ppo
+    steps: 300000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 1062.5
+    ppo: {normalize_obs: true}

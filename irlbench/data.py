@@ -68,6 +68,20 @@ class ExpertDemos:
             del out["act"]  # observation-only: any reader of "act" fails loudly
         return out
 
+    def next_actions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each transition's next action (a_{t+1} of the same episode) and whether it has one: SARSA targets.
+
+        An episode's last transition has none (zeros): after a termination the target needs none,
+        after a truncation the caller must leave the row out or bootstrap another way."""
+        if self.actions is None:
+            raise UserError("next actions need demos with actions (these are observation-only)")
+        nxt = np.zeros_like(self.actions)
+        nxt[:-1] = self.actions[1:]
+        has_next = np.ones(len(self.actions), dtype=bool)
+        has_next[np.cumsum(self.episode_lengths) - 1] = False  # episode ends: a_{t+1} belongs to the next one
+        nxt[~has_next] = 0.0
+        return nxt, has_next
+
     def without_actions(self) -> "ExpertDemos":
         """The same demos with the actions removed (learning from observation never sees them)."""
         return dataclasses.replace(self, actions=None)

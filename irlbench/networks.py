@@ -138,8 +138,8 @@ class EnsembleLayerNorm(nn.Module):
 
 
 class EnsembleQ(nn.Module):
-    """n Q-functions Q_i(s, a); forward returns (n, B). `layer_norm`: LayerNorm after the first layer
-    (Acme's LayerNormMLP, CSIL's critic: Linear -> LayerNorm -> activation ...)."""
+    """n Q-functions Q_i(s, a); forward returns (n, B). `layer_norm`: Acme's LayerNormMLP, CSIL's critic:
+    Linear -> LayerNorm -> tanh, then Linear -> activation ... (Acme pairs it with ELU)."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] = (256, 256),
                  n: int = 2, activation: str = "relu", layer_norm: bool = False):
@@ -149,8 +149,8 @@ class EnsembleQ(nn.Module):
         for i in range(len(sizes) - 1):
             layers.append(EnsembleLinear(n, sizes[i], sizes[i + 1]))
             if i == 0 and layer_norm:
-                layers.append(EnsembleLayerNorm(n, sizes[1]))
-            if i < len(sizes) - 2:
+                layers += [EnsembleLayerNorm(n, sizes[1]), nn.Tanh()]
+            elif i < len(sizes) - 2:
                 layers.append(ACTIVATIONS[activation]())
         self.net = nn.Sequential(*layers)
 

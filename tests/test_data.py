@@ -30,6 +30,16 @@ def test_transitions_pair_each_obs_with_its_successor(synthetic_demos):
     assert np.array_equal(t["next_obs"][4], synthetic_demos.observations[5])
 
 
+def test_next_actions_stay_inside_each_episode(synthetic_demos):
+    nxt, has_next = synthetic_demos.next_actions()  # 3 episodes of 5 transitions
+    assert has_next.tolist() == ([True] * 4 + [False]) * 3
+    assert np.array_equal(nxt[3], synthetic_demos.actions[4])  # a_{t+1} within episode 0
+    assert np.array_equal(nxt[5], synthetic_demos.actions[6])  # within episode 1
+    assert not nxt[4].any() and not nxt[9].any()  # episode ends: no next action, not the next episode's first
+    with pytest.raises(UserError, match="observation-only"):
+        synthetic_demos.without_actions().next_actions()
+
+
 def test_subset_and_returns(synthetic_demos):
     sub = synthetic_demos.subset(2)
     assert sub.n_episodes == 2 and sub.observations.shape[0] == 12

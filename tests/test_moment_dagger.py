@@ -152,6 +152,28 @@ def test_csil_coherent_reward_and_refinement_by_hand():
     assert refine_loss(re, rp, 1.0).item() == pytest.approx(want.item(), rel=1e-6)
 
 
+def test_csil_critic_pretraining_is_sarsa_on_the_demos_next_actions(tmp_path):
+    cfg = resolve_config("csil", "Pendulum-v1", 0, {"bc_steps": 5, "critic_pretrain_steps": 3,
+                                                     "sac": {"hidden_sizes": [16, 16]}})
+    algo = Trainer(cfg, tmp_path / "csil", progress=False)._build()
+    demos = algo.ctx.demos
+    # rows ending in a truncation have no next action and are left out; the rest pair a_t with a_{t+1}
+    assert len(algo.sarsa["obs"]) == demos.n_transitions - demos.n_episodes
+    assert torch.equal(algo.sarsa["next_act"][0], torch.as_tensor(demos.actions[1]))
+    assert torch.equal(algo.sarsa["obs"][demos.episode_lengths[0] - 1],
+                       torch.as_tensor(demos.observations[demos.episode_lengths[0] + 1]))  # episode 1's first
+    batch = {k: v[:8] for k, v in algo.sarsa.items()}
+    with torch.no_grad():
+        r = algo.alpha_r * (algo.sac.actor.log_prob(batch["obs"], batch["act"]) - algo.log_prior)
+        q_next = torch.minimum(*algo.sac.critic_target(batch["next_obs"], batch["next_act"]))
+        target = r + 0.99 * q_next  # Pendulum never terminates
+        q1, q2 = algo.sac.critic(batch["obs"], batch["act"])
+        want_sq = 0.5 * (((q1 - target) ** 2).mean() + ((q2 - target) ** 2).mean())
+    penalty = algo._action_grad_norm(batch).detach()
+    assert algo.sarsa_loss(batch).item() == pytest.approx((want_sq + penalty).item(), rel=1e-5)
+    assert penalty.item() > 0
+
+
 @pytest.mark.parametrize("algo", ["p2il", "csil"])
 def test_smoke_p2il_csil(algo, results):
     over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]}, "chunk": 100,

@@ -246,3 +246,21 @@ def test_ensemble_layer_norm_equals_one_layer_norm_per_critic():
             ref.weight.copy_(ln.weight[i, 0])
             ref.bias.copy_(ln.bias[i, 0])
         assert torch.allclose(ln(x)[i], ref(x[i]), atol=1e-6)
+
+
+def test_layer_norm_critic_is_acmes_layer_norm_mlp():
+    """Linear -> LayerNorm -> tanh, then Linear -> ELU -> Linear (CSIL's reference critic)."""
+    from irlbench.networks import EnsembleLinear, EnsembleQ
+
+    torch.manual_seed(0)
+    q = EnsembleQ(3, 2, (8, 8), n=2, activation="elu", layer_norm=True)
+    obs, act = torch.randn(5, 3), torch.randn(5, 2)
+    x = torch.cat([obs, act], -1)
+    lin = [m for m in q.net if isinstance(m, EnsembleLinear)]
+    ln = q.net[1]
+    for i in range(2):
+        h = torch.tanh(torch.nn.functional.layer_norm(x @ lin[0].weight[i] + lin[0].bias[i], (8,))
+                       * ln.weight[i, 0] + ln.bias[i, 0])
+        h = torch.nn.functional.elu(h @ lin[1].weight[i] + lin[1].bias[i])
+        want = (h @ lin[2].weight[i] + lin[2].bias[i]).squeeze(-1)
+        assert torch.allclose(q(obs, act)[i], want, atol=1e-5)

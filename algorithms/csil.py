@@ -19,8 +19,9 @@ Reference: google-deepmind/csil (sil/learning.py, sil/config.py::CoherentConfig,
 The policy is the reference's stationary heteroscedastic network (HETSTATTRI; `policy: mlp` gives SAC's
 tanh-Gaussian MLP instead); the KL weight is fixed (the reference's entropy_coefficient 0.01); online
 updates start after `sac.learning_starts` steps collected by pi_BC itself (the reference's Acme replay
-starts sampling at min_replay_size 10k). Deviation: the critic is SAC's plain MLP unless
-`sac.critic_layer_norm` (the reference's LayerNorm critic) is set.
+starts sampling at min_replay_size 10k); the critic is the reference's LayerNorm MLP (csil.yaml).
+Deviations: one actor collects (the reference runs 4 in its distributed mode); the cheap tasks' blocks
+turn the reward refinement off (measured there: it pulls the expert rewards down, csil.yaml says how far).
 """
 
 from __future__ import annotations

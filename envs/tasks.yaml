@@ -212,9 +212,9 @@ AntMaze_UMazeDense-v4:
     # SB3 PPO (defaults + observation and reward normalisation), as the MuJoCo tasks: SAC runs ~100 env
     # steps/s here, PPO ~10x that. Evaluations every 50k steps (a 5-episode evaluation is 3500 steps).
     algo: ppo
-    steps: 2000000
+    steps: 1000000
     eval_every: 50000
-    n_demos: 25
+    n_demos: 10        # the paper's runs use 1; float64 qpos/qvel make 25 x 700 steps ~6 MB
     target_return: 35.6
     ppo: {normalize_obs: true}
 
@@ -227,7 +227,7 @@ AntMaze_MediumDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: *robotics_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 26.9}
+  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 26.9, ppo: {normalize_obs: true}}  # as UMaze
 
 AntMaze_LargeDense-v4:
   summary: "Ant in the large maze, dense reward, 1000 steps"
@@ -238,7 +238,7 @@ AntMaze_LargeDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: *robotics_sac
-  expert: {algo: sac, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 11.5}
+  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 11.5, ppo: {normalize_obs: true}}  # as UMaze
 
 AdroitHandPen-v1:
   summary: "Adroit hand reorienting a pen, dense reward, 200 steps (demos: minari:D4RL/pen/human-v2 where present)"

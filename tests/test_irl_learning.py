@@ -23,9 +23,10 @@ CASES = [
     pytest.param("mm", 12000, 0.8, marks=pytest.mark.slow, id="mm"),
     pytest.param("hype", 12000, 0.8, marks=pytest.mark.slow, id="hype"),
     pytest.param("filter", 12000, 0.8, marks=pytest.mark.slow, id="filter"),  # 0.947 at 12000 (Pendulum state resets)
-    # P2IL (loss sil_port): 0.939 at 10000 (eval 10 episodes). CSIL has no case yet: its online phase does not
-    # hold its BC start (0.940 at step 0; 0.2-0.93 over 2k-10k steps, seed 0: notes of issue 9)
+    # P2IL (loss sil_port): 0.939 at 10000 (eval 10 episodes)
     pytest.param("p2il", 10000, 0.8, marks=pytest.mark.slow, id="p2il"),
+    # CSIL: BC start 0.94, online phase dips and recovers (csil.yaml's Pendulum block has the seeds)
+    pytest.param("csil", 10000, 0.8, marks=pytest.mark.slow, id="csil"),
     # AIRL peaks then degrades (0.92 at 9000, 0.37 at 15000 with seed 0): the floor is at its peak budget
     pytest.param("airl", 9000, 0.8, marks=pytest.mark.slow, id="airl"),
 ]

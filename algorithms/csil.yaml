@@ -18,8 +18,8 @@ default:
 # tasks (|A| 3-17), a ratio of 0.03-0.17; with |A| = 1 (alpha_r = 1) 0.01 is a ratio of 0.01 and the actor
 # follows the critic's action gradient almost unrestrained. Measured on Pendulum-v1 (normalised, BC start
 # 0.94, SARSA critic pretraining, 2k-10k steps): KL 0.01: seed 0 0.94/0.72/0.89/0.90/0.94, seed 1
-# 0.94/0.26/0.93/0.94/0.94, seed 2 0.94/0.67/0.67/0.92/0.86; KL 0.1: seed 0 0.94/0.80/0.94/.., seed 1
-# 0.94/0.95/0.94/0.93/0.94, seed 2 0.94/0.94/0.91/... With refinement (KL 0.01, plain critic) 0.46 at 4k: the
+# 0.94/0.26/0.93/0.94/0.94, seed 2 0.94/0.67/0.67/0.92/0.86; KL 0.1: seed 0 0.94/0.80/0.94/0.94/0.94, seed 1
+# 0.94/0.95/0.94/0.93/0.94, seed 2 0.94/0.94/0.91/0.94/0.93. With refinement (KL 0.01, plain critic) 0.46 at 4k: the
 # expert rewards fall as the KL-estimator term pulls off-policy rewards up.
 Pendulum-v1: &cheap {bc_steps: 10000, critic_pretrain_steps: 5000, refine_reward: false,
                      sac: {learning_starts: 2000, alpha: 0.1}}

@@ -69,9 +69,20 @@ def _sb3_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alph
     return steps / (time.perf_counter() - marks["start"])
 
 
+def update_ms(agent: SAC, updates: int = 200, bf16: bool = False) -> float:
+    """Milliseconds per SAC update on the agent's buffer; `bf16`: the same update under CPU autocast
+    (bfloat16 matrix products), measured only: training stays fp32 until a test shows learning unchanged."""
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        agent.train_step()  # first call pays one-off costs (autocast weight casts, allocator)
+        start = time.perf_counter()
+        for _ in range(updates):
+            agent.train_step()
+    return (time.perf_counter() - start) / updates * 1e3
+
+
 def _ours_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None,
-                           steps: int, warmup: int, seed: int = 0) -> tuple[float, float]:
-    """(env steps/s, ms per update) of irlbench's SAC at the same settings."""
+                           steps: int, warmup: int, seed: int = 0) -> tuple[float, float, float]:
+    """(env steps/s, ms per update, ms per update under bf16 autocast) of irlbench's SAC at the same settings."""
     task = get_task(task_name)
     cfg = SACConfig(batch_size=batch_size, lr=lr, alpha=fixed_alpha or 1.0, learn_alpha=fixed_alpha is None,
                     learning_starts=warmup, buffer_size=warmup + steps + 10)
@@ -83,10 +94,7 @@ def _ours_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alp
     start = time.perf_counter()
     stepper.step(steps)
     sps = steps / (time.perf_counter() - start)
-    start = time.perf_counter()
-    for _ in range(200):
-        agent.train_step()
-    return sps, (time.perf_counter() - start) / 200 * 1e3
+    return sps, update_ms(agent), update_ms(agent, bf16=True)
 
 
 def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, reps: int = 50) -> float:
@@ -144,12 +152,13 @@ def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 5
     rows = []
     for label, batch, lr, alpha in [("SB3 defaults", 256, 3e-4, None), ("reference IRL", 100, 1e-3, 0.2)]:
         sb3 = _sb3_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
-        ours, update_ms = _ours_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
+        ours, fp32_ms, bf16_ms = _ours_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
         floor = matmul_floor_ms(obs_dim, act_dim, batch)
         rows.append({"task": task_name, "setting": label, "batch": batch, "sb3_steps_s": round(sb3, 1),
                      "irlbench_steps_s": round(ours, 1), "ratio": round(ours / sb3, 2),
-                     "update_ms": round(update_ms, 2), "matmul_floor_ms": round(floor, 2),
-                     "update_over_floor": round(update_ms / floor, 2)})
+                     "update_ms": round(fp32_ms, 2), "matmul_floor_ms": round(floor, 2),
+                     "update_over_floor": round(fp32_ms / floor, 2),
+                     "bf16_update_ms": round(bf16_ms, 2), "bf16_over_floor": round(bf16_ms / floor, 2)})
         print(rows[-1], flush=True)
     return rows
 

@@ -264,3 +264,17 @@ def test_layer_norm_critic_is_acmes_layer_norm_mlp():
         h = torch.nn.functional.elu(h @ lin[1].weight[i] + lin[1].bias[i])
         want = (h @ lin[2].weight[i] + lin[2].bias[i]).squeeze(-1)
         assert torch.allclose(q(obs, act)[i], want, atol=1e-5)
+
+
+def test_bench_update_timer_runs_real_updates_in_both_precisions():
+    from irlbench.bench import update_ms
+
+    rng = np.random.default_rng(0)
+    sac = SAC(3, 1, -np.ones(1), np.ones(1), SACConfig(batch_size=8, hidden_sizes=(16, 16)), seed=0)
+    for _ in range(32):
+        sac.buffer.add(rng.normal(size=3), rng.uniform(-1, 1, 1), 1.0, rng.normal(size=3), False)
+    for bf16 in (False, True):
+        before = [p.detach().clone() for p in sac.critic.parameters()]
+        assert update_ms(sac, updates=2, bf16=bf16) > 0
+        assert sac.n_updates > 0 and all(p.dtype == torch.float32 for p in sac.critic.parameters())
+        assert any(not torch.equal(a, b) for a, b in zip(before, sac.critic.parameters()))

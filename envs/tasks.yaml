@@ -211,6 +211,9 @@ AntMaze_UMazeDense-v4:
   expert:
     # SB3 PPO (defaults + observation and reward normalisation), as the MuJoCo tasks: SAC runs ~100 env
     # steps/s here, PPO ~10x that. Evaluations every 50k steps (a 5-episode evaluation is 3500 steps).
+    # Committed: 1M steps in 64 min here (sharing 2 cores with 4-7 other jobs); evaluations swing 2-71 (5
+    # episodes, random start and goal cells), best 71.1 at 350k; its 10 deterministic demos 25.1 +- 55.9
+    # (2 of 10 reach the goal, 187 and 49; most stall near 0; random 5.7): a weak CPU-budget expert.
     algo: ppo
     steps: 1000000
     eval_every: 50000

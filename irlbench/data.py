@@ -171,7 +171,7 @@ class ExpertDemos:
 def load_npz(path: Path) -> ExpertDemos:
     path = Path(path)
     if not path.exists():
-        raise UserError(f"demo file {path} does not exist; create it with `irlbench expert --env <task>`")
+        raise UserError(f"demo file {path} does not exist; create it with `irlbench expert --env <task>` or point --set run.demos= at a file or minari:<dataset id>")
     with open(path, "rb") as fh:
         magic = fh.read(4)
     if magic[:1] == b"\x80":

@@ -230,7 +230,9 @@ AntMaze_MediumDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: *robotics_sac
-  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 26.9, ppo: {normalize_obs: true}}  # as UMaze
+  # PPO as UMaze; not committed: 1M steps (51 min, shared cores), evaluations 1-34 (best 33.8 at 600k), but its
+  # 10 deterministic demos read 1.6 +- 4.5 (random 0.2): no expert yet.
+  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 26.9, ppo: {normalize_obs: true}}
 
 AntMaze_LargeDense-v4:
   summary: "Ant in the large maze, dense reward, 1000 steps"
@@ -241,7 +243,8 @@ AntMaze_LargeDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: *robotics_sac
-  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 11.5, ppo: {normalize_obs: true}}  # as UMaze
+  # PPO as UMaze; stopped at 250k steps with every evaluation at 0.0 (random level): no expert yet.
+  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 11.5, ppo: {normalize_obs: true}}
 
 AdroitHandPen-v1:
   summary: "Adroit hand reorienting a pen, dense reward, 200 steps (demos: minari:D4RL/pen/human-v2 where present)"

@@ -104,7 +104,7 @@ class IQLearn(Algorithm):
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.chunk, max_steps)
         metrics = self.stepper.step(n, update=self._update)
-        return IterationInfo(steps=n, env_steps=n, updates=n, metrics=metrics)
+        return IterationInfo(steps=n, env_steps=n, updates=self.stepper.last_updates, metrics=metrics)
 
     def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
         return self.sac.act(obs, deterministic)

@@ -150,7 +150,7 @@ class AdversarialIRL(Algorithm):
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.chunk, max_steps)
         metrics = self.stepper.step(n, update=self._update)
-        return IterationInfo(steps=n, env_steps=n, updates=n, metrics={**metrics, **self.last_disc})
+        return IterationInfo(steps=n, env_steps=n, updates=self.stepper.last_updates, metrics={**metrics, **self.last_disc})
 
     # -- what users and the evaluator see ---------------------------------------------------------
     def _obs(self, obs):

@@ -190,7 +190,7 @@ class SampleBasedIRL(Algorithm):
         phases = times.pop()
         phases["time_policy_env_steps_s"] = phases.pop("time_policy_s") - phases.get("time_policy_updates_s", 0.0)
         metrics.update(phases)
-        return IterationInfo(steps=n, env_steps=env_steps, updates=n, metrics={k: float(v) for k, v in metrics.items()})
+        return IterationInfo(steps=n, env_steps=env_steps, updates=self.stepper.last_updates, metrics={k: float(v) for k, v in metrics.items()})
 
     def update_reward(self, agent: Trajectories, expert: Trajectories) -> dict[str, float]:
         raise NotImplementedError

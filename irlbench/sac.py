@@ -193,6 +193,7 @@ class EnvStepper:
         self.total_steps = 0
         self.episode_return = 0.0
         self.recent_returns: list[float] = []
+        self.last_updates = 0  # gradient steps the last `step` call made (none before learning_starts)
 
     def step(self, n: int, reward_fn: RewardFn | None = None, on_step: Callable[[], None] | None = None,
              update: Callable[[], dict] | None = None) -> dict:
@@ -200,6 +201,7 @@ class EnvStepper:
         cfg = self.agent.cfg
         update = update or (lambda: self.agent.train_step(reward_fn))
         metrics: dict[str, torch.Tensor] = {}
+        self.last_updates = 0
         for _ in range(n):
             if self.total_steps < cfg.learning_starts and cfg.random_warmup:
                 action = self.env.action_space.sample()
@@ -225,6 +227,7 @@ class EnvStepper:
             if self.total_steps >= cfg.learning_starts and self.total_steps % cfg.update_every == 0:
                 for _ in range(cfg.gradient_steps):
                     metrics = update()
+                self.last_updates += cfg.gradient_steps
             if on_step is not None:
                 on_step()
         return {k: float(v) for k, v in metrics.items()}

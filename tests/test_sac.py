@@ -152,13 +152,14 @@ def test_warmup_actions_random_or_from_the_policy(random_warmup):
         agent.actor.mean_head.bias.fill_(-10.0)
         agent.actor.log_std_head.weight.zero_()
         agent.actor.log_std_head.bias.fill_(-10.0)
-    EnvStepper(env, agent, seed=0).step(20)
+    stepper = EnvStepper(env, agent, seed=0)
+    stepper.step(20)
     acts = agent.buffer.act[:20].numpy()
     if random_warmup:
         assert acts.std() > 0.3      # uniform on [-2, 2]
     else:
         assert np.allclose(acts, -2.0, atol=1e-3)
-    assert agent.n_updates == 0      # no updates before learning_starts either way
+    assert agent.n_updates == 0 and stepper.last_updates == 0  # no updates before learning_starts either way
 
 
 def _plain_critics(ensemble: EnsembleQ) -> list[torch.nn.Sequential]:
@@ -278,3 +279,18 @@ def test_bench_update_timer_runs_real_updates_in_both_precisions():
         assert update_ms(sac, updates=2, bf16=bf16) > 0
         assert sac.n_updates > 0 and all(p.dtype == torch.float32 for p in sac.critic.parameters())
         assert any(not torch.equal(a, b) for a, b in zip(before, sac.critic.parameters()))
+
+
+def test_stepper_reports_the_gradient_steps_it_made():
+    import gymnasium as gym
+
+    from irlbench.sac import EnvStepper
+
+    env = gym.make("Pendulum-v1")
+    agent = SAC(3, 1, env.action_space.low, env.action_space.high,
+                SACConfig(hidden_sizes=(8, 8), batch_size=4, learning_starts=10, gradient_steps=2), seed=0)
+    stepper = EnvStepper(env, agent, seed=0)
+    stepper.step(15)  # updates after steps 10..15: 6 rounds of 2 gradient steps
+    assert stepper.last_updates == 12 == agent.n_updates
+    stepper.step(3)
+    assert stepper.last_updates == 6 and agent.n_updates == 18

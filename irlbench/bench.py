@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import platform
 import time
+from dataclasses import replace
+from typing import Callable
 
 import torch
 import yaml
@@ -47,54 +49,52 @@ def write_speed(path, data: dict) -> None:
 
 
 # -- `irlbench bench`: irlbench's SAC beside stable-baselines3's, the matmul floor, memory ----------
-def _sb3_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None,
-                          steps: int, warmup: int, seed: int = 0) -> float:
+# Shared machines drift: each contender runs in short chunks, taking turns, so that a slow spell of the
+# host falls on all of them alike and the ratios stay fair.
+def _sb3_agent(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None, steps: int,
+               warmup: int, seed: int = 0):
     from stable_baselines3 import SAC as SB3SAC
-    from stable_baselines3.common.callbacks import BaseCallback
 
     env = make_env(get_task(task_name))
     model = SB3SAC("MlpPolicy", env, batch_size=batch_size, learning_rate=lr, buffer_size=warmup + steps + 10,
                    learning_starts=warmup, train_freq=1, gradient_steps=1, seed=seed, device="cpu", verbose=0,
                    ent_coef=fixed_alpha if fixed_alpha is not None else "auto",
                    policy_kwargs=dict(net_arch=[256, 256]))
-    marks = {}
-
-    class Clock(BaseCallback):
-        def _on_step(self) -> bool:
-            if self.num_timesteps == warmup:
-                marks["start"] = time.perf_counter()
-            return True
-
-    model.learn(warmup + steps, callback=Clock())
-    return steps / (time.perf_counter() - marks["start"])
+    model.learn(warmup)  # random actions, no updates
+    return lambda n: model.learn(n, reset_num_timesteps=False)
 
 
-def update_ms(agent: SAC, updates: int = 200, bf16: bool = False) -> float:
-    """Milliseconds per SAC update on the agent's buffer; `bf16`: the same update under CPU autocast
-    (bfloat16 matrix products), measured only: training stays fp32 until a test shows learning unchanged."""
-    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-        agent.train_step()  # first call pays one-off costs (autocast weight casts, allocator)
-        start = time.perf_counter()
-        for _ in range(updates):
-            agent.train_step()
-    return (time.perf_counter() - start) / updates * 1e3
-
-
-def _ours_steps_per_second(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None,
-                           steps: int, warmup: int, seed: int = 0) -> tuple[float, float, float]:
-    """(env steps/s, ms per update, ms per update under bf16 autocast) of irlbench's SAC at the same settings."""
-    task = get_task(task_name)
+def _our_agent(task_name: str, batch_size: int, lr: float, fixed_alpha: float | None, steps: int,
+               warmup: int, seed: int = 0, **sac) -> tuple[SAC, EnvStepper]:
     cfg = SACConfig(batch_size=batch_size, lr=lr, alpha=fixed_alpha or 1.0, learn_alpha=fixed_alpha is None,
-                    learning_starts=warmup, buffer_size=warmup + steps + 10)
-    env = make_env(task)
+                    learning_starts=warmup, buffer_size=warmup + steps + 10, **sac)
+    env = make_env(get_task(task_name))
     agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
                 env.action_space.high, cfg, seed=seed)
     stepper = EnvStepper(env, agent, seed)
     stepper.step(warmup)
-    start = time.perf_counter()
-    stepper.step(steps)
-    sps = steps / (time.perf_counter() - start)
-    return sps, update_ms(agent), update_ms(agent, bf16=True)
+    return agent, stepper
+
+
+def take_turns(contenders: dict[str, Callable[[], None]], rounds: int) -> dict[str, float]:
+    """Seconds each contender's call took in all, the contenders taking turns `rounds` times."""
+    total = dict.fromkeys(contenders, 0.0)
+    for _ in range(rounds):
+        for name, run in contenders.items():
+            start = time.perf_counter()
+            run()
+            total[name] += time.perf_counter() - start
+    return total
+
+
+def update_ms(agents: dict[str, SAC], updates: int = 200, rounds: int = 5) -> dict[str, float]:
+    """Milliseconds per SAC update of each agent on its own buffer, the agents taking turns."""
+    for agent in agents.values():
+        agent.train_step()  # first call pays one-off costs (allocator)
+    per_round = max(1, updates // rounds)
+    times = take_turns({name: (lambda a=a: [a.train_step() for _ in range(per_round)])
+                        for name, a in agents.items()}, rounds)
+    return {name: t / (per_round * rounds) * 1e3 for name, t in times.items()}
 
 
 def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, reps: int = 50) -> float:
@@ -144,21 +144,36 @@ def peak_memory_mib(task_name: str = "Hopper-v4", buffer_size: int = 1_000_000) 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 500) -> list[dict]:
+def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 500, rounds: int = 5) -> list[dict]:
+    """SB3's SAC and irlbench's (fp32, and bf16 matrix products) at the same settings, taking turns;
+    then the update alone: irlbench's hand-derived update in fp32 and bf16, its autograd form, and the
+    fp32 matmul floor."""
     torch.set_num_threads(1)
     task = get_task(task_name)
     env = make_env(task)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
     rows = []
+    chunk = max(1, steps // rounds)
     for label, batch, lr, alpha in [("SB3 defaults", 256, 3e-4, None), ("reference IRL", 100, 1e-3, 0.2)]:
-        sb3 = _sb3_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
-        ours, fp32_ms, bf16_ms = _ours_steps_per_second(task_name, batch, lr, alpha, steps, warmup)
+        args = (task_name, batch, lr, alpha, steps, warmup)
+        sb3 = _sb3_agent(*args)
+        fp32, fp32_stepper = _our_agent(*args)
+        bf16, bf16_stepper = _our_agent(*args, precision="bf16")
+        secs = take_turns({"sb3": lambda: sb3(chunk), "fp32": lambda: fp32_stepper.step(chunk),
+                           "bf16": lambda: bf16_stepper.step(chunk)}, rounds)
+        sps = {k: chunk * rounds / v for k, v in secs.items()}
+        autograd = SAC(obs_dim, act_dim, env.action_space.low, env.action_space.high,
+                       replace(fp32.cfg, manual_gradients=False), seed=0)
+        autograd.load_state_dict_full(fp32.state_dict_full())
+        ms = update_ms({"fp32": fp32, "bf16": bf16, "autograd": autograd})
         floor = matmul_floor_ms(obs_dim, act_dim, batch)
-        rows.append({"task": task_name, "setting": label, "batch": batch, "sb3_steps_s": round(sb3, 1),
-                     "irlbench_steps_s": round(ours, 1), "ratio": round(ours / sb3, 2),
-                     "update_ms": round(fp32_ms, 2), "matmul_floor_ms": round(floor, 2),
-                     "update_over_floor": round(fp32_ms / floor, 2),
-                     "bf16_update_ms": round(bf16_ms, 2), "bf16_over_floor": round(bf16_ms / floor, 2)})
+        rows.append({"task": task_name, "setting": label, "batch": batch, "sb3_steps_s": round(sps["sb3"], 1),
+                     "irlbench_steps_s": round(sps["fp32"], 1), "ratio": round(sps["fp32"] / sps["sb3"], 2),
+                     "bf16_steps_s": round(sps["bf16"], 1), "bf16_ratio": round(sps["bf16"] / sps["sb3"], 2),
+                     "update_ms": round(ms["fp32"], 2), "autograd_update_ms": round(ms["autograd"], 2),
+                     "bf16_update_ms": round(ms["bf16"], 2), "matmul_floor_ms": round(floor, 2),
+                     "update_over_floor": round(ms["fp32"] / floor, 2),
+                     "bf16_over_floor": round(ms["bf16"] / floor, 2)})
         print(rows[-1], flush=True)
     return rows
 

@@ -19,8 +19,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from irlbench import sac_update
 from irlbench.buffers import ReplayBuffer
 from irlbench.config import positive
+from irlbench.flat import FlatAdam, FlatParameters
 from irlbench.networks import EnsembleQ, GaussianPolicy
 
 # Relabels a sampled batch (obs, act, next_obs, env_reward, terminated) with a learned reward.
@@ -58,14 +60,24 @@ class SACConfig:
     gradient_steps: int = 1           # gradient steps per update round
     n_critics: int = 2
     critic_layer_norm: bool = False   # LayerNorm after the critics' first layer (CSIL's reference critic)
+    manual_gradients: bool = True     # the update with hand-derived gradients (irlbench/sac_update.py, ~4x fewer
+                                      # ops); false: the same update through autograd (what it is tested against)
+    precision: str = "fp32"           # bf16: hidden-layer matrix products of the hand-derived update in bfloat16
+                                      # (optional, for CPUs with AMX/AVX512-BF16; fp32 is the reference)
 
     def __post_init__(self):
         positive("sac", lr=self.lr, actor_lr=self.actor_lr, alpha_lr=self.alpha_lr, batch_size=self.batch_size, alpha=self.alpha,
                  buffer_size=self.buffer_size, update_every=self.update_every,
                  gradient_steps=self.gradient_steps, n_critics=self.n_critics)
+        from irlbench.errors import UserError
         if not 0 < self.gamma <= 1 or not 0 < self.tau <= 1:
-            from irlbench.errors import UserError
             raise UserError(f"sac.gamma and sac.tau must lie in (0, 1], got {self.gamma}, {self.tau}")
+        if self.precision not in sac_update.PRECISIONS:
+            raise UserError(f"sac.precision {self.precision!r} is not one of {sorted(sac_update.PRECISIONS)}")
+        if self.precision != "fp32" and not (self.manual_gradients and not self.critic_layer_norm
+                                             and self.activation in sac_update.ACTIVATIONS):
+            raise UserError(f"sac.precision={self.precision} needs the hand-derived update: sac.manual_gradients "
+                            f"true, no critic_layer_norm, activation one of {sorted(sac_update.ACTIVATIONS)}")
 
 
 class SAC(nn.Module):
@@ -82,11 +94,18 @@ class SAC(nn.Module):
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
-        # foreach Adam. Fused Adam measured 3-8% faster per update here, but its different rounding moved seed-0
-        # learning curves enough to fail two learning tests (rank-PAL 0.92 -> 0.14 at 3k steps): not adopted
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr or cfg.lr, foreach=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr, foreach=True)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr or cfg.lr)
+        # Each network's parameters live in one flat buffer, so Adam, zeroing and the polyak step are one
+        # kernel each (irlbench/flat.py); FlatAdam is torch's Adam arithmetic, element for element.
+        self.actor_flat = FlatParameters(sac_update.actor_parameter_order(self.actor)
+                                         if sac_update.supports(self.actor, self.critic, cfg.activation, False)
+                                         else list(self.actor.parameters()))
+        self.critic_flat = FlatParameters(list(self.critic.parameters()))
+        self.target_flat = FlatParameters(list(self.critic_target.parameters()))
+        self.actor_opt = FlatAdam(self.actor_flat, lr=cfg.actor_lr or cfg.lr)
+        self.critic_opt = FlatAdam(self.critic_flat, lr=cfg.lr)
+        self.alpha_opt = FlatAdam(FlatParameters([self.log_alpha]), lr=cfg.alpha_lr or cfg.lr)
+        self._manual = (sac_update.ManualSACUpdate(self, cfg.precision) if cfg.manual_gradients and sac_update.supports(
+            self.actor, self.critic, cfg.activation, cfg.critic_layer_norm) else None)
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)
         self.generator = torch.Generator().manual_seed(seed)
         self.n_updates = 0
@@ -99,6 +118,8 @@ class SAC(nn.Module):
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
         """Fast path for acting: no autograd, one observation or a batch."""
         o = torch.as_tensor(obs, dtype=torch.float32)
+        if self._manual is not None and self.actor is self._manual.actor_module:
+            return self._manual.act(o, deterministic).numpy()
         action, _ = self.actor(o, deterministic=deterministic, with_log_prob=False)
         return action.numpy()
 
@@ -130,12 +151,15 @@ class SAC(nn.Module):
 
     def soft_update_targets(self) -> None:
         with torch.no_grad():
-            torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), self.cfg.tau)
+            self.target_flat.data.lerp_(self.critic_flat.data, self.cfg.tau)
 
     def update(self, batch: dict[str, torch.Tensor], reward_fn: RewardFn | None = None) -> dict[str, torch.Tensor]:
         """One gradient step of critics, actor and entropy weight on a batch."""
         with torch.no_grad():
             reward = batch["env_reward"] if reward_fn is None else reward_fn(batch).reshape(-1)
+        if self._manual is not None and self.actor is self._manual.actor_module:
+            self.n_updates += 1
+            return self._manual(batch, reward)
         q_loss = self.critic_loss(batch, reward)
         self.critic_opt.zero_grad(set_to_none=True)
         q_loss.backward()

@@ -10,7 +10,9 @@ from irlbench.trainer import run_experiment
 
 CASES = [
     # algo, policy env steps, floor on the final normalised score; measured value in the comment
-    pytest.param("rank_pal", 3000, 0.8, id="rank_pal"),                        # 0.92 at 3000
+    # rank-PAL is a coin flip per seed at 3000 steps (autograd SAC update, seeds 0/1/2: 0.92/-0.04/0.46;
+    # hand-derived update: 0.42/0.92/0.14), settled by 6000 (0.95/0.95/0.95; 0.85/0.95/0.94)
+    pytest.param("rank_pal", 6000, 0.8, id="rank_pal"),
     pytest.param("piro", 9000, 0.8, marks=pytest.mark.slow, id="piro"),        # 0.92 at 9000
     pytest.param("ml_irl", 15000, 0.8, marks=pytest.mark.slow, id="ml_irl"),   # 0.93 at 15000
     pytest.param("rank_ral", 6000, 0.8, marks=pytest.mark.slow, id="rank_ral"),  # 0.93 at 6000

@@ -267,18 +267,96 @@ def test_layer_norm_critic_is_acmes_layer_norm_mlp():
         assert torch.allclose(q(obs, act)[i], want, atol=1e-5)
 
 
-def test_bench_update_timer_runs_real_updates_in_both_precisions():
+def _filled_sac(seed=0, **cfg):
+    rng = np.random.default_rng(seed)
+    cfg = {"batch_size": 16, "hidden_sizes": (16, 16), "buffer_size": 256, **cfg}
+    sac = SAC(5, 2, np.array([-2.0, -1.0]), np.array([2.0, 1.0]), SACConfig(**cfg), seed=0)
+    for i in range(64):
+        sac.buffer.add(rng.normal(size=5), rng.uniform(-1, 1, 2), rng.normal(), rng.normal(size=5), i % 9 == 0)
+    return sac
+
+
+def test_bench_update_timer_runs_real_updates_in_each_precision():
     from irlbench.bench import update_ms
 
-    rng = np.random.default_rng(0)
-    sac = SAC(3, 1, -np.ones(1), np.ones(1), SACConfig(batch_size=8, hidden_sizes=(16, 16)), seed=0)
-    for _ in range(32):
-        sac.buffer.add(rng.normal(size=3), rng.uniform(-1, 1, 1), 1.0, rng.normal(size=3), False)
-    for bf16 in (False, True):
-        before = [p.detach().clone() for p in sac.critic.parameters()]
-        assert update_ms(sac, updates=2, bf16=bf16) > 0
-        assert sac.n_updates > 0 and all(p.dtype == torch.float32 for p in sac.critic.parameters())
-        assert any(not torch.equal(a, b) for a, b in zip(before, sac.critic.parameters()))
+    agents = {"fp32": _filled_sac(), "bf16": _filled_sac(precision="bf16"), "autograd": _filled_sac(manual_gradients=False)}
+    before = {k: [p.detach().clone() for p in a.critic.parameters()] for k, a in agents.items()}
+    ms = update_ms(agents, updates=4, rounds=2)
+    assert set(ms) == set(agents) and all(v > 0 for v in ms.values())
+    for name, agent in agents.items():
+        assert agent.n_updates == 5 and all(p.dtype == torch.float32 for p in agent.critic.parameters())
+        assert any(not torch.equal(a, b) for a, b in zip(before[name], agent.critic.parameters()))
+
+
+@pytest.mark.parametrize("cfg", [dict(), dict(learn_alpha=False, alpha=0.3), dict(activation="tanh"),
+                                 dict(activation="elu", n_critics=3, hidden_sizes=(16, 8, 12)),
+                                 dict(gamma=0.9, tau=0.2, actor_lr=1e-3)])
+def test_hand_derived_update_equals_the_autograd_update(cfg):
+    """Same batches, same RNG: the hand-derived update (flat buffers, manual backward) against the same
+    update through autograd, over several steps (weights, optimiser moments, targets, alpha, metrics)."""
+    fast, slow = _filled_sac(**cfg), _filled_sac(manual_gradients=False, **cfg)
+    assert fast._manual is not None and slow._manual is None
+    for step in range(5):
+        torch.manual_seed(step)
+        m_fast = fast.train_step()
+        torch.manual_seed(step)
+        m_slow = slow.train_step()
+        for k in m_slow:
+            assert torch.allclose(m_fast[k], m_slow[k], rtol=1e-5, atol=1e-6), k
+    for (name, p), (_, q) in zip(fast.state_dict().items(), slow.state_dict().items()):
+        assert torch.allclose(p, q, rtol=1e-5, atol=1e-6, equal_nan=True), name
+    for opt in ("actor_opt", "critic_opt", "alpha_opt"):
+        a, b = getattr(fast, opt).state_dict()["state"], getattr(slow, opt).state_dict()["state"]
+        for i in b:
+            assert float(a[i]["step"]) == float(b[i]["step"])
+            assert torch.allclose(a[i]["exp_avg_sq"], b[i]["exp_avg_sq"], rtol=1e-4, atol=1e-10)
+
+
+def test_bf16_update_stays_close_to_fp32():
+    """bf16 matrix products perturb each step slightly (8-bit mantissa), not systematically."""
+    fast, ref = _filled_sac(precision="bf16"), _filled_sac()
+    torch.manual_seed(0)
+    m_bf16 = fast.train_step()
+    torch.manual_seed(0)
+    m_fp32 = ref.train_step()
+    for k in ("critic_loss", "actor_loss"):
+        assert torch.allclose(m_bf16[k], m_fp32[k], rtol=2e-2, atol=1e-3), k
+    for p, q in zip(fast.critic.parameters(), ref.critic.parameters()):
+        assert (p - q).abs().max() <= 2 * fast.cfg.lr + 1e-7  # one Adam step moves a weight by at most ~lr
+    assert any(not torch.equal(p, q) for p, q in zip(fast.critic.parameters(), ref.critic.parameters()))
+
+
+def test_flat_adam_is_torch_adam_and_shares_its_state_format():
+    from irlbench.flat import FlatAdam, FlatParameters
+
+    torch.manual_seed(0)
+    net, ref = torch.nn.Linear(4, 3), torch.nn.Linear(4, 3)
+    ref.load_state_dict(net.state_dict())
+    flat_opt = FlatAdam(FlatParameters(list(net.parameters())), lr=1e-2)
+    torch_opt = torch.optim.Adam(ref.parameters(), lr=1e-2, foreach=True)
+    for _ in range(4):
+        x = torch.randn(8, 4)
+        for model, opt in ((net, flat_opt), (ref, torch_opt)):
+            opt.zero_grad(set_to_none=True)
+            model(x).pow(2).sum().backward()
+            opt.step()
+    for p, q in zip(net.parameters(), ref.parameters()):
+        assert torch.equal(p, q)  # element for element the same arithmetic
+    assert net.weight.grad.data_ptr() == flat_opt.flat.grad.data_ptr()  # autograd wrote into the flat grad
+    other = FlatAdam(FlatParameters(list(torch.nn.Linear(4, 3).parameters())), lr=1.0)
+    other.load_state_dict(torch_opt.state_dict())  # a torch Adam checkpoint loads into FlatAdam ...
+    assert other.steps == 4 and other.lr == 1e-2
+    assert torch.equal(other.exp_avg, flat_opt.exp_avg)
+    torch.optim.Adam(ref.parameters()).load_state_dict(flat_opt.state_dict())  # ... and the other way
+
+
+def test_bad_precision_is_a_clear_error():
+    from irlbench.errors import UserError
+
+    with pytest.raises(UserError, match="sac.precision 'fp16' is not one of"):
+        SACConfig(precision="fp16")
+    with pytest.raises(UserError, match="needs the hand-derived update"):
+        SACConfig(precision="bf16", critic_layer_norm=True)
 
 
 def test_stepper_reports_the_gradient_steps_it_made():

@@ -1,0 +1,130 @@
+"""Parameters that live in one contiguous buffer, and an Adam that steps that buffer in one go.
+
+On a CPU the SAC update is dispatch-bound: torch's foreach Adam still runs one kernel per parameter
+tensor and op (about 40 launches per network per step), zeroing grads and the polyak step as many
+again. With every parameter a view of one flat tensor, and every grad a view of another, each of
+those is one kernel over the whole network. The modules are unchanged: their parameters are the
+same `nn.Parameter` objects, only their storage moved, so autograd, `state_dict`, `load_state_dict`
+and other optimisers keep working on them.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+class FlatParameters:
+    """Moves `params` (in the given order) into one buffer `data`, their grads into `grad`.
+
+    The order matters only for `span`: consecutive parameters form one contiguous view (SAC puts the
+    policy's mean and log-std heads side by side so that both are one matrix product).
+    """
+
+    def __init__(self, params: list[nn.Parameter]):
+        if len({id(p) for p in params}) != len(params):
+            raise ValueError("FlatParameters: a parameter is listed twice")
+        self.params = list(params)
+        total = sum(p.numel() for p in self.params)
+        dtype = self.params[0].dtype
+        self.data = torch.empty(total, dtype=dtype)
+        self.grad = torch.zeros(total, dtype=dtype)
+        self.offsets: list[int] = []
+        offset = 0
+        with torch.no_grad():
+            for p in self.params:
+                n = p.numel()
+                self.data[offset:offset + n].copy_(p.detach().reshape(-1))
+                p.data = self.data[offset:offset + n].view_as(p)
+                self.offsets.append(offset)
+                offset += n
+        self.attach_grads()
+
+    def attach_grads(self) -> None:
+        """Point every parameter's .grad at its slice of `grad` (autograd then accumulates in place)."""
+        for p, offset in zip(self.params, self.offsets):
+            if p.grad is None or p.grad.data_ptr() != self.grad[offset:].data_ptr():
+                p.grad = self.grad[offset:offset + p.numel()].view_as(p)
+
+    def span(self, first: nn.Parameter, last: nn.Parameter, shape: tuple[int, ...]) -> tuple[torch.Tensor, torch.Tensor]:
+        """(data, grad) views covering the consecutive parameters first..last, reshaped to `shape`."""
+        i, j = self._index(first), self._index(last)
+        start, stop = self.offsets[i], self.offsets[j] + self.params[j].numel()
+        return self.data[start:stop].view(shape), self.grad[start:stop].view(shape)
+
+    def offset_of(self, p: nn.Parameter) -> int:
+        return self.offsets[self._index(p)]
+
+    def views(self, p: nn.Parameter) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.span(p, p, tuple(p.shape))
+
+    def _index(self, p: nn.Parameter) -> int:
+        for i, q in enumerate(self.params):
+            if q is p:
+                return i
+        raise KeyError("parameter not in this FlatParameters")
+
+
+class FlatAdam:
+    """Adam (Kingma & Ba; torch's defaults, no weight decay, no amsgrad) on a FlatParameters buffer.
+
+    Element for element the same arithmetic as torch.optim.Adam (foreach or not), so the two give the
+    same numbers. One difference: every parameter is stepped each call (its grad is never None, only
+    zero), where torch.optim.Adam skips a parameter whose grad was left None; every SAC loss touches
+    every parameter of the network it steps, so for SAC the two agree. `state_dict` uses torch Adam's
+    format, so checkpoints load either way.
+    """
+
+    def __init__(self, flat: FlatParameters, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8):
+        self.flat, self.lr, self.betas, self.eps = flat, float(lr), betas, eps
+        self.exp_avg = torch.zeros_like(flat.data)
+        self.exp_avg_sq = torch.zeros_like(flat.data)
+        self._denom = torch.empty_like(flat.data)
+        self.steps = 0
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        """Zeroes the flat grad (`set_to_none` is accepted for torch's API; the grads stay views)."""
+        self.flat.grad.zero_()
+        self.flat.attach_grads()
+
+    def step(self) -> None:
+        beta1, beta2 = self.betas
+        self.steps += 1
+        bias_correction1 = 1 - beta1 ** self.steps
+        bias_correction2 = 1 - beta2 ** self.steps
+        grad = self.flat.grad
+        self.exp_avg.lerp_(grad, 1 - beta1)
+        self.exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
+        torch.sqrt(self.exp_avg_sq, out=self._denom).div_(bias_correction2 ** 0.5).add_(self.eps)
+        self.flat.data.addcdiv_(self.exp_avg, self._denom, value=-(self.lr / bias_correction1))
+
+    def state_dict(self) -> dict:
+        state = {}
+        if self.steps:
+            for i, (p, offset) in enumerate(zip(self.flat.params, self.flat.offsets)):
+                n = p.numel()
+                state[i] = {"step": torch.tensor(float(self.steps)),
+                            "exp_avg": self.exp_avg[offset:offset + n].view_as(p).clone(),
+                            "exp_avg_sq": self.exp_avg_sq[offset:offset + n].view_as(p).clone()}
+        group = {"lr": self.lr, "betas": self.betas, "eps": self.eps, "weight_decay": 0, "amsgrad": False,
+                 "maximize": False, "foreach": None, "capturable": False, "differentiable": False,
+                 "fused": None, "params": list(range(len(self.flat.params)))}
+        return {"state": state, "param_groups": [group]}
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        """Loads its own state or torch.optim.Adam's (same parameters, same order)."""
+        n_params = len(state_dict["param_groups"][0]["params"])
+        if n_params != len(self.flat.params):
+            raise ValueError(f"optimiser state for {n_params} parameters, this network has {len(self.flat.params)}")
+        state = state_dict["state"]
+        steps = {float(s["step"]) for s in state.values()}
+        if len(steps) > 1:
+            raise ValueError(f"parameters at different Adam step counts {sorted(steps)}: not one flat Adam state")
+        self.steps = int(steps.pop()) if steps else 0
+        self.exp_avg.zero_()
+        self.exp_avg_sq.zero_()
+        for i, s in state.items():
+            p, offset = self.flat.params[int(i)], self.flat.offsets[int(i)]
+            self.exp_avg[offset:offset + p.numel()].copy_(s["exp_avg"].reshape(-1))
+            self.exp_avg_sq[offset:offset + p.numel()].copy_(s["exp_avg_sq"].reshape(-1))
+        self.lr = float(state_dict["param_groups"][0]["lr"])

@@ -1,0 +1,261 @@
+"""The SAC update with hand-derived gradients: the same losses as `SAC.critic_loss`/`SAC.actor_loss`
+and the same Adam, about 170 tensor ops per update instead of ~1,300 through autograd.
+
+Why: at the reference IRL sizes (batch 100, 256x256) the update's matrix products take ~2 ms and
+everything else (autograd's graph, per-op dispatch, per-tensor Adam) ~7 ms on one CPU thread. Here
+every gradient is a few matrix products written straight into the flat grad buffer (irlbench.flat),
+and each Adam step is five kernels. `tests/test_sac.py` checks it against the autograd update on the
+same batch and seed; `SACConfig.manual_gradients: false` runs the autograd update instead.
+
+`precision="bf16"` (optional; fp32 is the reference): the hidden layers' matrix products run in
+bfloat16 (AMX/AVX512-BF16 CPUs do them 4-6x faster than fp32 here), from bf16 copies of the fp32
+weights made once per step; the output layers, the losses, the distribution math, the gradients'
+accumulation and Adam stay fp32. Output layers stay fp32 because a Q-value of a few hundred would
+lose its units digit in bf16's 8-bit mantissa.
+
+Derivation notes (B batch rows, n critics, A action dims; everything else is the chain rule):
+- critic: L = sum_i mean_b (Q_i - y)^2, so dL/dQ_i = 2 (Q_i - y) / B; back through each critic's
+  layers with one batched matmul per layer.
+- actor: L = mean_b (alpha log pi(a|s) - min_i Q_i(s, a)), a = tanh(u) * scale + bias,
+  u = mean + std * eps. The Gaussian term of log pi does not depend on (mean, std) along the
+  reparameterised path (its two partial derivatives cancel), so d log pi / d log_std = -1 per
+  dimension and d log pi / du = 2 tanh(u) (the squashing correction). The critic's weights get no
+  gradient in the actor step (as `SAC.actor_step` freezes them).
+- alpha: L = -mean_b log_alpha (log pi + target_entropy), dL/dlog_alpha = -mean_b(log pi + H_target).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from irlbench.flat import FlatParameters
+from irlbench.networks import LOG_STD_MAX, EnsembleQ, GaussianPolicy, _LOG_2PI
+
+# activation applied in place, and its backward in place on the incoming grad, written in terms of the
+# activation's *output* (in place: one pass over memory less, and no fresh (n, B, H) buffer per layer)
+ACTIVATIONS = {
+    "relu": (torch.relu_, lambda g, out: torch.ops.aten.threshold_backward.grad_input(g, out, 0.0, grad_input=g)),
+    "tanh": (torch.tanh_, lambda g, out: torch.ops.aten.tanh_backward.grad_input(g, out, grad_input=g)),
+    "elu": (lambda x: F.elu(x, inplace=True),
+            lambda g, out: torch.ops.aten.elu_backward.grad_input(g, 1.0, 1, 1, True, out, grad_input=g)),
+}
+PRECISIONS = {"fp32": torch.float32, "bf16": torch.bfloat16}
+
+
+def supports(actor: nn.Module, critic: nn.Module, activation: str, critic_layer_norm: bool) -> bool:
+    """Whether the hand-derived update covers this agent (else the autograd update runs)."""
+    return (type(actor) is GaussianPolicy and actor.arch["squash"] and actor.arch["state_dependent_std"]
+            and type(critic) is EnsembleQ and not critic_layer_norm and activation in ACTIVATIONS)
+
+
+def actor_parameter_order(actor: GaussianPolicy) -> list[nn.Parameter]:
+    """Trunk layers, then both heads' weights side by side, then both heads' biases: the two heads
+    become one (2A, H) matrix in the flat buffer."""
+    trunk = [p for layer in actor.trunk if isinstance(layer, nn.Linear) for p in (layer.weight, layer.bias)]
+    return trunk + [actor.mean_head.weight, actor.log_std_head.weight, actor.mean_head.bias, actor.log_std_head.bias]
+
+
+class _Net:
+    """Views of one network's layers in its flat buffers: hidden layers in the compute dtype (the flat
+    fp32 buffer itself, or a bf16 copy of its hidden part), the output layer always fp32."""
+
+    def __init__(self, flat: FlatParameters, hidden: list[tuple[nn.Parameter, nn.Parameter]],
+                 out_weight: tuple[torch.Tensor, torch.Tensor], out_bias: tuple[torch.Tensor, torch.Tensor],
+                 dtype: torch.dtype):
+        self.flat, self.dtype = flat, dtype
+        self.hidden_end = flat.offset_of(hidden[-1][1]) + hidden[-1][1].numel()  # hidden params come first
+        if dtype == flat.data.dtype:
+            self.data, self.grad = flat.data, flat.grad
+        else:
+            self.data = torch.empty(self.hidden_end, dtype=dtype)
+            self.grad = torch.empty(self.hidden_end, dtype=dtype)
+        self.w, self.b, self.gw, self.gb = [], [], [], []
+        for weight, bias in hidden:
+            for p, values, grads in ((weight, self.w, self.gw), (bias, self.b, self.gb)):
+                start = flat.offset_of(p)
+                values.append(self.data[start:start + p.numel()].view(p.shape))
+                grads.append(self.grad[start:start + p.numel()].view(p.shape))
+        self.w_out, self.gw_out = out_weight
+        self.b_out, self.gb_out = out_bias
+
+    def refresh(self) -> None:
+        """Re-cast the hidden weights after an optimiser step (bf16 only)."""
+        if self.data is not self.flat.data:
+            self.data.copy_(self.flat.data[:self.hidden_end])
+
+    def commit_grads(self) -> None:
+        """Hand the hidden layers' grads to the fp32 flat grad that Adam reads (bf16 only)."""
+        if self.grad is not self.flat.grad:
+            self.flat.grad[:self.hidden_end].copy_(self.grad)
+
+
+def _critic_net(flat: FlatParameters, critic: EnsembleQ, dtype: torch.dtype) -> _Net:
+    layers = [m for m in critic.net if hasattr(m, "weight")]
+    *hidden, out = layers
+    return _Net(flat, [(m.weight, m.bias) for m in hidden], flat.views(out.weight), flat.views(out.bias), dtype)
+
+
+class ManualSACUpdate:
+    """Binds to one SAC agent's flat buffers; `__call__(batch, reward)` is one full SAC update."""
+
+    def __init__(self, sac, precision: str = "fp32"):
+        cfg = sac.cfg
+        self.sac, self.cfg = sac, cfg
+        self.dtype = PRECISIONS[precision]
+        self.activation, self.act_grad = ACTIVATIONS[cfg.activation]
+        actor = self.actor_module = sac.actor  # the policy it was bound to (CSIL swaps in its own)
+        linears = [m for m in actor.trunk if isinstance(m, nn.Linear)]
+        self.A, H = actor.arch["act_dim"], linears[-1].out_features
+        self.obs_dim = actor.arch["obs_dim"]
+        heads_w = sac.actor_flat.span(actor.mean_head.weight, actor.log_std_head.weight, (2 * self.A, H))
+        heads_b = sac.actor_flat.span(actor.mean_head.bias, actor.log_std_head.bias, (2 * self.A,))
+        self.actor = _Net(sac.actor_flat, [(m.weight, m.bias) for m in linears], heads_w, heads_b, self.dtype)
+        self.critic = _critic_net(sac.critic_flat, sac.critic, self.dtype)
+        self.target = _critic_net(sac.target_flat, sac.critic_target, self.dtype)
+
+    # -- forward passes ---------------------------------------------------------------------------
+    def _actor_heads(self, obs: torch.Tensor, keep: list | None) -> torch.Tensor:
+        """The policy network up to its (B, 2A) fp32 heads output (mean, then raw log-std). `keep` gets
+        each layer's input: the hidden layers' in the compute dtype, then the output layer's in fp32."""
+        actor, net = self.actor_module, self.actor
+        x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip).to(self.dtype)
+        for w, b in zip(net.w, net.b):
+            if keep is not None:
+                keep.append(x)
+            x = self.activation(torch.addmm(b, x, w.t()))
+        if keep is not None:
+            keep.append(x)
+        x = x.float()
+        if keep is not None:
+            keep.append(x)
+        return torch.addmm(net.b_out, x, net.w_out.t())
+
+    def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """Acting without autograd or module calls: the same action (and RNG draw) as GaussianPolicy."""
+        actor = self.actor_module
+        if self.dtype != torch.float32:
+            self.actor.refresh()
+        head = self._actor_heads(obs.reshape(-1, obs.shape[-1]), None)
+        mean = head[:, :self.A]
+        if not deterministic:
+            std = head[:, self.A:].clamp(actor.log_std_min, LOG_STD_MAX).exp()
+            mean = mean + std * torch.randn_like(mean)
+        return (torch.tanh(mean) * actor._scale + actor._bias).reshape(*obs.shape[:-1], self.A)
+
+    def _actor_forward(self, obs: torch.Tensor, keep: list | None):
+        """Sampled action and log-prob (as GaussianPolicy.forward, same RNG draw); `keep` collects what
+        the backward pass needs."""
+        actor = self.actor_module
+        head = self._actor_heads(obs, keep)
+        mean, log_std_raw = head[:, :self.A], head[:, self.A:]
+        log_std = log_std_raw.clamp(actor.log_std_min, LOG_STD_MAX)
+        std = log_std.exp()
+        eps = torch.randn_like(mean)
+        u = mean + std * eps
+        log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
+        log_prob = log_prob - (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1) - torch.log(actor._scale).sum()
+        t = torch.tanh(u)
+        action = t * actor._scale + actor._bias
+        if keep is not None:
+            keep.extend([log_std_raw, std, eps, t])
+        return action, log_prob
+
+    def _critic_forward(self, net: _Net, obs: torch.Tensor, action: torch.Tensor, keep: list | None):
+        """(n, B) fp32 Q-values; `keep` gets each layer's input as in `_actor_heads`."""
+        x = torch.cat([obs, action], -1).to(self.dtype)
+        h = x.unsqueeze(0).expand(net.w[0].shape[0], -1, -1)
+        for w, b in zip(net.w, net.b):
+            if keep is not None:
+                keep.append(h)
+            h = self.activation(torch.baddbmm(b, h, w))
+        if keep is not None:
+            keep.append(h)
+        h = h.float()
+        if keep is not None:
+            keep.append(h)
+        return torch.baddbmm(net.b_out, h, net.w_out).squeeze(-1)
+
+    # -- backward passes --------------------------------------------------------------------------
+    def _critic_backward(self, grad_q: torch.Tensor, keep: list, weights: bool) -> torch.Tensor | None:
+        """Back through the critics from dL/dQ (n, B). weights=True: write the critics' weight grads
+        (critic step) and return None; False: return dL/d(action) (B, A) only (actor step)."""
+        net = self.critic
+        g = grad_q.unsqueeze(-1)
+        if weights:
+            torch.bmm(keep[-1].transpose(1, 2), g, out=net.gw_out)
+            torch.sum(g, 1, keepdim=True, out=net.gb_out)
+        g = (g * net.w_out.transpose(1, 2)).to(self.dtype)  # (n, B, 1) x (n, 1, H): an outer product, no GEMM
+        for i in range(len(net.w) - 1, -1, -1):
+            g = self.act_grad(g, keep[i + 1])
+            if weights:
+                torch.bmm(keep[i].transpose(1, 2), g, out=net.gw[i])
+                torch.sum(g, 1, keepdim=True, out=net.gb[i])
+            if i > 0:
+                g = torch.bmm(g, net.w[i].transpose(1, 2))
+        if weights:
+            net.commit_grads()
+            return None
+        w_act = net.w[0][:, self.obs_dim:, :]  # only the action's rows of the first layer
+        return torch.bmm(g, w_act.transpose(1, 2)).sum(0).float()
+
+    def _actor_backward(self, grad_heads: torch.Tensor, keep: list) -> None:
+        """Back through the policy network from dL/d(mean, raw log-std) (B, 2A), into the flat grads."""
+        net = self.actor
+        torch.mm(grad_heads.t(), keep[-1], out=net.gw_out)
+        torch.sum(grad_heads, 0, out=net.gb_out)
+        g = torch.mm(grad_heads, net.w_out).to(self.dtype)
+        for i in range(len(net.w) - 1, -1, -1):
+            g = self.act_grad(g, keep[i + 1])
+            torch.mm(g.t(), keep[i], out=net.gw[i])
+            torch.sum(g, 0, out=net.gb[i])
+            if i > 0:
+                g = torch.mm(g, net.w[i])
+        net.commit_grads()
+
+    # -- the update -------------------------------------------------------------------------------
+    def __call__(self, batch: dict[str, torch.Tensor], reward: torch.Tensor) -> dict[str, torch.Tensor]:
+        sac, cfg = self.sac, self.cfg
+        alpha = sac.log_alpha.detach().exp()
+        for net in (self.actor, self.critic, self.target):
+            net.refresh()
+        with torch.no_grad():
+            # critic step
+            next_act, next_logp = self._actor_forward(batch["next_obs"], None)
+            q_next = self._critic_forward(self.target, batch["next_obs"], next_act, None).min(0).values
+            target = reward + cfg.gamma * (1 - batch["terminated"]) * (q_next - alpha * next_logp)
+            keep: list = []
+            q = self._critic_forward(self.critic, batch["obs"], batch["act"], keep)
+            diff = q - target.unsqueeze(0)
+            q_loss = (diff ** 2).mean(1).sum()
+            self._critic_backward(diff * (2.0 / diff.shape[1]), keep, weights=True)
+            sac.critic_opt.step()
+            self.critic.refresh()
+
+            # actor step (critics frozen: no weight grads)
+            obs = batch["obs"]
+            actor_keep: list = []
+            act, logp = self._actor_forward(obs, actor_keep)
+            log_std_raw, std, eps, t = actor_keep[-4:]
+            critic_keep: list = []
+            q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
+            q_min, which = q_pi.min(0)
+            pi_loss = (alpha * logp - q_min).mean()
+            n_rows = obs.shape[0]
+            grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
+            grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
+            c = alpha / n_rows  # dL/dlog pi per row
+            grad_u = torch.ops.aten.tanh_backward(grad_act * self.actor_module._scale, t) + (2 * c) * t
+            in_range = (log_std_raw >= self.actor_module.log_std_min) & (log_std_raw <= LOG_STD_MAX)
+            grad_log_std = (grad_u * eps * std - c) * in_range
+            self._actor_backward(torch.cat([grad_u, grad_log_std], 1), actor_keep[:-4])
+            sac.actor_opt.step()
+
+            if cfg.learn_alpha:
+                sac.log_alpha.grad.copy_(-(logp.mean() + sac.target_entropy))
+                sac.alpha_opt.step()
+            sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
+        return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}

@@ -17,6 +17,7 @@ import yaml
 from irlbench.config import build_dataclass
 from irlbench.envs import get_task, make_env, task_names
 from irlbench.runs import git_commit, package_versions, write_text
+from irlbench.runtime import configure_process
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 
@@ -34,7 +35,7 @@ def sac_steps_per_second(task_name: str, steps: int = 1000, seed: int = 0) -> fl
 
 
 def measure_speed(tasks: list[str] | None = None, steps: int = 1000) -> dict:
-    torch.set_num_threads(1)
+    configure_process(threads=1)
     speeds = {}
     for name in tasks or task_names():
         speeds[name] = round(sac_steps_per_second(name, steps), 1)
@@ -148,7 +149,7 @@ def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 5
     """SB3's SAC and irlbench's (fp32, and bf16 matrix products) at the same settings, taking turns;
     then the update alone: irlbench's hand-derived update in fp32 and bf16, its autograd form, and the
     fp32 matmul floor."""
-    torch.set_num_threads(1)
+    configure_process(threads=1)  # SB3 runs in this process too: same threads, same allocator
     task = get_task(task_name)
     env = make_env(task)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]

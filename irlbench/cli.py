@@ -11,12 +11,10 @@ from irlbench.errors import UserError
 
 
 def _single_thread() -> None:
-    """One torch/OpenMP thread per process: on 2 cores, 2 threads collapse under contention."""
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    os.environ.setdefault("MKL_NUM_THREADS", "1")
-    import torch
+    """One torch/OpenMP thread per process and the allocator tuning (irlbench/runtime.py)."""
+    from irlbench.runtime import configure_process
 
-    torch.set_num_threads(int(os.environ.get("IRLBENCH_THREADS", "1")))
+    configure_process()
 
 
 def cmd_list(args) -> int:

@@ -66,21 +66,25 @@ class FlatParameters:
 
 
 class FlatAdam:
-    """Adam (Kingma & Ba; torch's defaults, no weight decay, no amsgrad) on a FlatParameters buffer.
+    """Adam (Kingma & Ba; torch's defaults, no weight decay, no amsgrad) on a FlatParameters buffer, one
+    call of torch's fused CPU Adam kernel per step (a third of the time of the same update as seven
+    elementwise passes): the same numbers as torch.optim.Adam(fused=True).
 
-    Element for element the same arithmetic as torch.optim.Adam (foreach or not), so the two give the
-    same numbers. One difference: every parameter is stepped each call (its grad is never None, only
-    zero), where torch.optim.Adam skips a parameter whose grad was left None; every SAC loss touches
-    every parameter of the network it steps, so for SAC the two agree. `state_dict` uses torch Adam's
-    format, so checkpoints load either way.
+    One difference: every parameter is stepped each call (its grad is never None, only zero), where
+    torch.optim.Adam skips a parameter whose grad was left None; every SAC loss touches every parameter
+    of the network it steps, so for SAC the two agree. `state_dict` uses torch Adam's format, so
+    checkpoints load either way.
     """
 
     def __init__(self, flat: FlatParameters, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8):
         self.flat, self.lr, self.betas, self.eps = flat, float(lr), betas, eps
         self.exp_avg = torch.zeros_like(flat.data)
         self.exp_avg_sq = torch.zeros_like(flat.data)
-        self._denom = torch.empty_like(flat.data)
-        self.steps = 0
+        self._step = torch.zeros((), dtype=torch.float32)  # the kernel reads the step count from a tensor
+
+    @property
+    def steps(self) -> int:
+        return int(self._step)
 
     def zero_grad(self, set_to_none: bool = True) -> None:
         """Zeroes the flat grad (`set_to_none` is accepted for torch's API; the grads stay views)."""
@@ -88,19 +92,14 @@ class FlatAdam:
         self.flat.attach_grads()
 
     def step(self) -> None:
-        beta1, beta2 = self.betas
-        self.steps += 1
-        bias_correction1 = 1 - beta1 ** self.steps
-        bias_correction2 = 1 - beta2 ** self.steps
-        grad = self.flat.grad
-        self.exp_avg.lerp_(grad, 1 - beta1)
-        self.exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
-        torch.sqrt(self.exp_avg_sq, out=self._denom).div_(bias_correction2 ** 0.5).add_(self.eps)
-        self.flat.data.addcdiv_(self.exp_avg, self._denom, value=-(self.lr / bias_correction1))
+        self._step.add_(1)
+        torch._fused_adam_([self.flat.data], [self.flat.grad], [self.exp_avg], [self.exp_avg_sq], [], [self._step],
+                           lr=self.lr, beta1=self.betas[0], beta2=self.betas[1], weight_decay=0.0, eps=self.eps,
+                           amsgrad=False, maximize=False)
 
     def state_dict(self) -> dict:
         state = {}
-        if self.steps:
+        if self.steps:  # torch Adam's format: one entry per parameter
             for i, (p, offset) in enumerate(zip(self.flat.params, self.flat.offsets)):
                 n = p.numel()
                 state[i] = {"step": torch.tensor(float(self.steps)),
@@ -120,7 +119,7 @@ class FlatAdam:
         steps = {float(s["step"]) for s in state.values()}
         if len(steps) > 1:
             raise ValueError(f"parameters at different Adam step counts {sorted(steps)}: not one flat Adam state")
-        self.steps = int(steps.pop()) if steps else 0
+        self._step.fill_(steps.pop() if steps else 0.0)
         self.exp_avg.zero_()
         self.exp_avg_sq.zero_()
         for i, s in state.items():

@@ -95,7 +95,7 @@ class SAC(nn.Module):
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
         # Each network's parameters live in one flat buffer, so Adam, zeroing and the polyak step are one
-        # kernel each (irlbench/flat.py); FlatAdam is torch's Adam arithmetic, element for element.
+        # kernel each (irlbench/flat.py); FlatAdam runs torch's fused Adam kernel on the whole buffer.
         self.actor_flat = FlatParameters(sac_update.actor_parameter_order(self.actor)
                                          if sac_update.supports(self.actor, self.critic, cfg.activation, False)
                                          else list(self.actor.parameters()))

@@ -81,6 +81,9 @@ class _Net:
                 grads.append(self.grad[start:start + p.numel()].view(p.shape))
         self.w_out, self.gw_out = out_weight
         self.b_out, self.gb_out = out_bias
+        # transposed views, made once: they stay views of the buffers, which every step updates in place
+        self.w_t = [w.transpose(-1, -2) for w in self.w]
+        self.w_out_t = self.w_out.transpose(-1, -2)
 
     def refresh(self) -> None:
         """Re-cast the hidden weights after an optimiser step (bf16 only)."""
@@ -116,28 +119,39 @@ class ManualSACUpdate:
         self.actor = _Net(sac.actor_flat, [(m.weight, m.bias) for m in linears], heads_w, heads_b, self.dtype)
         self.critic = _critic_net(sac.critic_flat, sac.critic, self.dtype)
         self.target = _critic_net(sac.target_flat, sac.critic_target, self.dtype)
+        self.critic_w_act_t = self.critic.w[0][:, self.obs_dim:, :].transpose(1, 2)  # the action's rows only
+        self.low_precision = self.dtype != torch.float32
+
+    def _squash_constants(self) -> None:
+        """Action scale and offset, and the log-prob's constant: per update, from the policy's buffers."""
+        actor = self.actor_module
+        self.scale, self.offset = actor._scale, actor._bias
+        self.log_prob_const = float(self.A * (0.5 * _LOG_2PI + 2 * math.log(2)) + torch.log(self.scale).sum())
 
     # -- forward passes ---------------------------------------------------------------------------
     def _actor_heads(self, obs: torch.Tensor, keep: list | None) -> torch.Tensor:
         """The policy network up to its (B, 2A) fp32 heads output (mean, then raw log-std). `keep` gets
         each layer's input: the hidden layers' in the compute dtype, then the output layer's in fp32."""
         actor, net = self.actor_module, self.actor
-        x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip).to(self.dtype)
-        for w, b in zip(net.w, net.b):
+        x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip)
+        if self.low_precision:
+            x = x.to(self.dtype)
+        for w_t, b in zip(net.w_t, net.b):
             if keep is not None:
                 keep.append(x)
-            x = self.activation(torch.addmm(b, x, w.t()))
+            x = self.activation(torch.addmm(b, x, w_t))
         if keep is not None:
             keep.append(x)
-        x = x.float()
+        if self.low_precision:
+            x = x.float()
         if keep is not None:
             keep.append(x)
-        return torch.addmm(net.b_out, x, net.w_out.t())
+        return torch.addmm(net.b_out, x, net.w_out_t)
 
     def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
         """Acting without autograd or module calls: the same action (and RNG draw) as GaussianPolicy."""
         actor = self.actor_module
-        if self.dtype != torch.float32:
+        if self.low_precision:
             self.actor.refresh()
         head = self._actor_heads(obs.reshape(-1, obs.shape[-1]), None)
         mean = head[:, :self.A]
@@ -149,32 +163,36 @@ class ManualSACUpdate:
     def _actor_forward(self, obs: torch.Tensor, keep: list | None):
         """Sampled action and log-prob (as GaussianPolicy.forward, same RNG draw); `keep` collects what
         the backward pass needs."""
-        actor = self.actor_module
         head = self._actor_heads(obs, keep)
         mean, log_std_raw = head[:, :self.A], head[:, self.A:]
-        log_std = log_std_raw.clamp(actor.log_std_min, LOG_STD_MAX)
-        std = log_std.exp()
+        log_std = log_std_raw.clamp(self.actor_module.log_std_min, LOG_STD_MAX)
         eps = torch.randn_like(mean)
-        u = mean + std * eps
-        log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
-        log_prob = log_prob - (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1) - torch.log(actor._scale).sum()
+        noise = log_std.exp() * eps
+        u = mean + noise
+        # log pi = sum_d [-eps^2/2 - log_std - log(2 pi)/2 - 2 (log 2 - u - softplus(-2u))] - sum log scale
+        # ((u - mean) / std is eps), gathered as -sum_d [eps^2/2 + log_std - 2 (u + softplus(-2u))] - const
+        per_dim = torch.addcmul(log_std, eps, eps, value=0.5).sub_(u + F.softplus(-2 * u), alpha=2)
+        log_prob = torch.sub(-self.log_prob_const, per_dim.sum(-1))
         t = torch.tanh(u)
-        action = t * actor._scale + actor._bias
+        action = torch.addcmul(self.offset, t, self.scale)
         if keep is not None:
-            keep.extend([log_std_raw, std, eps, t])
+            keep.extend([log_std_raw, log_std, noise, t])
         return action, log_prob
 
     def _critic_forward(self, net: _Net, obs: torch.Tensor, action: torch.Tensor, keep: list | None):
         """(n, B) fp32 Q-values; `keep` gets each layer's input as in `_actor_heads`."""
-        x = torch.cat([obs, action], -1).to(self.dtype)
-        h = x.unsqueeze(0).expand(net.w[0].shape[0], -1, -1)
+        x = torch.cat([obs, action], -1)
+        if self.low_precision:
+            x = x.to(self.dtype)
+        h = x.expand(net.w[0].shape[0], -1, -1)
         for w, b in zip(net.w, net.b):
             if keep is not None:
                 keep.append(h)
             h = self.activation(torch.baddbmm(b, h, w))
         if keep is not None:
             keep.append(h)
-        h = h.float()
+        if self.low_precision:
+            h = h.float()
         if keep is not None:
             keep.append(h)
         return torch.baddbmm(net.b_out, h, net.w_out).squeeze(-1)
@@ -188,26 +206,30 @@ class ManualSACUpdate:
         if weights:
             torch.bmm(keep[-1].transpose(1, 2), g, out=net.gw_out)
             torch.sum(g, 1, keepdim=True, out=net.gb_out)
-        g = (g * net.w_out.transpose(1, 2)).to(self.dtype)  # (n, B, 1) x (n, 1, H): an outer product, no GEMM
+        g = g * net.w_out_t  # (n, B, 1) x (n, 1, H): an outer product, no GEMM
+        if self.low_precision:
+            g = g.to(self.dtype)
         for i in range(len(net.w) - 1, -1, -1):
             g = self.act_grad(g, keep[i + 1])
             if weights:
                 torch.bmm(keep[i].transpose(1, 2), g, out=net.gw[i])
                 torch.sum(g, 1, keepdim=True, out=net.gb[i])
             if i > 0:
-                g = torch.bmm(g, net.w[i].transpose(1, 2))
+                g = torch.bmm(g, net.w_t[i])
         if weights:
             net.commit_grads()
             return None
-        w_act = net.w[0][:, self.obs_dim:, :]  # only the action's rows of the first layer
-        return torch.bmm(g, w_act.transpose(1, 2)).sum(0).float()
+        grad_act = torch.bmm(g, self.critic_w_act_t).sum(0)
+        return grad_act.float() if self.low_precision else grad_act
 
     def _actor_backward(self, grad_heads: torch.Tensor, keep: list) -> None:
         """Back through the policy network from dL/d(mean, raw log-std) (B, 2A), into the flat grads."""
         net = self.actor
         torch.mm(grad_heads.t(), keep[-1], out=net.gw_out)
         torch.sum(grad_heads, 0, out=net.gb_out)
-        g = torch.mm(grad_heads, net.w_out).to(self.dtype)
+        g = torch.mm(grad_heads, net.w_out)
+        if self.low_precision:
+            g = g.to(self.dtype)
         for i in range(len(net.w) - 1, -1, -1):
             g = self.act_grad(g, keep[i + 1])
             torch.mm(g.t(), keep[i], out=net.gw[i])
@@ -219,18 +241,20 @@ class ManualSACUpdate:
     # -- the update -------------------------------------------------------------------------------
     def __call__(self, batch: dict[str, torch.Tensor], reward: torch.Tensor) -> dict[str, torch.Tensor]:
         sac, cfg = self.sac, self.cfg
-        alpha = sac.log_alpha.detach().exp()
+        alpha = float(sac.log_alpha.detach().exp())
+        self._squash_constants()
         for net in (self.actor, self.critic, self.target):
             net.refresh()
         with torch.no_grad():
-            # critic step
+            # critic step: y = r + gamma (1 - done) (min_i Q'_i(s', a') - alpha log pi(a'|s'))
             next_act, next_logp = self._actor_forward(batch["next_obs"], None)
             q_next = self._critic_forward(self.target, batch["next_obs"], next_act, None).min(0).values
-            target = reward + cfg.gamma * (1 - batch["terminated"]) * (q_next - alpha * next_logp)
+            discount = torch.mul(1 - batch["terminated"], cfg.gamma)
+            target = torch.addcmul(reward, discount, torch.sub(q_next, next_logp, alpha=alpha))
             keep: list = []
             q = self._critic_forward(self.critic, batch["obs"], batch["act"], keep)
-            diff = q - target.unsqueeze(0)
-            q_loss = (diff ** 2).mean(1).sum()
+            diff = q - target
+            q_loss = diff.square().sum() / diff.shape[1]  # sum over critics of each MSE
             self._critic_backward(diff * (2.0 / diff.shape[1]), keep, weights=True)
             sac.critic_opt.step()
             self.critic.refresh()
@@ -239,23 +263,23 @@ class ManualSACUpdate:
             obs = batch["obs"]
             actor_keep: list = []
             act, logp = self._actor_forward(obs, actor_keep)
-            log_std_raw, std, eps, t = actor_keep[-4:]
+            log_std_raw, log_std, noise, t = actor_keep[-4:]
             critic_keep: list = []
             q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
             q_min, which = q_pi.min(0)
-            pi_loss = (alpha * logp - q_min).mean()
             n_rows = obs.shape[0]
+            pi_loss = (alpha * logp - q_min).mean()
             grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
             grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
             c = alpha / n_rows  # dL/dlog pi per row
-            grad_u = torch.ops.aten.tanh_backward(grad_act * self.actor_module._scale, t) + (2 * c) * t
-            in_range = (log_std_raw >= self.actor_module.log_std_min) & (log_std_raw <= LOG_STD_MAX)
-            grad_log_std = (grad_u * eps * std - c) * in_range
+            grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t).add_(t, alpha=2 * c)
+            # d/dlog_std: through u = mean + exp(log_std) eps, and -1 from log pi; none where the clamp held it
+            grad_log_std = (grad_u * noise).sub_(c).mul_(log_std == log_std_raw)
             self._actor_backward(torch.cat([grad_u, grad_log_std], 1), actor_keep[:-4])
             sac.actor_opt.step()
 
             if cfg.learn_alpha:
-                sac.log_alpha.grad.copy_(-(logp.mean() + sac.target_entropy))
+                torch.add(logp.mean(), sac.target_entropy, out=sac.log_alpha.grad).neg_()
                 sac.alpha_opt.step()
             sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
         return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}

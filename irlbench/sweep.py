@@ -151,9 +151,9 @@ def missing_demos(runs: list[RunSpec]) -> list[str]:
 # -- running ----------------------------------------------------------------------------------
 def _run_one(spec: RunSpec, suite: str, results_root: str) -> tuple[RunSpec, str]:
     os.environ["OMP_NUM_THREADS"] = "1"
-    import torch
+    from irlbench.runtime import configure_process
 
-    torch.set_num_threads(1)
+    configure_process(threads=1)
     from irlbench.trainer import run_experiment
 
     try:

@@ -326,14 +326,14 @@ def test_bf16_update_stays_close_to_fp32():
     assert any(not torch.equal(p, q) for p, q in zip(fast.critic.parameters(), ref.critic.parameters()))
 
 
-def test_flat_adam_is_torch_adam_and_shares_its_state_format():
+def test_flat_adam_is_torch_fused_adam_and_shares_its_state_format():
     from irlbench.flat import FlatAdam, FlatParameters
 
     torch.manual_seed(0)
     net, ref = torch.nn.Linear(4, 3), torch.nn.Linear(4, 3)
     ref.load_state_dict(net.state_dict())
     flat_opt = FlatAdam(FlatParameters(list(net.parameters())), lr=1e-2)
-    torch_opt = torch.optim.Adam(ref.parameters(), lr=1e-2, foreach=True)
+    torch_opt = torch.optim.Adam(ref.parameters(), lr=1e-2, fused=True)
     for _ in range(4):
         x = torch.randn(8, 4)
         for model, opt in ((net, flat_opt), (ref, torch_opt)):
@@ -341,7 +341,7 @@ def test_flat_adam_is_torch_adam_and_shares_its_state_format():
             model(x).pow(2).sum().backward()
             opt.step()
     for p, q in zip(net.parameters(), ref.parameters()):
-        assert torch.equal(p, q)  # element for element the same arithmetic
+        assert torch.equal(p, q)  # the same kernel
     assert net.weight.grad.data_ptr() == flat_opt.flat.grad.data_ptr()  # autograd wrote into the flat grad
     other = FlatAdam(FlatParameters(list(torch.nn.Linear(4, 3).parameters())), lr=1.0)
     other.load_state_dict(torch_opt.state_dict())  # a torch Adam checkpoint loads into FlatAdam ...

@@ -1,0 +1,42 @@
+"""Process-wide settings every irlbench process (CLI, sweep worker, bench) starts with."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+
+# glibc mallopt parameters (malloc.h)
+_M_TRIM_THRESHOLD, _M_TOP_PAD, _M_MMAP_THRESHOLD = -1, -2, -3
+
+
+def tune_allocator() -> bool:
+    """Keep freed memory in the heap instead of handing it back to the kernel at every free.
+
+    A SAC update frees and re-allocates a few dozen activation buffers of 100-500 KB. glibc's
+    defaults serve those from fresh mmaps or trim the heap top when they are freed, so the next
+    update page-faults its way back in: measured here, 460-840 minor faults per batch-256 update and
+    ~15% of its time. With a 32 MB mmap threshold (glibc's 64-bit maximum; the replay buffer is still
+    mmapped) and a 1 GB trim threshold the update runs fault-free. Returns False where the C library is
+    not glibc (nothing changed).
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    return bool(mallopt(_M_MMAP_THRESHOLD, 32 << 20) and mallopt(_M_TRIM_THRESHOLD, 1 << 30)
+                and mallopt(_M_TOP_PAD, 16 << 20))
+
+
+def configure_process(threads: int | None = None) -> None:
+    """One torch/OpenMP thread per process (on 2 cores, 2 threads collapse under contention; override
+    with IRLBENCH_THREADS) and the allocator tuning above."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(threads or int(os.environ.get("IRLBENCH_THREADS", "1")))
+    tune_allocator()

@@ -91,7 +91,8 @@ def take_turns(contenders: dict[str, Callable[[], None]], rounds: int) -> dict[s
 def update_ms(agents: dict[str, SAC], updates: int = 200, rounds: int = 5) -> dict[str, float]:
     """Milliseconds per SAC update of each agent on its own buffer, the agents taking turns."""
     for agent in agents.values():
-        agent.train_step()  # first call pays one-off costs (allocator)
+        for _ in range(10):
+            agent.train_step()  # the first calls pay one-off costs (allocator, caches)
     per_round = max(1, updates // rounds)
     times = take_turns({name: (lambda a=a: [a.train_step() for _ in range(per_round)])
                         for name, a in agents.items()}, rounds)

@@ -160,13 +160,16 @@ class ManualSACUpdate:
             mean = mean + std * torch.randn_like(mean)
         return (torch.tanh(mean) * actor._scale + actor._bias).reshape(*obs.shape[:-1], self.A)
 
-    def _actor_forward(self, obs: torch.Tensor, keep: list | None):
-        """Sampled action and log-prob (as GaussianPolicy.forward, same RNG draw); `keep` collects what
-        the backward pass needs."""
+    def _actor_forward(self, obs: torch.Tensor, keep: list | None, parts: int = 1):
+        """Sampled action and log-prob (as GaussianPolicy.forward); `keep` collects what the backward pass
+        needs. `parts`: obs stacks that many equal batches, whose noise is drawn one batch at a time, so the
+        random numbers are those of as many separate GaussianPolicy calls (torch's normal sampler fills a
+        tensor in blocks whose values depend on its size)."""
         head = self._actor_heads(obs, keep)
         mean, log_std_raw = head[:, :self.A], head[:, self.A:]
         log_std = log_std_raw.clamp(self.actor_module.log_std_min, LOG_STD_MAX)
-        eps = torch.randn_like(mean)
+        rows = mean.shape[0] // parts
+        eps = torch.randn(rows, self.A) if parts == 1 else torch.cat([torch.randn(rows, self.A) for _ in range(parts)])
         noise = log_std.exp() * eps
         u = mean + noise
         # log pi = sum_d [-eps^2/2 - log_std - log(2 pi)/2 - 2 (log 2 - u - softplus(-2u))] - sum log scale
@@ -247,7 +250,12 @@ class ManualSACUpdate:
             net.refresh()
         with torch.no_grad():
             # critic step: y = r + gamma (1 - done) (min_i Q'_i(s', a') - alpha log pi(a'|s'))
-            next_act, next_logp = self._actor_forward(batch["next_obs"], None)
+            # One policy pass serves both steps: a' ~ pi(.|s') for the target and a ~ pi(.|s) for the actor step
+            # (the policy does not change in between; the noise is drawn in the same order as two passes)
+            n_rows = batch["obs"].shape[0]
+            both_keep: list = []
+            both_act, both_logp = self._actor_forward(torch.cat([batch["next_obs"], batch["obs"]]), both_keep, parts=2)
+            next_act, next_logp = both_act[:n_rows], both_logp[:n_rows]
             q_next = self._critic_forward(self.target, batch["next_obs"], next_act, None).min(0).values
             discount = torch.mul(1 - batch["terminated"], cfg.gamma)
             target = torch.addcmul(reward, discount, torch.sub(q_next, next_logp, alpha=alpha))
@@ -261,13 +269,12 @@ class ManualSACUpdate:
 
             # actor step (critics frozen: no weight grads)
             obs = batch["obs"]
-            actor_keep: list = []
-            act, logp = self._actor_forward(obs, actor_keep)
+            act, logp = both_act[n_rows:], both_logp[n_rows:]
+            actor_keep = [x[n_rows:] for x in both_keep]
             log_std_raw, log_std, noise, t = actor_keep[-4:]
             critic_keep: list = []
             q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
             q_min, which = q_pi.min(0)
-            n_rows = obs.shape[0]
             pi_loss = (alpha * logp - q_min).mean()
             grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
             grad_act = self._critic_backward(grad_q, critic_keep, weights=False)

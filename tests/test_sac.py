@@ -284,7 +284,7 @@ def test_bench_update_timer_runs_real_updates_in_each_precision():
     ms = update_ms(agents, updates=4, rounds=2)
     assert set(ms) == set(agents) and all(v > 0 for v in ms.values())
     for name, agent in agents.items():
-        assert agent.n_updates == 5 and all(p.dtype == torch.float32 for p in agent.critic.parameters())
+        assert agent.n_updates == 14 and all(p.dtype == torch.float32 for p in agent.critic.parameters())
         assert any(not torch.equal(a, b) for a, b in zip(before[name], agent.critic.parameters()))
 
 

@@ -265,6 +265,8 @@ class ManualSACUpdate:
             q_loss = diff.square().sum() / diff.shape[1]  # sum over critics of each MSE
             self._critic_backward(diff * (2.0 / diff.shape[1]), keep, weights=True)
             sac.critic_opt.step()
+            # polyak step now, while the critic's weights are in cache (the actor step does not change them)
+            sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
             self.critic.refresh()
 
             # actor step (critics frozen: no weight grads)
@@ -288,5 +290,4 @@ class ManualSACUpdate:
             if cfg.learn_alpha:
                 torch.add(logp.mean(), sac.target_entropy, out=sac.log_alpha.grad).neg_()
                 sac.alpha_opt.step()
-            sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
         return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}

@@ -1,10 +1,10 @@
 """The SAC update with hand-derived gradients: the same losses as `SAC.critic_loss`/`SAC.actor_loss`
-and the same Adam, about 170 tensor ops per update instead of ~1,300 through autograd.
+and the same Adam, about 150 tensor ops per update instead of ~1,300 through autograd.
 
 Why: at the reference IRL sizes (batch 100, 256x256) the update's matrix products take ~2 ms and
 everything else (autograd's graph, per-op dispatch, per-tensor Adam) ~7 ms on one CPU thread. Here
 every gradient is a few matrix products written straight into the flat grad buffer (irlbench.flat),
-and each Adam step is five kernels. `tests/test_sac.py` checks it against the autograd update on the
+and each Adam step is one fused kernel per network. `tests/test_sac.py` checks it against the autograd update on the
 same batch and seed; `SACConfig.manual_gradients: false` runs the autograd update instead.
 
 `precision="bf16"` (optional; fp32 is the reference): the hidden layers' matrix products run in

@@ -312,6 +312,23 @@ def test_hand_derived_update_equals_the_autograd_update(cfg):
             assert torch.allclose(a[i]["exp_avg_sq"], b[i]["exp_avg_sq"], rtol=1e-4, atol=1e-10)
 
 
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_fast_act_is_the_policy_forward(precision):
+    """SAC.act without autograd or module calls: the policy's own action, same RNG draw, one obs or a batch."""
+    sac = _filled_sac(precision=precision)
+    assert sac._manual is not None
+    tol = 1e-6 if precision == "fp32" else 5e-2
+    for obs in (np.random.default_rng(1).normal(size=5), np.random.default_rng(2).normal(size=(7, 5))):
+        for deterministic in (True, False):
+            torch.manual_seed(3)
+            got = sac.act(obs.astype(np.float32), deterministic)
+            torch.manual_seed(3)
+            with torch.no_grad():
+                want, _ = sac.actor(torch.as_tensor(obs, dtype=torch.float32), deterministic=deterministic,
+                                    with_log_prob=False)
+            assert got.shape == want.shape and np.allclose(got, want.numpy(), atol=tol)
+
+
 def test_bf16_update_stays_close_to_fp32():
     """bf16 matrix products perturb each step slightly (8-bit mantissa), not systematically."""
     fast, ref = _filled_sac(precision="bf16"), _filled_sac()

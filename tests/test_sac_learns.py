@@ -24,9 +24,10 @@ def test_sac_learns_pendulum_with_true_reward():
 @pytest.mark.slow
 def test_bf16_sac_learns_like_fp32():
     """bf16 matrix products (sac.precision=bf16) are kept only if learning is unchanged: same seeds, same
-    budget, both precisions learn the swing-up, and their scores agree within seed noise.
-    Measured (best of the evaluations at 4k and 5k steps, seeds 0-2): fp32 -194.3/-196.7/-199.8,
-    bf16 -195.6/-196.6/-196.7 (fp32 seed 2 read -1153.7 at 5k: one bad evaluation, hence the best of two)."""
+    budget, both precisions learn the swing-up, and their mean scores agree within seed noise.
+    Measured at 7000 steps, seeds 0-2: fp32 -194.1/-194.5/-193.9, bf16 -194.4/-195.5/-322.8 (seeds 0-7 at
+    8000: fp32 -190.9..-195.3, bf16 -192.3..-194.7 but seed 2 at -318.3; both dip on the same seeds on the
+    way, e.g. seed 6 at 6000: fp32 -1469.7, bf16 -1276.1)."""
     from irlbench.sac import SACConfig as Cfg
 
     task = get_task("Pendulum-v1")
@@ -36,12 +37,10 @@ def test_bf16_sac_learns_like_fp32():
             env, eval_env = make_env(task), make_env(task)
             cfg = Cfg(lr=1e-3, batch_size=64, learning_starts=500, buffer_size=20_000, precision=precision)
             agent = SAC(3, 1, env.action_space.low, env.action_space.high, cfg, seed=seed)
-            stepper = EnvStepper(env, agent, seed=seed)
-            stepper.step(4000)
-            at_4k = evaluate(lambda o, d: agent.act(o, d), eval_env, 5).return_mean
-            stepper.step(1000)
-            at_5k = evaluate(lambda o, d: agent.act(o, d), eval_env, 5).return_mean
-            scores[precision].append(max(at_4k, at_5k))
+            EnvStepper(env, agent, seed=seed).step(7000)
+            scores[precision].append(evaluate(lambda o, d: agent.act(o, d), eval_env, 5).return_mean)
     assert min(scores["bf16"]) > -400 and min(scores["fp32"]) > -400, scores
-    noise = max(np.std(scores["fp32"]), 25.0)  # Pendulum's evaluation spread at a learned swing-up
+    # seed noise: the larger of the fp32 seeds' spread and a 5-episode mean's spread at a learned swing-up
+    # (episode returns spread ~55 there, so ~25 for the mean of 5)
+    noise = max(np.std(scores["fp32"]), 25.0)
     assert abs(np.mean(scores["bf16"]) - np.mean(scores["fp32"])) <= 3 * noise, scores

@@ -1,15 +1,22 @@
 # written by `irlbench bench --speed`: SAC env steps/s per task on this machine
 env_steps_per_s:
-  InvertedPendulum-v4: 286.7
-  Pendulum-v1: 289.0
-  Hopper-v4: 128.0
-  Walker2d-v4: 140.5
-  HalfCheetah-v4: 158.8
-  Ant-v4: 149.6
-  Humanoid-v4: 95.9
-  GridWorld-v0: 273.7
+  InvertedPendulum-v4: 493.4
+  Pendulum-v1: 539.7
+  Hopper-v4: 152.7
+  Walker2d-v4: 188.2
+  HalfCheetah-v4: 181.9
+  Ant-v4: 193.8
+  Humanoid-v4: 115.8
+  GridWorld-v0: 644.4
+  PendulumHeavy-v1: 794.9
+  LunarLanderContinuous-v3: 104.8
+  LunarLanderWind-v3: 91.1
+  AntMaze_UMazeDense-v4: 81.8
+  AntMaze_MediumDense-v4: 88.7
+  AntMaze_LargeDense-v4: 92.3
+  AdroitHandPen-v1: 85.4
 machine: x86_64
-commit: 77a59d58a26e5ac4ff117fdb593fc955ed999421
+commit: 15d2f1c755401f6fe8f558e0b4686777f8825286
 versions:
   python: 3.11.7
   irlbench: 0.1.0

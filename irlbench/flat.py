@@ -76,8 +76,14 @@ class FlatAdam:
     checkpoints load either way.
     """
 
-    def __init__(self, flat: FlatParameters, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8):
+    def __init__(self, flat: FlatParameters, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8,
+                 param_order: list[nn.Parameter] | None = None):
+        """`param_order`: the parameter order of the state dict (that of a torch Adam built on
+        `module.parameters()`), when the flat buffer orders them otherwise."""
         self.flat, self.lr, self.betas, self.eps = flat, float(lr), betas, eps
+        self._order = [flat._index(p) for p in param_order] if param_order is not None else list(range(len(flat.params)))
+        if sorted(self._order) != list(range(len(flat.params))):
+            raise ValueError("FlatAdam: param_order must list each flat parameter once")
         self.exp_avg = torch.zeros_like(flat.data)
         self.exp_avg_sq = torch.zeros_like(flat.data)
         self._step = torch.zeros((), dtype=torch.float32)  # the kernel reads the step count from a tensor
@@ -100,7 +106,8 @@ class FlatAdam:
     def state_dict(self) -> dict:
         state = {}
         if self.steps:  # torch Adam's format: one entry per parameter
-            for i, (p, offset) in enumerate(zip(self.flat.params, self.flat.offsets)):
+            for i, j in enumerate(self._order):
+                p, offset = self.flat.params[j], self.flat.offsets[j]
                 n = p.numel()
                 state[i] = {"step": torch.tensor(float(self.steps)),
                             "exp_avg": self.exp_avg[offset:offset + n].view_as(p).clone(),
@@ -123,7 +130,10 @@ class FlatAdam:
         self.exp_avg.zero_()
         self.exp_avg_sq.zero_()
         for i, s in state.items():
-            p, offset = self.flat.params[int(i)], self.flat.offsets[int(i)]
+            j = self._order[int(i)]
+            p, offset = self.flat.params[j], self.flat.offsets[j]
+            if s["exp_avg"].numel() != p.numel():
+                raise ValueError(f"optimiser state {i} has {s['exp_avg'].numel()} values, its parameter {p.numel()}")
             self.exp_avg[offset:offset + p.numel()].copy_(s["exp_avg"].reshape(-1))
             self.exp_avg_sq[offset:offset + p.numel()].copy_(s["exp_avg_sq"].reshape(-1))
         self.lr = float(state_dict["param_groups"][0]["lr"])

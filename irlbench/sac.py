@@ -101,7 +101,8 @@ class SAC(nn.Module):
                                          else list(self.actor.parameters()))
         self.critic_flat = FlatParameters(list(self.critic.parameters()))
         self.target_flat = FlatParameters(list(self.critic_target.parameters()))
-        self.actor_opt = FlatAdam(self.actor_flat, lr=cfg.actor_lr or cfg.lr)
+        # state dicts in module order, as torch Adam on actor.parameters() wrote them (older checkpoints load)
+        self.actor_opt = FlatAdam(self.actor_flat, lr=cfg.actor_lr or cfg.lr, param_order=list(self.actor.parameters()))
         self.critic_opt = FlatAdam(self.critic_flat, lr=cfg.lr)
         self.alpha_opt = FlatAdam(FlatParameters([self.log_alpha]), lr=cfg.alpha_lr or cfg.lr)
         self._manual = (sac_update.ManualSACUpdate(self, cfg.precision) if cfg.manual_gradients and sac_update.supports(

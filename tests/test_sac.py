@@ -367,6 +367,26 @@ def test_flat_adam_is_torch_fused_adam_and_shares_its_state_format():
     torch.optim.Adam(ref.parameters()).load_state_dict(flat_opt.state_dict())  # ... and the other way
 
 
+def test_checkpoints_of_the_torch_adam_era_load():
+    """A SAC checkpoint written when the optimisers were torch Adam on module.parameters() (the policy's
+    heads interleaved weight, bias, weight, bias) loads into the flat optimisers parameter by parameter."""
+    sac = _filled_sac()
+    old_opt = torch.optim.Adam(sac.actor.parameters(), lr=sac.cfg.lr)
+    for p in sac.actor.parameters():
+        p.grad = torch.randn_like(p)
+    old_opt.step()
+    want = {name: old_opt.state[p]["exp_avg"].clone() for name, p in sac.actor.named_parameters()}
+    state = sac.state_dict_full()
+    state["actor_opt"] = old_opt.state_dict()
+    fresh = _filled_sac()
+    fresh.load_state_dict_full(state)
+    got = fresh.actor_opt.state_dict()["state"]
+    for i, (name, _) in enumerate(fresh.actor.named_parameters()):
+        assert torch.equal(got[i]["exp_avg"], want[name]), name
+    assert fresh.actor_opt.steps == 1
+    fresh.train_step()  # and it trains on
+
+
 def test_bad_precision_is_a_clear_error():
     from irlbench.errors import UserError
 

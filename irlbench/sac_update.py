@@ -134,19 +134,25 @@ class ManualSACUpdate:
         each layer's input: the hidden layers' in the compute dtype, then the output layer's in fp32."""
         actor, net = self.actor_module, self.actor
         x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip)
+        x = self._hidden_layers(x, torch.addmm, net.w_t, net.b, keep)
+        return torch.addmm(net.b_out, x, net.w_out_t)
+
+    def _hidden_layers(self, x: torch.Tensor, matmul, weights: list, biases: list, keep: list | None) -> torch.Tensor:
+        """activation(matmul(b, x, w)) layer by layer in the compute dtype; returns the last hidden output in
+        fp32. `keep` gets each layer's input, then the last hidden output (compute dtype) and its fp32 copy."""
         if self.low_precision:
             x = x.to(self.dtype)
-        for w_t, b in zip(net.w_t, net.b):
+        for w, b in zip(weights, biases):
             if keep is not None:
                 keep.append(x)
-            x = self.activation(torch.addmm(b, x, w_t))
+            x = self.activation(matmul(b, x, w))
         if keep is not None:
             keep.append(x)
         if self.low_precision:
             x = x.float()
         if keep is not None:
             keep.append(x)
-        return torch.addmm(net.b_out, x, net.w_out_t)
+        return x
 
     def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
         """Acting without autograd or module calls: the same action (and RNG draw) as GaussianPolicy."""
@@ -184,20 +190,8 @@ class ManualSACUpdate:
 
     def _critic_forward(self, net: _Net, obs: torch.Tensor, action: torch.Tensor, keep: list | None):
         """(n, B) fp32 Q-values; `keep` gets each layer's input as in `_actor_heads`."""
-        x = torch.cat([obs, action], -1)
-        if self.low_precision:
-            x = x.to(self.dtype)
-        h = x.expand(net.w[0].shape[0], -1, -1)
-        for w, b in zip(net.w, net.b):
-            if keep is not None:
-                keep.append(h)
-            h = self.activation(torch.baddbmm(b, h, w))
-        if keep is not None:
-            keep.append(h)
-        if self.low_precision:
-            h = h.float()
-        if keep is not None:
-            keep.append(h)
+        x = torch.cat([obs, action], -1).expand(net.w[0].shape[0], -1, -1)  # one input, n critics
+        h = self._hidden_layers(x, torch.baddbmm, net.w, net.b, keep)
         return torch.baddbmm(net.b_out, h, net.w_out).squeeze(-1)
 
     # -- backward passes --------------------------------------------------------------------------

@@ -15,6 +15,7 @@ from irlbench.sac import online_agent
 @dataclass(frozen=True)
 class SACRLConfig:
     reward_from: str = ""              # a finished run folder whose learned reward is used, frozen ("": true reward)
+    reward_from_best: bool = False     # that run's reward at its best evaluation (best.pt), not its final one
     chunk: int = 1000                  # env steps per trainer callback
 
 
@@ -30,7 +31,7 @@ class SACRL(Algorithm):
         if cfg.reward_from:
             from irlbench.transfer import load_learned_reward
 
-            self.learned = load_learned_reward(cfg.reward_from, ctx.obs_dim, ctx.act_dim)
+            self.learned = load_learned_reward(cfg.reward_from, ctx.obs_dim, ctx.act_dim, cfg.reward_from_best)
 
     def _relabel(self, batch: dict) -> torch.Tensor:
         return self.learned.reward(batch["obs"], batch["act"], batch["next_obs"])

@@ -14,11 +14,15 @@ TASKS_FILE = Path(__file__).with_name("tasks.yaml")
 EXPERTS_DIR = Path(__file__).with_name("experts")
 
 
+EXPERT_ALGOS = ("sac", "ppo", "exact", "maze_walker")
+
+
 @dataclass(frozen=True)
 class ExpertSpec:
     """How `irlbench expert` trains a task's expert with the true reward."""
 
-    algo: str = "sac"                 # "sac" (irlbench's backend), "ppo" (stable-baselines3), "exact" (tabular optimum)
+    algo: str = "sac"                 # "sac" (irlbench's backend), "ppo" (stable-baselines3), "exact" (tabular optimum),
+                                      # "maze_walker" (AntMaze: a planner steering the `walker` task's expert)
     steps: int = 1_000_000            # env steps of expert training
     eval_every: int = 10_000          # env steps between evaluations; the best checkpoint is kept
     eval_episodes: int = 5            # deterministic episodes per expert evaluation
@@ -27,10 +31,14 @@ class ExpertSpec:
     target_return: float | None = None  # what we aim for; recorded, never faked
     sac: dict = field(default_factory=dict)  # SAC overrides for expert training
     ppo: dict = field(default_factory=dict)  # PPO hyperparameters (ppo experts only)
+    warm_start: str | None = None     # ppo: start from this task's PPO checkpoint (same observation layout)
+    walker: str | None = None         # maze_walker: the task whose expert walks where the planner points
 
     def __post_init__(self):
-        if self.algo not in ("sac", "ppo", "exact"):
-            raise UserError(f"expert.algo must be 'sac', 'ppo' or 'exact' (tabular tasks), got {self.algo!r}")
+        if self.algo not in EXPERT_ALGOS:
+            raise UserError(f"expert.algo must be one of {', '.join(EXPERT_ALGOS)}, got {self.algo!r}")
+        if (self.algo == "maze_walker") != (self.walker is not None):
+            raise UserError("expert.walker (the walking task) is needed by, and only by, expert.algo maze_walker")
         positive("expert", steps=self.steps, eval_every=self.eval_every,
                  eval_episodes=self.eval_episodes, n_demos=self.n_demos)
 
@@ -90,6 +98,7 @@ def make_env(task: TaskSpec, render_mode: str | None = None):
 
     if task.env_id.startswith("irlbench/"):
         import irlbench.envs.gridworld  # noqa: F401  (registers irlbench/GridWorld-v0)
+        import irlbench.envs.maze_walker  # noqa: F401  (registers irlbench/AntHeading-v0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gymnasium's "v4 is out of date" notice: v4 is what the paper uses
         if task.env_id not in gym.registry:  # AntMaze, Adroit: Gymnasium Robotics registers them on request

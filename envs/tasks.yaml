@@ -196,6 +196,26 @@ LunarLanderWind-v3:
   sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
   expert: *lunar_ppo
 
+# The AntMaze experts' walker (envs/maze_walker.py): Ant-v4 tracking 1.5 m/s along a commanded heading that
+# turns at random times, observation rotated into the heading's frame. Not a benchmark task.
+AntHeading-v0:
+  summary: "Ant-v4 tracking a commanded heading (the AntMaze experts' walker), 1000 steps"
+  gym_id: irlbench/AntHeading-v0
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  expert:
+    # SB3 PPO as Ant-v4, warm-started from Ant-v4's PPO checkpoint (the same 27-dim observation).
+    algo: ppo
+    steps: 600000
+    eval_every: 50000
+    eval_episodes: 5
+    n_demos: 5
+    warm_start: Ant-v4
+    ppo: {normalize_obs: true}
+
 # Gymnasium Robotics tasks of PIRO's Table 1 (v4 ids as in the paper). Dict observations are flattened by
 # make_env with gymnasium.spaces.flatten: achieved_goal (2), desired_goal (2), observation (27) -> 31 dims.
 # Experts by SB3 PPO (below); the IRL methods' SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.

@@ -29,6 +29,7 @@ class RunConfig:
     deterministic_eval: bool = True  # mean actions in evaluation (the reported number)
     checkpoint_every: int | None = None  # checkpoint interval (None: at every evaluation)
     demos: str | None = None       # demo source: path to .npz or `minari:<id>` (None: the task's committed demos)
+    keep_best: bool = False        # also keep the state at the best evaluation (best.pt), e.g. for a transfer
 
     def __post_init__(self):
         from irlbench.config import positive

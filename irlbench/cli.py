@@ -113,21 +113,22 @@ def cmd_transfer(args) -> int:
         raise UserError(f"--from {source}: not a run folder (no config.yaml); expected e.g. results/runs/piro/<task>/seed0")
     stored = yaml.safe_load((source / "config.yaml").read_text())
     overrides = parse_set_overrides(args.set or [])
-    if "reward_from" in overrides:
-        raise UserError("--set reward_from is what --from gives; leave it out")
+    if "reward_from" in overrides or "reward_from_best" in overrides:
+        raise UserError("--set reward_from / reward_from_best are what --from / --checkpoint give; leave them out")
     suite = args.suite or f"transfer/{stored['algo']}-{stored['task']}-seed{stored['seed']}"
     results = Path(args.results)
     progress = not args.no_progress
     runs = {"transfer (learned reward)": run_experiment(
-        "sac", args.env, args.seed, deep_merge(overrides, {"reward_from": str(source)}), args.steps, suite,
+        "sac", args.env, args.seed,
+        deep_merge(overrides, {"reward_from": str(source), "reward_from_best": args.checkpoint == "best"}), args.steps, suite,
         results, progress=progress, argv=args.argv)}
     if args.baseline:
         runs["SAC on the true reward"] = run_experiment("sac", args.env, args.seed, overrides, args.steps,
                                                         f"{suite}/true-reward", results, progress=progress)
     task = get_task(args.env)
     summary = {"source": str(source), "source_algo": stored["algo"], "source_task": stored["task"],
-               "target_task": args.env, "seed": args.seed, "policies": {}}
-    print(f"\nReward of {stored['algo']} learned on {stored['task']}, policy trained on {args.env} "
+               "source_checkpoint": args.checkpoint, "target_task": args.env, "seed": args.seed, "policies": {}}
+    print(f"\nReward of {stored['algo']} learned on {stored['task']} ({args.checkpoint}), policy trained on {args.env} "
           f"(final deterministic evaluation, true reward of {args.env}):")
     for name, (folder, rows) in runs.items():
         last = rows[-1]
@@ -398,6 +399,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--steps", type=int, default=None, help="policy env steps (default: the target task's budget)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help="sac.KEY / run.KEY overrides for the new policy")
+    s.add_argument("--checkpoint", choices=["final", "best"], default="final",
+                   help="the source run's final reward, or its best evaluation's (runs with --set run.keep_best=true)")
     s.add_argument("--baseline", action="store_true", help="also train SAC on the target's true reward, same budget")
     s.add_argument("--episodes", type=int, default=5, help="trajectories drawn per policy in the figure")
     s.add_argument("--suite", default=None, help="default: transfer/<algo>-<source task>-seed<k>")

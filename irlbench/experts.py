@@ -38,26 +38,51 @@ def work_dir_for(task: TaskSpec, seed: int = 0) -> Path:
 
 
 # -- exported expert policies ----------------------------------------------------------------
-def save_policy(policy: GaussianPolicy, folder: Path) -> None:
+def save_policy(policy, folder: Path) -> None:
+    """A GaussianPolicy's weights and architecture; a MazeWalkerExpert's walker, marked with its maze task."""
+    from irlbench.envs.maze_walker import MazeWalkerExpert
+
     folder.mkdir(parents=True, exist_ok=True)
+    if isinstance(policy, MazeWalkerExpert):
+        policy, arch = policy.walker, {**policy.walker.arch, "maze_walker_task": policy.task_name}
+    else:
+        arch = policy.arch
     atomic_write(folder / POLICY_FILE, lambda f: torch.save(policy.state_dict(), f), binary=True)
-    write_json(folder / POLICY_META_FILE, policy.arch)
+    write_json(folder / POLICY_META_FILE, arch)
 
 
-def load_policy(folder: Path) -> GaussianPolicy:
+def load_policy(folder: Path):
+    """The expert policy kept in `folder`: a GaussianPolicy, or for maze_walker experts the planner steering
+    one (MazeWalkerExpert, called the same way)."""
     folder = Path(folder)
     if not (folder / POLICY_FILE).exists():
         raise UserError(f"no expert policy in {folder}; train one with `irlbench expert --env <task>`")
     arch = json.loads((folder / POLICY_META_FILE).read_text())
+    maze_task = arch.pop("maze_walker_task", None)
     policy = GaussianPolicy(**{**arch, "hidden_sizes": tuple(arch["hidden_sizes"])})
     try:
         policy.load_state_dict(torch.load(folder / POLICY_FILE, weights_only=True))
     except Exception as exc:
         raise UserError(f"{folder / POLICY_FILE}: cannot load expert weights ({exc})") from None
+    if maze_task is not None:
+        return _maze_walker(maze_task, policy.eval())
     return policy.eval()
 
 
-def policy_act_fn(policy: GaussianPolicy, seed: int = 0):
+def _maze_walker(task_name: str, walker: GaussianPolicy):
+    from irlbench.envs import get_task
+    from irlbench.envs.maze_walker import MazeWalkerExpert
+
+    return MazeWalkerExpert(walker, make_env(get_task(task_name)).unwrapped.maze, task_name)
+
+
+def policy_act_fn(policy, seed: int = 0):
+    """act(obs, deterministic) -> action for a kept expert policy (see load_policy)."""
+    from irlbench.envs.maze_walker import MazeWalkerExpert
+
+    if isinstance(policy, MazeWalkerExpert):
+        walker_act = policy_act_fn(policy.walker, seed)
+        return lambda obs, deterministic: walker_act(policy.walker_obs(obs), deterministic)
     generator = torch.Generator().manual_seed(seed)
 
     @torch.inference_mode()
@@ -154,12 +179,18 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     venv = DummyVecEnv([lambda: make_env(task)])
     venv.seed(seed)
     ckpt, norm_ckpt, meta_path = work / "ppo_checkpoint.zip", work / "ppo_vecnormalize.pkl", work / "ppo_progress.json"
-    if ckpt.exists():
-        # Our own checkpoint from an earlier, interrupted call (SB3's format; never a downloaded file).
+    start_from = work if ckpt.exists() else _warm_start_dir(task, seed)
+    if start_from is not None:
+        # Our own checkpoint (an earlier, interrupted call, or the warm-start task's): SB3's format, never a
+        # downloaded file.
         if normalize_obs:
-            venv = VecNormalize.load(str(norm_ckpt), venv)
-        model = PPO.load(str(ckpt), env=venv, device="cpu")
-        saved = json.loads(meta_path.read_text())
+            venv = VecNormalize.load(str(start_from / norm_ckpt.name), venv)
+        model = PPO.load(str(start_from / ckpt.name), env=venv, device="cpu")
+        if start_from == work:
+            saved = json.loads(meta_path.read_text())
+        else:
+            model.num_timesteps = 0
+            saved = {"history": [], "best_return": -np.inf, "wall_s": 0.0, "warm_start": spec.warm_start}
     else:
         if normalize_obs:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
@@ -195,6 +226,21 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         model.learn(total_timesteps=remaining, callback=Periodic(), reset_num_timesteps=False, progress_bar=False)
     bar.close()
     return {"history": saved["history"], "best_return": saved["best_return"], "wall_s": time.perf_counter() - start}
+
+
+def _warm_start_dir(task: TaskSpec, seed: int) -> Path | None:
+    """The PPO work folder of the task this expert's training starts from (expert.warm_start), if any."""
+    from irlbench.envs import get_task
+
+    if task.expert.warm_start is None:
+        return None
+    source = get_task(task.expert.warm_start)
+    folder = work_dir_for(source, seed)
+    if source.expert.algo != "ppo" or not (folder / "ppo_checkpoint.zip").exists():
+        raise UserError(f"{task.name}'s expert starts from {source.name}'s PPO checkpoint, which is not in {folder}; "
+                        f"train it first: `irlbench expert --env {source.name} --out <scratch folder>` (with the "
+                        "default --out its committed demos come from the cache and nothing trains)")
+    return folder
 
 
 def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Path | None = None) -> GaussianPolicy:
@@ -273,15 +319,34 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
             return demos
     if task.expert.algo == "exact":
         return _exact_expert(task, seed, n_demos, deterministic, out)
-    work = work_dir_for(task, seed)
-    policy = train_expert(task, seed, progress, work)
+    if task.expert.algo == "maze_walker":
+        policy, training = _maze_walker_expert(task, seed, progress)
+    else:
+        work = work_dir_for(task, seed)
+        policy = train_expert(task, seed, progress, work)
+        training = json.loads((work / TRAINING_FILE).read_text())
     demos = rollout_demos(policy_act_fn(policy, seed), task, n_demos, seed, deterministic)
-    training = json.loads((work / TRAINING_FILE).read_text())
     _finish_demos(demos, task, seed, n_demos, deterministic, training)
     save_policy(policy, out)
     write_json(out / TRAINING_FILE, training)
     demos.save(demos_path)
     return demos
+
+
+def _maze_walker_expert(task: TaskSpec, seed: int, progress: bool):
+    """AntMaze: the planner steering the walker task's expert (trained first if it has none kept)."""
+    from irlbench.envs import get_task
+
+    walker_task = get_task(task.expert.walker)
+    if not (walker_task.expert_dir / POLICY_FILE).exists():
+        ensure_expert(walker_task, seed=seed, progress=progress)
+    walker = load_policy(walker_task.expert_dir)
+    walker_training = json.loads((walker_task.expert_dir / TRAINING_FILE).read_text())
+    training = {**{k: walker_training.get(k) for k in ("steps", "seed", "best_return", "wall_s")},
+                "algo": "maze_walker", "target_return": task.expert.target_return,
+                "method": f"shortest paths on the maze grid steering the {walker_task.name} expert "
+                          f"({walker_training.get('algo')}; best_return is its return on {walker_task.name})"}
+    return _maze_walker(task.name, walker), training
 
 
 def _exact_expert(task: TaskSpec, seed: int, n_demos: int, deterministic: bool, out: Path) -> ExpertDemos:

@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -39,6 +40,7 @@ from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, locked, read_r
 from irlbench.sac import SACConfig
 
 DEFAULT_RESULTS = Path("results")
+CHECKPOINT_FILE, BEST_FILE = "checkpoint.pt", "best.pt"  # the latest state; the best evaluation's (run.keep_best)
 
 
 class DivergenceError(UserError):
@@ -100,6 +102,15 @@ def _finite(metrics: dict[str, float]) -> None:
         raise DivergenceError(f"training diverged: {', '.join(bad)} became NaN or inf")
 
 
+def same_config(stored: Any, current: Any) -> bool:
+    """Equal configs, where an option added after the run was stored counts as equal if it is off (None,
+    False, empty): runs folders of earlier versions resume rather than being refused."""
+    if isinstance(stored, dict) and isinstance(current, dict):
+        return all(k in current and same_config(stored[k], current[k]) for k in stored) and \
+            all(not current[k] for k in current.keys() - stored.keys())
+    return stored == current
+
+
 class Trainer:
     def __init__(self, cfg: ResolvedConfig, folder: Path, progress: bool = True, argv: list[str] | None = None):
         self.cfg, self.folder, self.progress, self.argv = cfg, Path(folder), progress, argv
@@ -134,7 +145,7 @@ class Trainer:
         config_path = self.folder / "config.yaml"
         if not config_path.exists():
             return "fresh"
-        if yaml.safe_load(config_path.read_text()) != self.cfg.to_dict():
+        if not same_config(yaml.safe_load(config_path.read_text()), self.cfg.to_dict()):
             raise UserError(f"{self.folder} holds a run with a different config; use another --suite or remove it")
         status = json.loads((self.folder / "status.json").read_text()).get("status") if (self.folder / "status.json").exists() else None
         if status == "complete":
@@ -174,6 +185,8 @@ class Trainer:
         bar = tqdm(total=run.total_steps, initial=c["progress"], disable=not self.progress, dynamic_ncols=True,
                    desc=f"{self.cfg.algo} {self.cfg.task.name} s{self.cfg.seed}", mininterval=1.0,
                    unit="upd" if algo.offline else "step", unit_scale=True)
+        self.best_return = max((float(r["return_mean"]) for r in read_rows(self.folder / "evals.csv")),
+                               default=-np.inf) if c["rows"] else -np.inf
         if c["progress"] == 0 and c["rows"] == 0:
             self._evaluate(algo, c, time.perf_counter() - start, bar)
         while c["progress"] < run.total_steps:
@@ -208,6 +221,9 @@ class Trainer:
                "n_episodes": run.eval_episodes, "deterministic": run.deterministic_eval}
         append_row(self.folder / "evals.csv", EVAL_FIELDS, row)
         c["rows"] += 1
+        if run.keep_best and result.return_mean > self.best_return:
+            self.best_return = result.return_mean
+            self._save_checkpoint(algo, c, BEST_FILE)
         if hasattr(self.eval_env.unwrapped, "mdp"):
             self._recovery(algo, c)
         bar.set_postfix(ret=f"{result.return_mean:.1f}", norm=f"{row['normalised']:.2f}")
@@ -236,9 +252,9 @@ class Trainer:
             os.fsync(f.fileno())
 
     # -- checkpoints ---------------------------------------------------------------------
-    def _save_checkpoint(self, algo: Algorithm, c: dict) -> None:
+    def _save_checkpoint(self, algo: Algorithm, c: dict, name: str = CHECKPOINT_FILE) -> None:
         state = {"algorithm": algo.state_dict(), "counters": dict(c), "torch_rng": torch.get_rng_state()}
-        atomic_write(self.folder / "checkpoint.pt", lambda f: torch.save(state, f), binary=True)
+        atomic_write(self.folder / name, lambda f: torch.save(state, f), binary=True)
 
     def _load_checkpoint(self, algo: Algorithm) -> dict:
         try:

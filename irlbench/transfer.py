@@ -25,14 +25,18 @@ class LoadedRun:
     act_dim: int
 
 
-def load_run(folder: str | Path) -> LoadedRun:
-    """Rebuild a run's algorithm from its folder (config.yaml + checkpoint.pt), trained state restored."""
-    from irlbench.trainer import Trainer, resolve_config
+def load_run(folder: str | Path, best: bool = False) -> LoadedRun:
+    """Rebuild a run's algorithm from its folder (config.yaml + checkpoint.pt), trained state restored;
+    `best`: the state at its best evaluation instead (best.pt, kept by runs with run.keep_best)."""
+    from irlbench.trainer import BEST_FILE, CHECKPOINT_FILE, Trainer, resolve_config
 
     folder = Path(folder)
-    cfg_path, ckpt = folder / "config.yaml", folder / "checkpoint.pt"
+    cfg_path, ckpt = folder / "config.yaml", folder / (BEST_FILE if best else CHECKPOINT_FILE)
     if not cfg_path.exists():
         raise UserError(f"{folder}: not a run folder (no config.yaml); expected e.g. results/runs/piro/<task>/seed0")
+    if best and not ckpt.exists():
+        raise UserError(f"{folder}: no {BEST_FILE}: only runs with --set run.keep_best=true keep their best "
+                        "evaluation's state; use the final one (leave out --checkpoint best) or rerun with it")
     if not ckpt.exists():
         raise UserError(f"{folder}: the run has no checkpoint.pt yet (run it first: `irlbench run ...`)")
     stored = yaml.safe_load(cfg_path.read_text())
@@ -51,11 +55,12 @@ class LearnedReward:
     reward: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 
 
-def load_learned_reward(folder: str | Path, obs_dim: int, act_dim: int) -> LearnedReward:
-    """The frozen reward of a finished reward-learning run, checked against the target task's spaces."""
+def load_learned_reward(folder: str | Path, obs_dim: int, act_dim: int, best: bool = False) -> LearnedReward:
+    """The frozen reward of a finished reward-learning run (its final state, or with `best` its best
+    evaluation's), checked against the target task's spaces."""
     from irlbench.algorithm import Algorithm
 
-    run = load_run(folder)
+    run = load_run(folder, best)
     if type(run.algorithm).reward is Algorithm.reward:
         raise UserError(f"{folder}: {run.algo_name} learns no reward; transfer needs a run of a reward-learning "
                         "method (e.g. piro, ml_irl, airl, gail)")

@@ -70,3 +70,14 @@ def test_parallel_sweep_workers_lose_no_row(tmp_path, monkeypatch):
         assert [int(r["updates"]) for r in rows] == [0, 50, 100]
     again = sweep.run_suite(sweep.load_suite("par"), results, workers=2)  # finished runs are skipped
     assert sorted(status for _, status in again) == ["ok"] * 4
+
+
+def test_options_added_later_leave_older_run_configs_resumable():
+    from irlbench.trainer import same_config
+
+    stored = {"run": {"eval_every": 5}, "task_spec": {"expert": {"algo": "ppo"}}}
+    assert same_config(stored, {"run": {"eval_every": 5, "keep_best": False},
+                                "task_spec": {"expert": {"algo": "ppo", "warm_start": None}}})
+    assert not same_config(stored, {"run": {"eval_every": 5, "keep_best": True}, "task_spec": {"expert": {"algo": "ppo"}}})
+    assert not same_config(stored, {"run": {"eval_every": 6}, "task_spec": {"expert": {"algo": "ppo"}}})
+    assert not same_config(stored, {"run": {}, "task_spec": {"expert": {"algo": "ppo"}}})  # a key gone

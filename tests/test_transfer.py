@@ -55,3 +55,39 @@ def test_transfer_refuses_bad_sources(gail_run, results):
                            10, "src", results, progress=False)
     with pytest.raises(UserError, match="learns no reward"):
         load_learned_reward(bc, 3, 1)
+
+
+def tensor_leaves(tree, prefix="") -> dict:
+    if isinstance(tree, torch.Tensor):
+        return {prefix: tree}
+    if isinstance(tree, dict):
+        return {k: v for key, sub in tree.items() for k, v in tensor_leaves(sub, f"{prefix}/{key}").items()}
+    if isinstance(tree, (list, tuple)):
+        return {k: v for i, sub in enumerate(tree) for k, v in tensor_leaves(sub, f"{prefix}/{i}").items()}
+    return {}
+
+
+def test_keep_best_keeps_the_best_evaluations_state_and_transfer_uses_it(results):
+    import csv
+
+    over = {"sac": TINY_SAC, "run": {**TINY_RUN, "keep_best": True}, "disc_every": 50, "disc_steps": 1,
+            "disc_batch_size": 16}
+    folder, rows = run_experiment("gail", "Pendulum-v1", 0, over, 400, "src-best", results, progress=False)
+    best = torch.load(folder / "best.pt", weights_only=True)
+    returns = [float(r["return_mean"]) for r in csv.DictReader(open(folder / "evals.csv"))]
+    assert best["counters"]["rows"] == 1 + returns.index(max(returns))  # saved right after the best row
+    reward = load_learned_reward(folder, 3, 1, best=True)
+    rebuilt = tensor_leaves(reward.source.algorithm.state_dict())
+    assert len(rebuilt) > 4 and rebuilt.keys() == tensor_leaves(best["algorithm"]).keys()
+    assert all(torch.equal(rebuilt[k], v) for k, v in tensor_leaves(best["algorithm"]).items())  # best.pt's state
+    rc = main(["transfer", "--from", str(folder), "--checkpoint", "best", "--env", "PendulumHeavy-v1", "--steps", "100",
+               "--episodes", "1", "--results", str(results), "--no-progress", "--set", "sac.learning_starts=50",
+               "--set", "sac.batch_size=16", "--set", "run.eval_every=100", "--set", "run.eval_episodes=1"])
+    assert rc == 0
+    out = results / "transfer" / "gail-Pendulum-v1-seed0" / "sac" / "PendulumHeavy-v1" / "seed0"
+    assert json.loads((out / "transfer.json").read_text())["source_checkpoint"] == "best"
+
+
+def test_transfer_from_best_needs_a_keep_best_run(gail_run):
+    with pytest.raises(UserError, match="no best.pt.*run.keep_best=true"):
+        load_learned_reward(gail_run, 3, 1, best=True)

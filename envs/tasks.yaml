@@ -212,13 +212,13 @@ AntHeading-v0:
     steps: 600000
     eval_every: 50000
     eval_episodes: 5
-    n_demos: 5
     warm_start: Ant-v4
+    n_demos: 1         # nothing imitates this task; its policy is what the mazes use
     ppo: {normalize_obs: true}
 
 # Gymnasium Robotics tasks of PIRO's Table 1 (v4 ids as in the paper). Dict observations are flattened by
 # make_env with gymnasium.spaces.flatten: achieved_goal (2), desired_goal (2), observation (27) -> 31 dims.
-# Experts by SB3 PPO (below); the IRL methods' SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.
+# Experts: planner-led for the mazes, SB3 PPO for pen (below); the IRL methods' SAC as the PIRO reference for Adroit/AntMaze: lr 3e-5, batch 256.
 AntMaze_UMazeDense-v4:
   summary: "Ant in the U-maze, dense reward (exp of minus the goal distance), 700 steps"
   paper_expert_return: 35.6
@@ -228,18 +228,17 @@ AntMaze_UMazeDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: &robotics_sac {lr: 3.0e-5, batch_size: 256, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
-  expert:
-    # SB3 PPO (defaults + observation and reward normalisation), as the MuJoCo tasks: SAC runs ~100 env
-    # steps/s here, PPO ~10x that. Evaluations every 50k steps (a 5-episode evaluation is 3500 steps).
-    # Committed: 1M steps in 64 min here (sharing 2 cores with 4-7 other jobs); evaluations swing 2-71 (5
-    # episodes, random start and goal cells), best 71.1 at 350k; its 10 deterministic demos 25.1 +- 55.9
-    # (2 of 10 reach the goal, 187 and 49; most stall near 0; random 5.7): a weak CPU-budget expert.
-    algo: ppo
-    steps: 1000000
-    eval_every: 50000
-    n_demos: 10        # the paper's runs use 1; float64 qpos/qvel make 25 x 700 steps ~6 MB
+  expert: &maze_expert
+    # Planner-led (envs/maze_walker.py): shortest paths on the maze grid steer the AntHeading-v0 walker. PPO
+    # trained on the maze's own reward (1M steps, 64 min) was weak here (demos 25.1 +- 55.9) and never reached
+    # the medium and large mazes' goals on this CPU budget; D4RL made its AntMaze data the same planner way.
+    # Sampled walker actions: with mean actions the walker sometimes freezes mid-maze (12 episodes each:
+    # medium 7 of 12 reach the goal with mean actions, 10 of 12 sampled; large 9 -> 9, fewer stalls).
+    algo: maze_walker
+    walker: AntHeading-v0
+    deterministic_demos: false
+    n_demos: 10        # the paper's runs use 1
     target_return: 35.6
-    ppo: {normalize_obs: true}
 
 AntMaze_MediumDense-v4:
   summary: "Ant in the medium maze, dense reward, 1000 steps"
@@ -250,9 +249,8 @@ AntMaze_MediumDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: *robotics_sac
-  # PPO as UMaze; not committed: 1M steps (51 min, shared cores), evaluations 1-34 (best 33.8 at 600k), but its
-  # 10 deterministic demos read 1.6 +- 4.5 (random 0.2): no expert yet.
-  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 26.9, ppo: {normalize_obs: true}}
+  # PPO on the maze's reward (1M steps, 51 min): demos 1.6 +- 4.5 (random 0.2); planner-led as UMaze instead.
+  expert: {<<: *maze_expert, target_return: 26.9}
 
 AntMaze_LargeDense-v4:
   summary: "Ant in the large maze, dense reward, 1000 steps"
@@ -263,8 +261,8 @@ AntMaze_LargeDense-v4:
   eval_episodes: 10
   n_expert_trajs: 1
   sac: *robotics_sac
-  # PPO as UMaze; stopped at 250k steps with every evaluation at 0.0 (random level): no expert yet.
-  expert: {algo: ppo, steps: 1000000, eval_every: 50000, n_demos: 10, target_return: 11.5, ppo: {normalize_obs: true}}
+  # PPO on the maze's reward stayed at 0.0 (random level) for 250k steps; planner-led as UMaze instead.
+  expert: {<<: *maze_expert, target_return: 11.5}
 
 AdroitHandPen-v1:
   summary: "Adroit hand reorienting a pen, dense reward, 200 steps (demos: minari:D4RL/pen/human-v2 where present)"

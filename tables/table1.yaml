@@ -4,6 +4,7 @@ description: "Table 1: final deterministic return on the true reward, mean ± st
 algos: all
 tasks: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4]
 groups: {mujoco: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4],
+         robotics: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1],
          cheap: [Pendulum-v1, InvertedPendulum-v4]}
 seeds: [0, 1, 2, 3, 4]
 paper: paper_table1.csv        # the paper's numbers, set beside ours
@@ -12,6 +13,12 @@ highlight: piro                # the Gain column: this algorithm minus the best 
 scales:
   full: {}                     # task-spec budgets (1M env steps), algorithm YAML budgets for offline methods
   small:                       # ~3 h with 2 workers here (irlbench sweep --suite table1 --scale small --dry-run)
+    steps: {default: 30000, bc: 10000}
+    seeds: [0, 1]
+  robotics:                    # the table's lower half: AntMaze and pen at the task-spec budgets
+    tasks: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1]
+  robotics-small:
+    tasks: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1]
     steps: {default: 30000, bc: 10000}
     seeds: [0, 1]
   smoke:

@@ -116,3 +116,20 @@ def test_warm_start_without_the_source_checkpoint_is_a_clear_error(tmp_path, mon
     monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0: tmp_path / task.name)
     with pytest.raises(UserError, match=r"Ant-v4's PPO checkpoint.*irlbench expert --env Ant-v4 --out"):
         experts._warm_start_dir(get_task("AntHeading-v0"), 0)
+
+
+@pytest.mark.parametrize("name", ["AntMaze_MediumDense-v4", "AntMaze_LargeDense-v4"])
+def test_committed_maze_demos_replay_from_the_committed_walker(name):
+    from irlbench.data import load_npz
+    from irlbench.experts import rollout_demos
+
+    task = get_task(name)
+    demos = load_npz(task.expert_dir / "demos.npz")
+    m = demos.meta
+    assert m["task"] == name and m["expert_training"]["algo"] == "maze_walker"
+    assert m["expert_return_mean"] > 5 * max(m["random_return_mean"], 1.0)
+    expert = load_policy(task.expert_dir)
+    again = rollout_demos(policy_act_fn(expert, m["seed"]), task, 1, m["seed"], m["deterministic"])
+    n = min(200, int(again.episode_lengths[0]))
+    # the first steps agree closely; later the ant's contact dynamics may amplify last-bit differences
+    assert np.allclose(again.observations[:n], demos.observations[:n], atol=1e-3)

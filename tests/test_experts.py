@@ -66,3 +66,24 @@ def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch):
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: pytest.fail("cached demos must not retrain"))
     again = ensure_expert(task, seed=5, out=out, progress=False)
     assert np.array_equal(again.actions, demos.actions)
+
+
+def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkeypatch):
+    import irlbench.envs
+    import irlbench.experts as experts
+
+    ppo = {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "normalize_obs": True, "net_arch": [8, 8]}
+    source = tiny("Pendulum-v1", algo="ppo", steps=128, eval_every=128, eval_episodes=1, ppo=ppo)
+    target = dataclasses.replace(tiny("Pendulum-v1", algo="ppo", steps=64, eval_every=64, eval_episodes=1, ppo=ppo,
+                                      warm_start="PendulumSource"), name="PendulumTarget", gym_id="Pendulum-v1")
+    monkeypatch.setattr(irlbench.envs, "get_task", lambda name: {"PendulumSource": source}[name])
+    monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0: tmp_path / task.name)
+    (tmp_path / "PendulumTarget").mkdir()
+    train_expert(source, 0, False, tmp_path / "Pendulum-v1")
+    loaded = []
+    real_load = __import__("stable_baselines3").PPO.load
+    monkeypatch.setattr("stable_baselines3.PPO.load", lambda path, **kw: loaded.append(path) or real_load(path, **kw))
+    train_expert(target, 0, False, tmp_path / "PendulumTarget")
+    assert loaded == [str(tmp_path / "Pendulum-v1" / "ppo_checkpoint.zip")]
+    summary = json.loads((tmp_path / "PendulumTarget" / "training.json").read_text())
+    assert [h["env_steps"] for h in summary["history"]] == [64]  # its own budget, counted from 0

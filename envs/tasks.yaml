@@ -259,7 +259,8 @@ AntMaze_LargeDense-v4:
   total_steps: 1000000
   eval_every: 5000
   eval_episodes: 10
-  n_expert_trajs: 1
+  # The paper hands 1 demo; our first Large demo is one of the expert's two stalls (0.0), so all 10 (167.4).
+  n_expert_trajs: 10
   sac: *robotics_sac
   # PPO on the maze's reward stayed at 0.0 (random level) for 250k steps; planner-led as UMaze instead.
   expert: {<<: *maze_expert, target_return: 11.5}

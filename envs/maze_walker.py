@@ -27,10 +27,6 @@ import numpy as np
 QUAT, LIN_VEL = slice(1, 5), slice(13, 15)
 # flattened AntMaze observation (gymnasium.spaces.flatten, sorted keys): achieved_goal, desired_goal, observation
 MAZE_XY, MAZE_GOAL, MAZE_ANT = slice(0, 2), slice(2, 4), slice(4, 31)
-# The walker turns on the spot poorly: told to go straight back it stands still. Leading it round in steps of
-# at most 90 degrees from its yaw, 12 episodes per maze: medium 209.6 (vs 41.7 unclipped in the same 8-episode
-# check, ~86 at 1 rad), large 174.3 (59.3 at 1 rad).
-MAX_TURN = np.pi / 2
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -136,17 +132,14 @@ class MazeWalkerExpert:
     Called like a GaussianPolicy (batched obs tensor -> (actions, None)) so DAgger and the rank-game's
     offline rankings can query it; it has no distribution, so sampled actions are the walker's own."""
 
-    def __init__(self, walker, maze, task_name: str, max_turn: float = MAX_TURN):
-        self.walker, self.planner, self.task_name, self.max_turn = walker, MazePlanner(maze), task_name, max_turn
+    def __init__(self, walker, maze, task_name: str):
+        self.walker, self.planner, self.task_name = walker, MazePlanner(maze), task_name
 
     def heading(self, obs: np.ndarray) -> float:
-        """Towards the waypoint, but at most `max_turn` from the body's yaw: the walker turns on the spot
-        poorly (it stands still when told to go straight back), so it is led round in steps."""
+        """Straight towards the planner's waypoint."""
         xy, goal = obs[MAZE_XY], obs[MAZE_GOAL]
         waypoint = self.planner.waypoint(xy, goal)
-        yaw = yaw_of(obs[MAZE_ANT])
-        towards = float(np.arctan2(waypoint[1] - xy[1], waypoint[0] - xy[0]))
-        return yaw + float(np.clip(np.angle(np.exp(1j * (towards - yaw))), -self.max_turn, self.max_turn))
+        return float(np.arctan2(waypoint[1] - xy[1], waypoint[0] - xy[0]))
 
     def walker_obs(self, obs: np.ndarray) -> np.ndarray:
         return rotate_into_heading(obs[MAZE_ANT], self.heading(obs))

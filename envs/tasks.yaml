@@ -232,11 +232,10 @@ AntMaze_UMazeDense-v4:
     # Planner-led (envs/maze_walker.py): shortest paths on the maze grid steer the AntHeading-v0 walker. PPO
     # trained on the maze's own reward (1M steps, 64 min) was weak here (demos 25.1 +- 55.9) and never reached
     # the medium and large mazes' goals on this CPU budget; D4RL made its AntMaze data the same planner way.
-    # Sampled walker actions: with mean actions the walker sometimes freezes mid-maze (12 episodes each:
-    # medium 7 of 12 reach the goal with mean actions, 10 of 12 sampled; large 9 -> 9, fewer stalls).
+    # Checked on 12 episodes each with mean actions: UMaze 287.2, medium 282.4, large 280.2 (sampled walker
+    # actions: medium 227.3, large 209.9; capping the turn at 90 degrees from the yaw: 202-210 / 174).
     algo: maze_walker
     walker: AntHeading-v0
-    deterministic_demos: false
     n_demos: 10        # the paper's runs use 1
     target_return: 35.6
 
@@ -247,7 +246,8 @@ AntMaze_MediumDense-v4:
   total_steps: 1000000
   eval_every: 5000
   eval_episodes: 10
-  n_expert_trajs: 1
+  # The paper hands 1 demo; our first Medium demo is one of the expert's four stalls (0.0), so all 10 (140.1).
+  n_expert_trajs: 10
   sac: *robotics_sac
   # PPO on the maze's reward (1M steps, 51 min): demos 1.6 +- 4.5 (random 0.2); planner-led as UMaze instead.
   expert: {<<: *maze_expert, target_return: 26.9}
@@ -259,7 +259,7 @@ AntMaze_LargeDense-v4:
   total_steps: 1000000
   eval_every: 5000
   eval_episodes: 10
-  # The paper hands 1 demo; our first Large demo is one of the expert's two stalls (0.0), so all 10 (167.4).
+  # The paper hands 1 demo; our first Large demo is one of the expert's two stalls (0.0), so all 10 (285.6).
   n_expert_trajs: 10
   sac: *robotics_sac
   # PPO on the maze's reward stayed at 0.0 (random level) for 250k steps; planner-led as UMaze instead.

@@ -64,7 +64,7 @@ class HeadingAnt(gym.Wrapper):
     def __init__(self, env: gym.Env, speed: float = 1.5, turn_every: tuple[int, int] = (40, 160)):
         super().__init__(env)
         self.speed, self.turn_every = speed, turn_every
-        self.heading, self._next_turn, self._t, self._obs = 0.0, 0, 0, None
+        self.heading, self._next_turn, self._t = 0.0, 0, 0
         self._rng = np.random.default_rng()
 
     def reset(self, *, seed=None, options=None):

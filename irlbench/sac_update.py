@@ -33,6 +33,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from irlbench.flat import FlatParameters
+from irlbench.native import kernels as native_kernels
 from irlbench.networks import LOG_STD_MAX, EnsembleQ, GaussianPolicy, _LOG_2PI
 
 # activation applied in place, and its backward in place on the incoming grad, written in terms of the
@@ -44,6 +45,7 @@ ACTIVATIONS = {
             lambda g, out: torch.ops.aten.elu_backward.grad_input(g, 1.0, 1, 1, True, out, grad_input=g)),
 }
 PRECISIONS = {"fp32": torch.float32, "bf16": torch.bfloat16}
+_NONE = torch.empty(0)  # an absent gradient output of the C++ critic backward
 
 
 def supports(actor: nn.Module, critic: nn.Module, activation: str, critic_layer_norm: bool) -> bool:
@@ -105,10 +107,17 @@ def _critic_net(flat: FlatParameters, critic: EnsembleQ, dtype: torch.dtype) -> 
 class ManualSACUpdate:
     """Binds to one SAC agent's flat buffers; `__call__(batch, reward)` is one full SAC update."""
 
-    def __init__(self, sac, precision: str = "fp32"):
+    def __init__(self, sac, precision: str = "fp32", native: bool | None = None):
+        """`native`: the layer loops in C++ (irlbench/native.py; fp32 ReLU agents only). None: wherever
+        the kernels are built (IRLBENCH_NATIVE=0 turns them off); False: Python tensor ops only."""
         cfg = sac.cfg
         self.sac, self.cfg = sac, cfg
         self.dtype = PRECISIONS[precision]
+        self.native = None
+        if native is not False and self.dtype == torch.float32 and cfg.activation == "relu":
+            self.native = native_kernels()
+            if native and self.native is None:
+                raise RuntimeError("the C++ SAC kernels are not available on this machine (see the warning)")
         self.activation, self.act_grad = ACTIVATIONS[cfg.activation]
         actor = self.actor_module = sac.actor  # the policy it was bound to (CSIL swaps in its own)
         linears = [m for m in actor.trunk if isinstance(m, nn.Linear)]
@@ -134,6 +143,11 @@ class ManualSACUpdate:
         each layer's input: the hidden layers' in the compute dtype, then the output layer's in fp32."""
         actor, net = self.actor_module, self.actor
         x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip)
+        if self.native is not None:  # keep: the layers' inputs, then the last hidden output
+            head, *kept = self.native.mlp_forward(x, net.w, net.b, net.w_out, net.b_out)
+            if keep is not None:
+                keep.extend(kept)
+            return head
         x = self._hidden_layers(x, torch.addmm, net.w_t, net.b, keep)
         return torch.addmm(net.b_out, x, net.w_out_t)
 
@@ -167,15 +181,20 @@ class ManualSACUpdate:
         return (torch.tanh(mean) * actor._scale + actor._bias).reshape(*obs.shape[:-1], self.A)
 
     def _actor_forward(self, obs: torch.Tensor, keep: list | None, parts: int = 1):
-        """Sampled action and log-prob (as GaussianPolicy.forward); `keep` collects what the backward pass
-        needs. `parts`: obs stacks that many equal batches, whose noise is drawn one batch at a time, so the
-        random numbers are those of as many separate GaussianPolicy calls (torch's normal sampler fills a
-        tensor in blocks whose values depend on its size)."""
+        """Sampled action, log-prob (as GaussianPolicy.forward) and the distribution's part of what the
+        backward pass needs (`_grad_heads` reads it); `keep` collects the layers' part. `parts`: obs stacks
+        that many equal batches, whose noise is drawn one batch at a time, so the random numbers are those
+        of as many separate GaussianPolicy calls (torch's normal sampler fills a tensor in blocks whose
+        values depend on its size)."""
         head = self._actor_heads(obs, keep)
+        rows = head.shape[0] // parts
+        eps = torch.randn(rows, self.A) if parts == 1 else torch.cat([torch.randn(rows, self.A) for _ in range(parts)])
+        if self.native is not None:  # the same maths in one pass; tail: (noise, tanh(u), clamp-free mask)
+            action, log_prob, *tail = self.native.actor_sample(head, eps, self.actor_module.log_std_min, LOG_STD_MAX,
+                                                               self.scale, self.offset, self.log_prob_const)
+            return action, log_prob, tail
         mean, log_std_raw = head[:, :self.A], head[:, self.A:]
         log_std = log_std_raw.clamp(self.actor_module.log_std_min, LOG_STD_MAX)
-        rows = mean.shape[0] // parts
-        eps = torch.randn(rows, self.A) if parts == 1 else torch.cat([torch.randn(rows, self.A) for _ in range(parts)])
         noise = log_std.exp() * eps
         u = mean + noise
         # log pi = sum_d [-eps^2/2 - log_std - log(2 pi)/2 - 2 (log 2 - u - softplus(-2u))] - sum log scale
@@ -184,12 +203,26 @@ class ManualSACUpdate:
         log_prob = torch.sub(-self.log_prob_const, per_dim.sum(-1))
         t = torch.tanh(u)
         action = torch.addcmul(self.offset, t, self.scale)
-        if keep is not None:
-            keep.extend([log_std_raw, log_std, noise, t])
-        return action, log_prob
+        return action, log_prob, [noise, t, log_std == log_std_raw]
+
+    def _grad_heads(self, grad_act: torch.Tensor, tail: list, c: float) -> torch.Tensor:
+        """dL/d(mean, raw log-std) (B, 2A) of the actor loss from dL/d(action), c = dL/dlog pi per row."""
+        noise, t, free = tail
+        if self.native is not None:
+            return self.native.actor_grad_heads(grad_act, noise, t, free, self.scale, c)
+        grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t).add_(t, alpha=2 * c)
+        # d/dlog_std: through u = mean + exp(log_std) eps, and -1 from log pi; none where the clamp held it
+        grad_log_std = (grad_u * noise).sub_(c).mul_(free)
+        return torch.cat([grad_u, grad_log_std], 1)
 
     def _critic_forward(self, net: _Net, obs: torch.Tensor, action: torch.Tensor, keep: list | None):
         """(n, B) fp32 Q-values; `keep` gets each layer's input as in `_actor_heads`."""
+        if self.native is not None:  # keep: the input, then each hidden output
+            x = torch.cat([obs, action], -1)
+            q, *kept = self.native.critic_forward(x, net.w, net.b, net.w_out, net.b_out, keep is not None)
+            if keep is not None:
+                keep.extend([x, *kept])
+            return q
         x = torch.cat([obs, action], -1).expand(net.w[0].shape[0], -1, -1)  # one input, n critics
         h = self._hidden_layers(x, torch.baddbmm, net.w, net.b, keep)
         return torch.baddbmm(net.b_out, h, net.w_out).squeeze(-1)
@@ -199,6 +232,13 @@ class ManualSACUpdate:
         """Back through the critics from dL/dQ (n, B). weights=True: write the critics' weight grads
         (critic step) and return None; False: return dL/d(action) (B, A) only (actor step)."""
         net = self.critic
+        if self.native is not None:
+            if weights:
+                self.native.critic_backward(grad_q, keep[0], keep[1:], net.w, net.w_out, net.gw, net.gb,
+                                            net.gw_out, net.gb_out, 0)
+                return None
+            return self.native.critic_backward(grad_q, keep[0], keep[1:], net.w, net.w_out, [], [], _NONE, _NONE,
+                                               self.obs_dim)
         g = grad_q.unsqueeze(-1)
         if weights:
             torch.bmm(keep[-1].transpose(1, 2), g, out=net.gw_out)
@@ -222,6 +262,9 @@ class ManualSACUpdate:
     def _actor_backward(self, grad_heads: torch.Tensor, keep: list) -> None:
         """Back through the policy network from dL/d(mean, raw log-std) (B, 2A), into the flat grads."""
         net = self.actor
+        if self.native is not None:
+            self.native.mlp_backward(grad_heads, keep, net.w, net.w_out, net.gw, net.gb, net.gw_out, net.gb_out)
+            return
         torch.mm(grad_heads.t(), keep[-1], out=net.gw_out)
         torch.sum(grad_heads, 0, out=net.gb_out)
         g = torch.mm(grad_heads, net.w_out)
@@ -248,7 +291,8 @@ class ManualSACUpdate:
             # (the policy does not change in between; the noise is drawn in the same order as two passes)
             n_rows = batch["obs"].shape[0]
             both_keep: list = []
-            both_act, both_logp = self._actor_forward(torch.cat([batch["next_obs"], batch["obs"]]), both_keep, parts=2)
+            both_act, both_logp, both_tail = self._actor_forward(torch.cat([batch["next_obs"], batch["obs"]]), both_keep,
+                                                                 parts=2)
             next_act, next_logp = both_act[:n_rows], both_logp[:n_rows]
             q_next = self._critic_forward(self.target, batch["next_obs"], next_act, None).min(0).values
             discount = torch.mul(1 - batch["terminated"], cfg.gamma)
@@ -267,7 +311,6 @@ class ManualSACUpdate:
             obs = batch["obs"]
             act, logp = both_act[n_rows:], both_logp[n_rows:]
             actor_keep = [x[n_rows:] for x in both_keep]
-            log_std_raw, log_std, noise, t = actor_keep[-4:]
             critic_keep: list = []
             q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
             q_min, which = q_pi.min(0)
@@ -275,10 +318,7 @@ class ManualSACUpdate:
             grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
             grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
             c = alpha / n_rows  # dL/dlog pi per row
-            grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t).add_(t, alpha=2 * c)
-            # d/dlog_std: through u = mean + exp(log_std) eps, and -1 from log pi; none where the clamp held it
-            grad_log_std = (grad_u * noise).sub_(c).mul_(log_std == log_std_raw)
-            self._actor_backward(torch.cat([grad_u, grad_log_std], 1), actor_keep[:-4])
+            self._actor_backward(self._grad_heads(grad_act, [x[n_rows:] for x in both_tail], c), actor_keep)
             sac.actor_opt.step()
 
             if cfg.learn_alpha:

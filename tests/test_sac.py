@@ -312,6 +312,52 @@ def test_hand_derived_update_equals_the_autograd_update(cfg):
             assert torch.allclose(a[i]["exp_avg_sq"], b[i]["exp_avg_sq"], rtol=1e-4, atol=1e-10)
 
 
+@pytest.mark.parametrize("cfg", [dict(), dict(learn_alpha=False, alpha=0.3),
+                                 dict(n_critics=3, hidden_sizes=(16, 8, 12), gamma=0.9, tau=0.2, actor_lr=1e-3)])
+def test_native_kernels_equal_the_python_ops(cfg):
+    """The C++ layer loops (irlbench/sac_native.cpp) against the same update as Python tensor ops: same
+    batches and RNG, every weight, Adam moment and metric after 5 updates. Needs the kernels built (g++ and
+    ninja, as CI has): a failed build fails here rather than passing unseen."""
+    from irlbench import native
+    from irlbench.sac_update import ManualSACUpdate
+
+    if not native.enabled():
+        pytest.skip("IRLBENCH_NATIVE=0")
+    assert native.kernels() is not None, "the C++ SAC kernels did not build (see the warning above)"
+    fast, ref = _filled_sac(**cfg), _filled_sac(**cfg)
+    fast._manual, ref._manual = ManualSACUpdate(fast, native=True), ManualSACUpdate(ref, native=False)
+    assert fast._manual.native is not None and ref._manual.native is None
+    for step in range(5):
+        torch.manual_seed(step)
+        m_fast = fast.train_step()
+        torch.manual_seed(step)
+        m_ref = ref.train_step()
+        for k in m_ref:
+            assert torch.allclose(m_fast[k], m_ref[k], rtol=1e-5, atol=1e-6), k
+    for (name, p), (_, q) in zip(fast.state_dict().items(), ref.state_dict().items()):
+        assert torch.allclose(p, q, rtol=1e-5, atol=1e-6), name
+    for opt in ("actor_opt", "critic_opt"):
+        a, b = getattr(fast, opt).exp_avg_sq, getattr(ref, opt).exp_avg_sq
+        assert torch.allclose(a, b, rtol=1e-4, atol=1e-10), opt
+    torch.manual_seed(9)
+    obs = np.random.default_rng(4).normal(size=(7, 5)).astype(np.float32)
+    got = fast._manual.act(torch.as_tensor(obs), deterministic=False)
+    torch.manual_seed(9)
+    assert torch.allclose(got, ref._manual.act(torch.as_tensor(obs), deterministic=False), atol=1e-6)
+
+
+def test_native_kernels_off_is_the_python_path(monkeypatch):
+    from irlbench import native
+
+    monkeypatch.setenv("IRLBENCH_NATIVE", "0")
+    native.kernels.cache_clear()
+    try:
+        assert _filled_sac()._manual.native is None
+    finally:
+        monkeypatch.delenv("IRLBENCH_NATIVE")
+        native.kernels.cache_clear()
+
+
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
 def test_fast_act_is_the_policy_forward(precision):
     """SAC.act without autograd or module calls: the policy's own action, same RNG draw, one obs or a batch."""

@@ -1,0 +1,77 @@
+"""The C++ layer loops of the SAC update (irlbench/sac_native.cpp), built once per machine.
+
+Built with torch's extension builder (g++ and ninja) into ~/.cache/irlbench (or $IRLBENCH_CACHE) on first
+use, about a minute; later processes load the built module in well under a second. Where it cannot be
+built (no compiler) the update falls back to the same maths as Python tensor ops, with one warning.
+`IRLBENCH_NATIVE=0` turns it off. The build is named after this CPU's instruction-set flags and the torch
+version, so machines sharing a home folder (a Ray cluster) never load each other's builds.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import functools
+import hashlib
+import os
+import sys
+import warnings
+from pathlib import Path
+
+SOURCE = Path(__file__).with_name("sac_native.cpp")
+
+
+def enabled() -> bool:
+    return os.environ.get("IRLBENCH_NATIVE", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def _cpu_flags() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                return line
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or platform.machine()
+
+
+def build_name() -> str:
+    import torch
+
+    tag = hashlib.sha1(f"{_cpu_flags()}|{torch.__version__}".encode()).hexdigest()[:10]
+    return f"irlbench_sac_native_{tag}"
+
+
+def build_directory(name: str) -> Path:
+    root = Path(os.environ.get("IRLBENCH_CACHE", Path.home() / ".cache" / "irlbench"))
+    return root / "native" / name
+
+
+@functools.lru_cache(maxsize=None)
+def kernels():
+    """The compiled module, or None (disabled, or the build failed: one warning says why)."""
+    if not enabled():
+        return None
+    from torch.utils import cpp_extension
+
+    name = build_name()
+    folder = build_directory(name)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        # One builder at a time (sweep workers start together). An flock dies with its process, where
+        # torch's own lock file would outlive a killed build and stall every later process, so that
+        # file is cleared here, under the flock, where no other builder can hold it.
+        with open(folder / "irlbench.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            (folder / "lock").unlink(missing_ok=True)
+            if not any(folder.glob(f"{name}*.so")):
+                print(f"irlbench: building the C++ SAC kernels into {folder} (once per machine, about a minute)",
+                      file=sys.stderr, flush=True)
+            return cpp_extension.load(name, sources=[str(SOURCE)], extra_cflags=["-O3", "-march=native"],
+                                      build_directory=str(folder), verbose=False)
+    except Exception as error:  # no compiler, no ninja, a failed build: the Python ops do the same maths
+        first_line = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        warnings.warn(f"irlbench: C++ SAC kernels unavailable ({first_line}); using Python tensor ops "
+                      f"(same maths, slower). Set IRLBENCH_NATIVE=0 to silence.", stacklevel=2)
+        return None

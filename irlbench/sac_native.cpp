@@ -1,0 +1,292 @@
+// The layer loops of irlbench's hand-derived SAC update (irlbench/sac_update.py) in C++, fp32, ReLU.
+//
+// Why: on one CPU thread the update's matrix products run near the machine's GEMM speed; what is left is
+// passes over the (n, B, H) activations between them and per-op dispatch from Python. Here each hidden
+// layer is one GEMM written straight into its output (no bias pre-fill, no beta=1 read-back) and one fused
+// pass adding the bias and applying ReLU; each backward layer is one GEMM and one fused pass applying
+// ReLU's mask and summing the bias gradient; output layers of width 1 are matrix-vector products. The
+// maths is sac_update.py's, term for term (tests/test_sac.py checks both against the autograd update).
+//
+// Layouts (those of irlbench.networks): critic layers EnsembleLinear, weight (n, in, out), bias (n, 1, out);
+// actor layers nn.Linear, weight (out, in), bias (out). Gradient tensors are views into the flat grad
+// buffers (irlbench/flat.py) and are overwritten, never accumulated into.
+#include <torch/extension.h>
+
+#include <cmath>
+#include <vector>
+
+using at::Tensor;
+using TensorList = std::vector<Tensor>;
+
+namespace {
+
+// h[r, j] = relu(h[r, j] + b[j]); NaN stays NaN (as torch.relu)
+void bias_relu_(Tensor& h, const Tensor& b) {
+  float* __restrict__ hp = h.data_ptr<float>();
+  const float* __restrict__ bp = b.data_ptr<float>();
+  const int64_t width = h.size(-1), rows = h.numel() / width;
+  for (int64_t r = 0; r < rows; ++r) {
+    float* __restrict__ hr = hp + r * width;
+    for (int64_t j = 0; j < width; ++j) {
+      const float v = hr[j] + bp[j];
+      hr[j] = v < 0.f ? 0.f : v;
+    }
+  }
+}
+
+// g[r, j] = 0 where out[r, j] <= 0 (ReLU's backward from its output, as aten::threshold_backward);
+// bias_grad[j] = sum_r g[r, j] when given
+void relu_mask_colsum_(Tensor& g, const Tensor& out, float* __restrict__ bias_grad) {
+  float* __restrict__ gp = g.data_ptr<float>();
+  const float* __restrict__ op = out.data_ptr<float>();
+  const int64_t width = g.size(-1), rows = g.numel() / width;
+  if (bias_grad != nullptr) std::fill(bias_grad, bias_grad + width, 0.f);
+  for (int64_t r = 0; r < rows; ++r) {
+    float* __restrict__ gr = gp + r * width;
+    const float* __restrict__ orow = op + r * width;
+    for (int64_t j = 0; j < width; ++j) gr[j] = orow[j] <= 0.f ? 0.f : gr[j];
+    if (bias_grad != nullptr)
+      for (int64_t j = 0; j < width; ++j) bias_grad[j] += gr[j];
+  }
+}
+
+constexpr int64_t kLanes = 16;  // one AVX-512 register of floats: independent partial sums the compiler vectorises
+
+// out[r, k] (+)= sum_j h[r, j] w[k, j] (+ bias[k]): a product with few output columns (Q heads, policy heads,
+// dL/d(action)) as per-row dot products; BLAS packs the whole (R, H) input for those and runs 2-4x slower
+void rows_dot_(const float* __restrict__ h, const float* __restrict__ w, const float* __restrict__ bias,
+               float* __restrict__ out, int64_t rows, int64_t width, int64_t k_out, bool accumulate) {
+  const int64_t body = width - width % kLanes;
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* __restrict__ hr = h + r * width;
+    for (int64_t k = 0; k < k_out; ++k) {
+      const float* __restrict__ wk = w + k * width;
+      float acc[kLanes] = {};
+      for (int64_t j = 0; j < body; j += kLanes)
+        for (int64_t l = 0; l < kLanes; ++l) acc[l] += hr[j + l] * wk[j + l];
+      float sum = 0.f;
+      for (int64_t l = 0; l < kLanes; ++l) sum += acc[l];
+      for (int64_t j = body; j < width; ++j) sum += hr[j] * wk[j];
+      if (bias != nullptr) sum += bias[k];
+      out[r * k_out + k] = accumulate ? out[r * k_out + k] + sum : sum;
+    }
+  }
+}
+
+// Backward of a linear layer with few outputs (k_out) over a ReLU layer, in one pass over its input `h`
+// (R, H, the ReLU's output): w_grad[k, j] = sum_r g[r, k] h[r, j] (when given), and
+// g_in[r, j] = sum_k g[r, k] w[k, j] masked where h <= 0, bias_grad[j] = sum_r g_in[r, j] (when given).
+void skinny_backward_(const float* __restrict__ g, const float* __restrict__ h, const float* __restrict__ w,
+                      float* __restrict__ w_grad, float* __restrict__ g_in, float* __restrict__ bias_grad,
+                      int64_t rows, int64_t width, int64_t k_out) {
+  if (w_grad != nullptr) std::fill(w_grad, w_grad + k_out * width, 0.f);
+  if (bias_grad != nullptr) std::fill(bias_grad, bias_grad + width, 0.f);
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* __restrict__ hr = h + r * width;
+    const float* __restrict__ gr = g + r * k_out;
+    float* __restrict__ out = g_in + r * width;
+    for (int64_t j = 0; j < width; ++j) out[j] = 0.f;
+    for (int64_t k = 0; k < k_out; ++k) {
+      const float gk = gr[k];
+      const float* __restrict__ wk = w + k * width;
+      for (int64_t j = 0; j < width; ++j) out[j] += gk * wk[j];
+      if (w_grad != nullptr) {
+        float* __restrict__ wg = w_grad + k * width;
+        for (int64_t j = 0; j < width; ++j) wg[j] += gk * hr[j];
+      }
+    }
+    for (int64_t j = 0; j < width; ++j) out[j] = hr[j] <= 0.f ? 0.f : out[j];
+    if (bias_grad != nullptr)
+      for (int64_t j = 0; j < width; ++j) bias_grad[j] += out[j];
+  }
+}
+
+void check_float_contiguous(const Tensor& t, const char* what) {
+  TORCH_CHECK(t.scalar_type() == at::kFloat && t.is_contiguous(), "sac_native: ", what, " must be contiguous fp32");
+}
+
+}  // namespace
+
+// Q-values (n, B) of n critics on input x (B, in). Returns {q, hidden outputs...} (the hidden outputs only
+// when keep: what critic_backward needs).
+TensorList critic_forward(const Tensor& x, const TensorList& weights, const TensorList& biases, const Tensor& w_out,
+                          const Tensor& b_out, bool keep) {
+  check_float_contiguous(x, "critic input");
+  const int64_t n = weights[0].size(0), rows = x.size(0);
+  TensorList out{Tensor()};
+  Tensor h = at::empty({n, rows, weights[0].size(2)}, x.options());
+  for (int64_t c = 0; c < n; ++c) {
+    Tensor hc = h[c];
+    at::mm_out(hc, x, weights[0][c]);
+  }
+  for (size_t l = 0;; ++l) {
+    for (int64_t c = 0; c < n; ++c) {
+      Tensor hc = h[c];
+      bias_relu_(hc, biases[l][c]);
+    }
+    if (keep) out.push_back(h);
+    if (l + 1 == weights.size()) break;
+    Tensor next = at::empty({n, rows, weights[l + 1].size(2)}, x.options());
+    at::bmm_out(next, h, weights[l + 1]);
+    h = next;
+  }
+  Tensor q = at::empty({n, rows}, x.options());
+  const int64_t width = h.size(2);
+  for (int64_t c = 0; c < n; ++c)
+    rows_dot_(h[c].data_ptr<float>(), w_out[c].data_ptr<float>(), b_out[c].data_ptr<float>(),
+              q[c].data_ptr<float>(), rows, width, 1, false);
+  out[0] = q;
+  return out;
+}
+
+// Back through the critics from dL/dQ (n, B); `kept`: critic_forward's hidden outputs, x its input.
+// With grads (weight_grads, bias_grads, w_out_grad, b_out_grad given): writes every weight's gradient,
+// returns an empty tensor. Without (empty lists): returns dL/d(x[:, act_from:]) (B, in - act_from) only.
+Tensor critic_backward(const Tensor& dq, const Tensor& x, const TensorList& kept, const TensorList& weights,
+                       const Tensor& w_out, const TensorList& weight_grads, const TensorList& bias_grads,
+                       Tensor w_out_grad, Tensor b_out_grad, int64_t act_from) {
+  check_float_contiguous(dq, "dL/dQ");
+  const bool grads = !weight_grads.empty();
+  const int64_t n = dq.size(0);
+  const size_t L = weights.size();
+  const Tensor& last = kept[L - 1];
+  if (grads) at::sum_out(b_out_grad, dq.unsqueeze(-1), {1}, true);
+  Tensor g = at::empty_like(last);
+  const int64_t rows = dq.size(1), width = last.size(2);
+  for (int64_t c = 0; c < n; ++c)
+    skinny_backward_(dq[c].data_ptr<float>(), last[c].data_ptr<float>(), w_out[c].data_ptr<float>(),
+                     grads ? w_out_grad[c].data_ptr<float>() : nullptr, g[c].data_ptr<float>(),
+                     grads ? bias_grads[L - 1][c].data_ptr<float>() : nullptr, rows, width, 1);
+  for (size_t l = L; l-- > 0;) {
+    if (grads) {
+      for (int64_t c = 0; c < n; ++c) {
+        Tensor gwc = weight_grads[l][c];
+        at::mm_out(gwc, (l > 0 ? kept[l - 1][c] : x).t(), g[c]);
+      }
+    }
+    if (l == 0) break;
+    Tensor prev = at::empty_like(kept[l - 1]);
+    for (int64_t c = 0; c < n; ++c) {
+      Tensor pc = prev[c];
+      at::mm_out(pc, g[c], weights[l][c].t());
+      relu_mask_colsum_(pc, kept[l - 1][c], grads ? bias_grads[l - 1][c].data_ptr<float>() : nullptr);
+    }
+    g = prev;
+  }
+  if (grads) return Tensor();
+  const int64_t n_act = x.size(1) - act_from, width0 = g.size(2);
+  Tensor grad_act = at::empty({rows, n_act}, x.options());
+  for (int64_t c = 0; c < n; ++c)  // dL/dx = g W0^T; the action's columns are W0's rows act_from..
+    rows_dot_(g[c].data_ptr<float>(), weights[0][c].data_ptr<float>() + act_from * width0, nullptr,
+              grad_act.data_ptr<float>(), rows, width0, n_act, c > 0);
+  return grad_act;
+}
+
+// An MLP of nn.Linear layers with ReLU on x (B, in), up to its linear output layer. Returns {output, the
+// inputs of every layer...}: x, then each hidden output (what mlp_backward needs).
+TensorList mlp_forward(const Tensor& x, const TensorList& weights, const TensorList& biases, const Tensor& w_out,
+                       const Tensor& b_out) {
+  check_float_contiguous(x, "policy input");
+  TensorList out{Tensor(), x};
+  Tensor h = x;
+  for (size_t l = 0; l < weights.size(); ++l) {
+    h = at::mm(h, weights[l].t());
+    bias_relu_(h, biases[l]);
+    out.push_back(h);
+  }
+  check_float_contiguous(w_out, "policy output weight");
+  Tensor head = at::empty({h.size(0), w_out.size(0)}, x.options());
+  rows_dot_(h.data_ptr<float>(), w_out.data_ptr<float>(), b_out.data_ptr<float>(), head.data_ptr<float>(), h.size(0),
+            h.size(1), w_out.size(0), false);
+  out[0] = head;
+  return out;
+}
+
+// Back through mlp_forward from dL/d(output) (B, out): writes every weight's gradient. `kept`: the layer
+// inputs mlp_forward returned (x, hidden outputs), rows matching grad_out.
+void mlp_backward(const Tensor& grad_out, const TensorList& kept, const TensorList& weights, const Tensor& w_out,
+                  const TensorList& weight_grads, const TensorList& bias_grads, Tensor w_out_grad, Tensor b_out_grad) {
+  check_float_contiguous(grad_out, "dL/d(policy output)");
+  const size_t L = weights.size();
+  const Tensor& last = kept[L];
+  at::sum_out(b_out_grad, grad_out, {0});
+  Tensor g = at::empty_like(last);
+  skinny_backward_(grad_out.data_ptr<float>(), last.data_ptr<float>(), w_out.data_ptr<float>(),
+                   w_out_grad.data_ptr<float>(), g.data_ptr<float>(), bias_grads[L - 1].data_ptr<float>(), last.size(0),
+                   last.size(1), grad_out.size(1));
+  for (size_t l = L; l-- > 0;) {
+    if (l + 1 < L) relu_mask_colsum_(g, kept[l + 1], bias_grads[l].data_ptr<float>());
+    Tensor gw = weight_grads[l];
+    at::mm_out(gw, g.t(), kept[l]);
+    if (l > 0) g = at::mm(g, weights[l]);
+  }
+}
+
+// The tanh-Gaussian policy's sample from its heads (R, 2A) (mean, then raw log-std) and noise eps (R, A),
+// as sac_update.ManualSACUpdate._actor_forward: log_std = clamp(raw), u = mean + exp(log_std) eps,
+// action = offset + tanh(u) scale, log pi = -const - sum_d [eps^2/2 + log_std - 2 (u + softplus(-2u))].
+// Returns {action, log_prob, noise = exp(log_std) eps, t = tanh(u), free = 1 where the clamp left log_std}.
+TensorList actor_sample(const Tensor& heads, const Tensor& eps, double log_std_min, double log_std_max,
+                        const Tensor& scale, const Tensor& offset, double log_prob_const) {
+  check_float_contiguous(heads, "policy heads");
+  check_float_contiguous(eps, "policy noise");
+  const int64_t rows = eps.size(0), A = eps.size(1);
+  Tensor action = at::empty({rows, A}, eps.options()), log_prob = at::empty({rows}, eps.options());
+  Tensor noise = at::empty_like(action), t = at::empty_like(action), free = at::empty_like(action);
+  const float *hp = heads.data_ptr<float>(), *ep = eps.data_ptr<float>();
+  const float *sp = scale.data_ptr<float>(), *op = offset.data_ptr<float>();
+  float *ap = action.data_ptr<float>(), *lp = log_prob.data_ptr<float>();
+  float *np = noise.data_ptr<float>(), *tp = t.data_ptr<float>(), *fp = free.data_ptr<float>();
+  const float lo = static_cast<float>(log_std_min), hi = static_cast<float>(log_std_max);
+  for (int64_t r = 0; r < rows; ++r) {
+    float sum = 0.f;
+    for (int64_t d = 0; d < A; ++d) {
+      const int64_t i = r * A + d;
+      const float mean = hp[r * 2 * A + d], raw = hp[r * 2 * A + A + d];
+      const float log_std = raw < lo ? lo : (raw > hi ? hi : raw);  // NaN stays NaN, as torch.clamp
+      const float e = ep[i], n = std::exp(log_std) * e, u = mean + n;
+      const float m2u = -2.f * u;
+      const float softplus = m2u > 20.f ? m2u : std::log1p(std::exp(m2u));  // F.softplus's threshold
+      sum += (log_std + 0.5f * e * e) - 2.f * (u + softplus);
+      const float th = std::tanh(u);
+      np[i] = n;
+      tp[i] = th;
+      fp[i] = log_std == raw ? 1.f : 0.f;
+      ap[i] = op[d] + th * sp[d];
+    }
+    lp[r] = static_cast<float>(-log_prob_const) - sum;
+  }
+  return {action, log_prob, noise, t, free};
+}
+
+// dL/d(heads) (B, 2A) of the actor loss mean_b(alpha log pi - min Q) from dL/d(action) (B, A), with
+// c = alpha / B: dL/du = dL/da scale (1 - t^2) + 2 c t; dL/dlog_std = (dL/du noise - c) where free, else 0.
+Tensor actor_grad_heads(const Tensor& grad_act, const Tensor& noise, const Tensor& t, const Tensor& free,
+                        const Tensor& scale, double c) {
+  check_float_contiguous(grad_act, "dL/d(action)");
+  const int64_t rows = grad_act.size(0), A = grad_act.size(1);
+  Tensor out = at::empty({rows, 2 * A}, grad_act.options());
+  const float *gp = grad_act.data_ptr<float>(), *np = noise.data_ptr<float>(), *tp = t.data_ptr<float>();
+  const float *fp = free.data_ptr<float>(), *sp = scale.data_ptr<float>();
+  float* o = out.data_ptr<float>();
+  const float cf = static_cast<float>(c);
+  for (int64_t r = 0; r < rows; ++r) {
+    for (int64_t d = 0; d < A; ++d) {
+      const int64_t i = r * A + d;
+      const float th = tp[i];
+      const float grad_u = gp[i] * sp[d] * (1.f - th * th) + 2.f * cf * th;
+      o[r * 2 * A + d] = grad_u;
+      o[r * 2 * A + A + d] = (grad_u * np[i] - cf) * fp[i];
+    }
+  }
+  return out;
+}
+
+PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
+  m.def("critic_forward", &critic_forward);
+  m.def("critic_backward", &critic_backward);
+  m.def("mlp_forward", &mlp_forward);
+  m.def("mlp_backward", &mlp_backward);
+  m.def("actor_sample", &actor_sample);
+  m.def("actor_grad_heads", &actor_grad_heads);
+}

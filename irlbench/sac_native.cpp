@@ -226,33 +226,36 @@ void mlp_backward(const Tensor& grad_out, const TensorList& kept, const TensorLi
 // as sac_update.ManualSACUpdate._actor_forward: log_std = clamp(raw), u = mean + exp(log_std) eps,
 // action = offset + tanh(u) scale, log pi = -const - sum_d [eps^2/2 + log_std - 2 (u + softplus(-2u))].
 // Returns {action, log_prob, noise = exp(log_std) eps, t = tanh(u), free = 1 where the clamp left log_std}.
+// exp, tanh and softplus run as torch's vectorised kernels, the rest as plain loops.
 TensorList actor_sample(const Tensor& heads, const Tensor& eps, double log_std_min, double log_std_max,
                         const Tensor& scale, const Tensor& offset, double log_prob_const) {
   check_float_contiguous(heads, "policy heads");
   check_float_contiguous(eps, "policy noise");
   const int64_t rows = eps.size(0), A = eps.size(1);
-  Tensor action = at::empty({rows, A}, eps.options()), log_prob = at::empty({rows}, eps.options());
-  Tensor noise = at::empty_like(action), t = at::empty_like(action), free = at::empty_like(action);
-  const float *hp = heads.data_ptr<float>(), *ep = eps.data_ptr<float>();
+  Tensor log_std = heads.narrow(1, A, A).clamp(log_std_min, log_std_max);
+  Tensor free = at::empty_like(eps), noise = log_std.exp();
+  Tensor u = at::empty_like(eps);
+  const float *hp = heads.data_ptr<float>(), *ep = eps.data_ptr<float>(), *lp_std = log_std.data_ptr<float>();
+  float *np = noise.data_ptr<float>(), *up = u.data_ptr<float>(), *fp = free.data_ptr<float>();
+  for (int64_t r = 0; r < rows; ++r) {
+    for (int64_t d = 0; d < A; ++d) {
+      const int64_t i = r * A + d;
+      np[i] *= ep[i];
+      up[i] = hp[r * 2 * A + d] + np[i];
+      fp[i] = lp_std[i] == hp[r * 2 * A + A + d] ? 1.f : 0.f;
+    }
+  }
+  Tensor t = u.tanh(), softplus = at::softplus(u * -2.0, 1.0, 20.0);
+  Tensor action = at::empty_like(eps), log_prob = at::empty({rows}, eps.options());
+  const float *tp = t.data_ptr<float>(), *spp = softplus.data_ptr<float>();
   const float *sp = scale.data_ptr<float>(), *op = offset.data_ptr<float>();
   float *ap = action.data_ptr<float>(), *lp = log_prob.data_ptr<float>();
-  float *np = noise.data_ptr<float>(), *tp = t.data_ptr<float>(), *fp = free.data_ptr<float>();
-  const float lo = static_cast<float>(log_std_min), hi = static_cast<float>(log_std_max);
   for (int64_t r = 0; r < rows; ++r) {
     float sum = 0.f;
     for (int64_t d = 0; d < A; ++d) {
       const int64_t i = r * A + d;
-      const float mean = hp[r * 2 * A + d], raw = hp[r * 2 * A + A + d];
-      const float log_std = raw < lo ? lo : (raw > hi ? hi : raw);  // NaN stays NaN, as torch.clamp
-      const float e = ep[i], n = std::exp(log_std) * e, u = mean + n;
-      const float m2u = -2.f * u;
-      const float softplus = m2u > 20.f ? m2u : std::log1p(std::exp(m2u));  // F.softplus's threshold
-      sum += (log_std + 0.5f * e * e) - 2.f * (u + softplus);
-      const float th = std::tanh(u);
-      np[i] = n;
-      tp[i] = th;
-      fp[i] = log_std == raw ? 1.f : 0.f;
-      ap[i] = op[d] + th * sp[d];
+      sum += (lp_std[i] + 0.5f * ep[i] * ep[i]) - 2.f * (up[i] + spp[i]);
+      ap[i] = op[d] + tp[i] * sp[d];
     }
     lp[r] = static_cast<float>(-log_prob_const) - sum;
   }
@@ -282,11 +285,95 @@ Tensor actor_grad_heads(const Tensor& grad_act, const Tensor& noise, const Tenso
   return out;
 }
 
+// ---- the two halves of one SAC update (sac_update.ManualSACUpdate._native_update runs them, with the
+// critic's Adam and polyak steps in between) ----------------------------------------------------------
+
+// The critic step's gradients: y = r + gamma (1 - done) (min_i Q'_i(s', a') - alpha log pi(a'|s')),
+// L = sum_i mean_b (Q_i(s, a) - y)^2, written into the critic's grads. One policy pass over [s'; s] serves
+// the target and the actor step (noise drawn as two (B, A) blocks, as two policy calls would).
+// Returns {L, then for the actor step: a ~ pi(.|s), log pi, noise, tanh(u), free, the policy's layer inputs}.
+TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_obs, const Tensor& terminated,
+                       const Tensor& reward, const Tensor& obs_mean, const Tensor& obs_std, double obs_clip,
+                       const TensorList& aw, const TensorList& ab, const Tensor& aw_out, const Tensor& ab_out,
+                       double log_std_min, double log_std_max, const Tensor& scale, const Tensor& offset,
+                       double log_prob_const, const TensorList& cw, const TensorList& cb, const Tensor& cw_out,
+                       const Tensor& cb_out, const TensorList& cgw, const TensorList& cgb, Tensor cgw_out,
+                       Tensor cgb_out, const TensorList& tw, const TensorList& tb, const Tensor& tw_out,
+                       const Tensor& tb_out, double alpha, double gamma) {
+  const int64_t rows = obs.size(0), A = act.size(1);
+  Tensor x = at::cat({next_obs, obs}).sub_(obs_mean).div_(obs_std).clamp_(-obs_clip, obs_clip);
+  TensorList policy = mlp_forward(x, aw, ab, aw_out, ab_out);
+  Tensor eps = at::cat({at::randn({rows, A}, obs.options()), at::randn({rows, A}, obs.options())});
+  TensorList sample = actor_sample(policy[0], eps, log_std_min, log_std_max, scale, offset, log_prob_const);
+  const Tensor& action = sample[0];
+  const Tensor& log_prob = sample[1];
+
+  Tensor q_next = critic_forward(at::cat({next_obs, action.narrow(0, 0, rows)}, 1), tw, tb, tw_out, tb_out, false)[0];
+  Tensor x_c = at::cat({obs, act}, 1);
+  TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true);
+  const Tensor& q = critic[0];
+  const int64_t n = q.size(0);
+  Tensor dq = at::empty_like(q);
+  const float *qn = q_next.data_ptr<float>(), *qp = q.data_ptr<float>(), *rp = reward.data_ptr<float>();
+  const float *dp = terminated.data_ptr<float>(), *lp = log_prob.data_ptr<float>();
+  float* gp = dq.data_ptr<float>();
+  const float a = static_cast<float>(alpha), g = static_cast<float>(gamma), scale_dq = 2.f / rows;
+  double loss = 0.0;
+  for (int64_t r = 0; r < rows; ++r) {
+    float q_min = qn[r];
+    for (int64_t c = 1; c < n; ++c) q_min = qn[c * rows + r] < q_min ? qn[c * rows + r] : q_min;
+    const float y = rp[r] + (1.f - dp[r]) * g * (q_min - a * lp[r]);
+    for (int64_t c = 0; c < n; ++c) {
+      const float diff = qp[c * rows + r] - y;
+      loss += static_cast<double>(diff) * diff;
+      gp[c * rows + r] = diff * scale_dq;
+    }
+  }
+  TensorList kept(critic.begin() + 1, critic.end());
+  critic_backward(dq, x_c, kept, cw, cw_out, cgw, cgb, cgw_out, cgb_out, 0);
+
+  TensorList out{at::scalar_tensor(loss / rows, obs.options())};
+  for (size_t i = 0; i < 5; ++i) out.push_back(sample[i].narrow(0, rows, rows));
+  for (size_t i = 1; i < policy.size(); ++i) out.push_back(policy[i].narrow(0, rows, rows));
+  return out;
+}
+
+// The actor step's gradients of L = mean_b (alpha log pi(a|s) - min_i Q_i(s, a)), a ~ pi(.|s) from critic_step
+// (`from_critic_step`: its outputs after L), through the updated critics (no critic weight grads), into the
+// policy's grads. Returns {L, mean_b log pi} (the second for the entropy weight's step).
+TensorList actor_step(const Tensor& obs, const TensorList& from_critic_step, const TensorList& cw, const TensorList& cb,
+                      const Tensor& cw_out, const Tensor& cb_out, const TensorList& aw, const Tensor& aw_out,
+                      const TensorList& agw, const TensorList& agb, Tensor agw_out, Tensor agb_out,
+                      const Tensor& scale, double alpha) {
+  const Tensor &act = from_critic_step[0], &log_prob = from_critic_step[1];
+  const int64_t rows = obs.size(0);
+  Tensor x_c = at::cat({obs, act}, 1);
+  TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true);
+  const Tensor& q = critic[0];
+  const int64_t n = q.size(0);
+  Tensor grad_q = at::zeros_like(q);
+  const float* qp = q.data_ptr<float>();
+  const float* lp = log_prob.data_ptr<float>();
+  float* gp = grad_q.data_ptr<float>();
+  double loss = 0.0, log_prob_sum = 0.0;
+  for (int64_t r = 0; r < rows; ++r) {
+    int64_t which = 0;  // the first critic of the smallest value, as torch.min
+    for (int64_t c = 1; c < n; ++c) which = qp[c * rows + r] < qp[which * rows + r] ? c : which;
+    gp[which * rows + r] = -1.f / rows;
+    loss += static_cast<double>(alpha) * lp[r] - qp[which * rows + r];
+    log_prob_sum += lp[r];
+  }
+  TensorList kept(critic.begin() + 1, critic.end());
+  Tensor grad_act = critic_backward(grad_q, x_c, kept, cw, cw_out, {}, {}, Tensor(), Tensor(), obs.size(1));
+  Tensor grad_heads = actor_grad_heads(grad_act, from_critic_step[2], from_critic_step[3], from_critic_step[4], scale,
+                                       alpha / rows);
+  TensorList policy_kept(from_critic_step.begin() + 5, from_critic_step.end());
+  mlp_backward(grad_heads, policy_kept, aw, aw_out, agw, agb, agw_out, agb_out);
+  return {at::scalar_tensor(loss / rows, obs.options()), at::scalar_tensor(log_prob_sum / rows, obs.options())};
+}
+
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
-  m.def("critic_forward", &critic_forward);
-  m.def("critic_backward", &critic_backward);
   m.def("mlp_forward", &mlp_forward);
-  m.def("mlp_backward", &mlp_backward);
-  m.def("actor_sample", &actor_sample);
-  m.def("actor_grad_heads", &actor_grad_heads);
+  m.def("critic_step", &critic_step);
+  m.def("actor_step", &actor_step);
 }

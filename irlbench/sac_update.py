@@ -45,7 +45,6 @@ ACTIVATIONS = {
             lambda g, out: torch.ops.aten.elu_backward.grad_input(g, 1.0, 1, 1, True, out, grad_input=g)),
 }
 PRECISIONS = {"fp32": torch.float32, "bf16": torch.bfloat16}
-_NONE = torch.empty(0)  # an absent gradient output of the C++ critic backward
 
 
 def supports(actor: nn.Module, critic: nn.Module, activation: str, critic_layer_norm: bool) -> bool:
@@ -132,10 +131,16 @@ class ManualSACUpdate:
         self.low_precision = self.dtype != torch.float32
 
     def _squash_constants(self) -> None:
-        """Action scale and offset, and the log-prob's constant: per update, from the policy's buffers."""
+        """Action scale and offset, the log-prob's constant and the observation clip, from the policy's
+        buffers; recomputed only when a buffer changed (load_state_dict writes them in place)."""
         actor = self.actor_module
+        key = tuple((id(b), b._version) for b in (actor.action_high, actor.action_low, actor.obs_clip))
+        if key == getattr(self, "_constants_key", None):
+            return
         self.scale, self.offset = actor._scale, actor._bias
         self.log_prob_const = float(self.A * (0.5 * _LOG_2PI + 2 * math.log(2)) + torch.log(self.scale).sum())
+        self.obs_clip = float(actor.obs_clip)
+        self._constants_key = key
 
     # -- forward passes ---------------------------------------------------------------------------
     def _actor_heads(self, obs: torch.Tensor, keep: list | None) -> torch.Tensor:
@@ -189,10 +194,6 @@ class ManualSACUpdate:
         head = self._actor_heads(obs, keep)
         rows = head.shape[0] // parts
         eps = torch.randn(rows, self.A) if parts == 1 else torch.cat([torch.randn(rows, self.A) for _ in range(parts)])
-        if self.native is not None:  # the same maths in one pass; tail: (noise, tanh(u), clamp-free mask)
-            action, log_prob, *tail = self.native.actor_sample(head, eps, self.actor_module.log_std_min, LOG_STD_MAX,
-                                                               self.scale, self.offset, self.log_prob_const)
-            return action, log_prob, tail
         mean, log_std_raw = head[:, :self.A], head[:, self.A:]
         log_std = log_std_raw.clamp(self.actor_module.log_std_min, LOG_STD_MAX)
         noise = log_std.exp() * eps
@@ -208,8 +209,6 @@ class ManualSACUpdate:
     def _grad_heads(self, grad_act: torch.Tensor, tail: list, c: float) -> torch.Tensor:
         """dL/d(mean, raw log-std) (B, 2A) of the actor loss from dL/d(action), c = dL/dlog pi per row."""
         noise, t, free = tail
-        if self.native is not None:
-            return self.native.actor_grad_heads(grad_act, noise, t, free, self.scale, c)
         grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t).add_(t, alpha=2 * c)
         # d/dlog_std: through u = mean + exp(log_std) eps, and -1 from log pi; none where the clamp held it
         grad_log_std = (grad_u * noise).sub_(c).mul_(free)
@@ -217,12 +216,6 @@ class ManualSACUpdate:
 
     def _critic_forward(self, net: _Net, obs: torch.Tensor, action: torch.Tensor, keep: list | None):
         """(n, B) fp32 Q-values; `keep` gets each layer's input as in `_actor_heads`."""
-        if self.native is not None:  # keep: the input, then each hidden output
-            x = torch.cat([obs, action], -1)
-            q, *kept = self.native.critic_forward(x, net.w, net.b, net.w_out, net.b_out, keep is not None)
-            if keep is not None:
-                keep.extend([x, *kept])
-            return q
         x = torch.cat([obs, action], -1).expand(net.w[0].shape[0], -1, -1)  # one input, n critics
         h = self._hidden_layers(x, torch.baddbmm, net.w, net.b, keep)
         return torch.baddbmm(net.b_out, h, net.w_out).squeeze(-1)
@@ -232,13 +225,6 @@ class ManualSACUpdate:
         """Back through the critics from dL/dQ (n, B). weights=True: write the critics' weight grads
         (critic step) and return None; False: return dL/d(action) (B, A) only (actor step)."""
         net = self.critic
-        if self.native is not None:
-            if weights:
-                self.native.critic_backward(grad_q, keep[0], keep[1:], net.w, net.w_out, net.gw, net.gb,
-                                            net.gw_out, net.gb_out, 0)
-                return None
-            return self.native.critic_backward(grad_q, keep[0], keep[1:], net.w, net.w_out, [], [], _NONE, _NONE,
-                                               self.obs_dim)
         g = grad_q.unsqueeze(-1)
         if weights:
             torch.bmm(keep[-1].transpose(1, 2), g, out=net.gw_out)
@@ -262,9 +248,6 @@ class ManualSACUpdate:
     def _actor_backward(self, grad_heads: torch.Tensor, keep: list) -> None:
         """Back through the policy network from dL/d(mean, raw log-std) (B, 2A), into the flat grads."""
         net = self.actor
-        if self.native is not None:
-            self.native.mlp_backward(grad_heads, keep, net.w, net.w_out, net.gw, net.gb, net.gw_out, net.gb_out)
-            return
         torch.mm(grad_heads.t(), keep[-1], out=net.gw_out)
         torch.sum(grad_heads, 0, out=net.gb_out)
         g = torch.mm(grad_heads, net.w_out)
@@ -279,10 +262,33 @@ class ManualSACUpdate:
         net.commit_grads()
 
     # -- the update -------------------------------------------------------------------------------
+    def _native_update(self, batch: dict[str, torch.Tensor], reward: torch.Tensor, alpha: float) -> dict:
+        """The update below in two C++ calls (irlbench/sac_native.cpp), Adam and the polyak step between."""
+        sac, cfg, actor, critic, target, policy = self.sac, self.cfg, self.actor, self.critic, self.target, self.actor_module
+        with torch.no_grad():
+            q_loss, *for_actor = self.native.critic_step(
+                batch["obs"], batch["act"], batch["next_obs"], batch["terminated"].float().contiguous(),
+                reward.float().contiguous(), policy.obs_mean, policy.obs_std, self.obs_clip, actor.w, actor.b,
+                actor.w_out, actor.b_out, policy.log_std_min, LOG_STD_MAX, self.scale, self.offset, self.log_prob_const,
+                critic.w, critic.b, critic.w_out, critic.b_out, critic.gw, critic.gb, critic.gw_out, critic.gb_out,
+                target.w, target.b, target.w_out, target.b_out, alpha, cfg.gamma)
+            sac.critic_opt.step()
+            sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
+            pi_loss, logp_mean = self.native.actor_step(
+                batch["obs"], for_actor, critic.w, critic.b, critic.w_out, critic.b_out, actor.w, actor.w_out,
+                actor.gw, actor.gb, actor.gw_out, actor.gb_out, self.scale, alpha)
+            sac.actor_opt.step()
+            if cfg.learn_alpha:
+                torch.add(logp_mean, sac.target_entropy, out=sac.log_alpha.grad).neg_()
+                sac.alpha_opt.step()
+        return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}
+
     def __call__(self, batch: dict[str, torch.Tensor], reward: torch.Tensor) -> dict[str, torch.Tensor]:
         sac, cfg = self.sac, self.cfg
         alpha = float(sac.log_alpha.detach().exp())
         self._squash_constants()
+        if self.native is not None:
+            return self._native_update(batch, reward, alpha)
         for net in (self.actor, self.critic, self.target):
             net.refresh()
         with torch.no_grad():

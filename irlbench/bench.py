@@ -88,20 +88,24 @@ def take_turns(contenders: dict[str, Callable[[], None]], rounds: int) -> dict[s
     return total
 
 
-def update_ms(agents: dict[str, SAC], updates: int = 200, rounds: int = 5) -> dict[str, float]:
-    """Milliseconds per SAC update of each agent on its own buffer, the agents taking turns."""
+def update_ms(agents: dict[str, SAC], updates: int = 200, rounds: int = 5,
+              others: dict[str, Callable[[], None]] | None = None) -> dict[str, float]:
+    """Milliseconds per SAC update of each agent on its own buffer, and per call of each of `others` (the
+    matmul floor), all taking turns so that the host's drift falls on each alike."""
     for agent in agents.values():
         for _ in range(10):
             agent.train_step()  # the first calls pay one-off costs (allocator, caches)
+    calls = {name: agent.train_step for name, agent in agents.items()} | (others or {})
+    for call in (others or {}).values():
+        call()
     per_round = max(1, updates // rounds)
-    times = take_turns({name: (lambda a=a: [a.train_step() for _ in range(per_round)])
-                        for name, a in agents.items()}, rounds)
+    times = take_turns({name: (lambda c=c: [c() for _ in range(per_round)]) for name, c in calls.items()}, rounds)
     return {name: t / (per_round * rounds) * 1e3 for name, t in times.items()}
 
 
-def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, reps: int = 50) -> float:
-    """Time of the fp32 matrix products of one SAC update alone (forward and backward GEMMs of the
-    actor, both critics and the target critics), each shape timed with torch.mm."""
+def floor_gemms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256) -> Callable[[], None]:
+    """The fp32 matrix products of one SAC update alone (forward and backward GEMMs of the actor, both
+    critics and the target critics), as one call: each shape run once with torch.mm on fixed operands."""
     actor = [(obs_dim, hidden), (hidden, hidden), (hidden, 2 * act_dim)]
     critic = [(obs_dim + act_dim, hidden), (hidden, hidden), (hidden, 1)]
     gemms = []  # (m, k, n) products
@@ -120,16 +124,22 @@ def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, r
     fwd(critic, 2); bwd(critic, 2)                 # critic loss
     fwd(actor); fwd(critic, 2)                     # actor loss forward
     bwd(critic, 2, weights=False, first_input=True); bwd(actor)  # through the critics to the actor
-    total = 0.0
-    for group in gemms:
-        for m, k, n in group:
-            a, b = torch.randn(m, k), torch.randn(k, n)
-            torch.mm(a, b)
-            start = time.perf_counter()
-            for _ in range(reps):
-                torch.mm(a, b)
-            total += (time.perf_counter() - start) / reps
-    return total * 1e3
+    operands = [(torch.randn(m, k), torch.randn(k, n), torch.empty(m, n)) for group in gemms for m, k, n in group]
+
+    def run() -> None:
+        for a, b, out in operands:
+            torch.mm(a, b, out=out)
+    return run
+
+
+def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, reps: int = 50) -> float:
+    """Milliseconds of one call of `floor_gemms` (its operands warm in cache)."""
+    run = floor_gemms(obs_dim, act_dim, batch, hidden)
+    run()
+    start = time.perf_counter()
+    for _ in range(reps):
+        run()
+    return (time.perf_counter() - start) / reps * 1e3
 
 
 def peak_memory_mib(task_name: str = "Hopper-v4", buffer_size: int = 1_000_000) -> float:
@@ -149,7 +159,7 @@ def peak_memory_mib(task_name: str = "Hopper-v4", buffer_size: int = 1_000_000) 
 def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 500, rounds: int = 5) -> list[dict]:
     """SB3's SAC and irlbench's (fp32, and bf16 matrix products) at the same settings, taking turns;
     then the update alone: irlbench's hand-derived update in fp32 and bf16, its autograd form, and the
-    fp32 matmul floor."""
+    fp32 matmul floor, all four taking turns."""
     configure_process(threads=1)  # SB3 runs in this process too: same threads, same allocator
     task = get_task(task_name)
     env = make_env(task)
@@ -167,8 +177,9 @@ def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 5
         autograd = SAC(obs_dim, act_dim, env.action_space.low, env.action_space.high,
                        replace(fp32.cfg, manual_gradients=False), seed=0)
         autograd.load_state_dict_full(fp32.state_dict_full())
-        ms = update_ms({"fp32": fp32, "bf16": bf16, "autograd": autograd})
-        floor = matmul_floor_ms(obs_dim, act_dim, batch)
+        ms = update_ms({"fp32": fp32, "bf16": bf16, "autograd": autograd},
+                       others={"floor": floor_gemms(obs_dim, act_dim, batch)})
+        floor = ms["floor"]
         rows.append({"task": task_name, "setting": label, "batch": batch, "sb3_steps_s": round(sps["sb3"], 1),
                      "irlbench_steps_s": round(sps["fp32"], 1), "ratio": round(sps["fp32"] / sps["sb3"], 2),
                      "bf16_steps_s": round(sps["bf16"], 1), "bf16_ratio": round(sps["bf16"] / sps["sb3"], 2),

@@ -296,17 +296,23 @@ def test_hand_derived_update_equals_the_autograd_update(cfg):
     update through autograd, over several steps (weights, optimiser moments, targets, alpha, metrics)."""
     fast, slow = _filled_sac(**cfg), _filled_sac(manual_gradients=False, **cfg)
     assert fast._manual is not None and slow._manual is None
-    for step in range(5):
+    _assert_updates_alike(fast, slow)
+
+
+def _assert_updates_alike(fast, ref, steps: int = 5):
+    """`steps` updates of both agents on the same batches and RNG; then metrics, every weight, target and
+    Adam moment agree."""
+    for step in range(steps):
         torch.manual_seed(step)
         m_fast = fast.train_step()
         torch.manual_seed(step)
-        m_slow = slow.train_step()
-        for k in m_slow:
-            assert torch.allclose(m_fast[k], m_slow[k], rtol=1e-5, atol=1e-6), k
-    for (name, p), (_, q) in zip(fast.state_dict().items(), slow.state_dict().items()):
+        m_ref = ref.train_step()
+        for k in m_ref:
+            assert torch.allclose(m_fast[k], m_ref[k], rtol=1e-5, atol=1e-6), k
+    for (name, p), (_, q) in zip(fast.state_dict().items(), ref.state_dict().items()):
         assert torch.allclose(p, q, rtol=1e-5, atol=1e-6, equal_nan=True), name
     for opt in ("actor_opt", "critic_opt", "alpha_opt"):
-        a, b = getattr(fast, opt).state_dict()["state"], getattr(slow, opt).state_dict()["state"]
+        a, b = getattr(fast, opt).state_dict()["state"], getattr(ref, opt).state_dict()["state"]
         for i in b:
             assert float(a[i]["step"]) == float(b[i]["step"])
             assert torch.allclose(a[i]["exp_avg_sq"], b[i]["exp_avg_sq"], rtol=1e-4, atol=1e-10)
@@ -315,7 +321,7 @@ def test_hand_derived_update_equals_the_autograd_update(cfg):
 @pytest.mark.parametrize("cfg", [dict(), dict(learn_alpha=False, alpha=0.3),
                                  dict(n_critics=3, hidden_sizes=(16, 8, 12), gamma=0.9, tau=0.2, actor_lr=1e-3)])
 def test_native_kernels_equal_the_python_ops(cfg):
-    """The C++ layer loops (irlbench/sac_native.cpp) against the same update as Python tensor ops: same
+    """The C++ update (irlbench/sac_native.cpp) against the same update as Python tensor ops: same
     batches and RNG, every weight, Adam moment and metric after 5 updates. Needs the kernels built (g++ and
     ninja, as CI has): a failed build fails here rather than passing unseen."""
     from irlbench import native
@@ -327,18 +333,7 @@ def test_native_kernels_equal_the_python_ops(cfg):
     fast, ref = _filled_sac(**cfg), _filled_sac(**cfg)
     fast._manual, ref._manual = ManualSACUpdate(fast, native=True), ManualSACUpdate(ref, native=False)
     assert fast._manual.native is not None and ref._manual.native is None
-    for step in range(5):
-        torch.manual_seed(step)
-        m_fast = fast.train_step()
-        torch.manual_seed(step)
-        m_ref = ref.train_step()
-        for k in m_ref:
-            assert torch.allclose(m_fast[k], m_ref[k], rtol=1e-5, atol=1e-6), k
-    for (name, p), (_, q) in zip(fast.state_dict().items(), ref.state_dict().items()):
-        assert torch.allclose(p, q, rtol=1e-5, atol=1e-6), name
-    for opt in ("actor_opt", "critic_opt"):
-        a, b = getattr(fast, opt).exp_avg_sq, getattr(ref, opt).exp_avg_sq
-        assert torch.allclose(a, b, rtol=1e-4, atol=1e-10), opt
+    _assert_updates_alike(fast, ref)
     torch.manual_seed(9)
     obs = np.random.default_rng(4).normal(size=(7, 5)).astype(np.float32)
     got = fast._manual.act(torch.as_tensor(obs), deterministic=False)

@@ -13,6 +13,7 @@ import fcntl
 import functools
 import hashlib
 import os
+import shutil
 import sys
 import warnings
 from pathlib import Path
@@ -48,6 +49,14 @@ def build_directory(name: str) -> Path:
     return root / "native" / name
 
 
+def _put_ninja_on_path() -> None:
+    """torch runs `ninja` from PATH; pip installs it beside this Python, which a venv not activated (make's
+    `.venv/bin/python -m pytest`) leaves off PATH."""
+    here = Path(sys.executable).parent
+    if shutil.which("ninja") is None and (here / "ninja").exists():
+        os.environ["PATH"] = f"{here}{os.pathsep}{os.environ.get('PATH', '')}"
+
+
 @functools.lru_cache(maxsize=None)
 def kernels():
     """The compiled module, or None (disabled, or the build failed: one warning says why)."""
@@ -55,6 +64,7 @@ def kernels():
         return None
     from torch.utils import cpp_extension
 
+    _put_ninja_on_path()
     name = build_name()
     folder = build_directory(name)
     try:

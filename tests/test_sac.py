@@ -319,7 +319,8 @@ def _assert_updates_alike(fast, ref, steps: int = 5):
 
 
 @pytest.mark.parametrize("cfg", [dict(), dict(learn_alpha=False, alpha=0.3),
-                                 dict(n_critics=3, hidden_sizes=(16, 8, 12), gamma=0.9, tau=0.2, actor_lr=1e-3)])
+                                 dict(n_critics=3, hidden_sizes=(16, 8, 12), gamma=0.9, tau=0.2, actor_lr=1e-3),
+                                 dict(n_critics=1, hidden_sizes=(24,), batch_size=1)])
 def test_native_kernels_equal_the_python_ops(cfg):
     """The C++ update (irlbench/sac_native.cpp) against the same update as Python tensor ops: same
     batches and RNG, every weight, Adam moment and metric after 5 updates. Needs the kernels built (g++ and

@@ -62,8 +62,9 @@ class SACConfig:
     critic_layer_norm: bool = False   # LayerNorm after the critics' first layer (CSIL's reference critic)
     manual_gradients: bool = True     # the update with hand-derived gradients (irlbench/sac_update.py, ~4x fewer
                                       # ops); false: the same update through autograd (what it is tested against)
-    precision: str = "fp32"           # bf16: hidden-layer matrix products of the hand-derived update in bfloat16
-                                      # (optional, for CPUs with AMX/AVX512-BF16; fp32 is the reference)
+    precision: str = "fp32"           # bf16: hidden-to-hidden matrix products of the hand-derived update in
+                                      # bfloat16 (every hidden layer where the C++ update is not built); optional,
+                                      # for CPUs with AMX/AVX512-BF16; fp32 is the reference
 
     def __post_init__(self):
         positive("sac", lr=self.lr, actor_lr=self.actor_lr, alpha_lr=self.alpha_lr, batch_size=self.batch_size, alpha=self.alpha,

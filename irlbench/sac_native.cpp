@@ -101,6 +101,10 @@ void skinny_backward_(const float* __restrict__ g, const float* __restrict__ h, 
   }
 }
 
+// a @ b where b is a bf16 shadow of the fp32 weight (mixed precision: `sac.precision=bf16`): a cast to bf16,
+// the product on the bf16 units (AMX here), the result back in fp32
+Tensor mm_low(const Tensor& a, const Tensor& b_low) { return at::mm(a.to(at::kBFloat16), b_low).to(at::kFloat); }
+
 void check_float_contiguous(const Tensor& t, const char* what) {
   TORCH_CHECK(t.scalar_type() == at::kFloat && t.is_contiguous(), "sac_native: ", what, " must be contiguous fp32");
 }
@@ -109,8 +113,10 @@ void check_float_contiguous(const Tensor& t, const char* what) {
 
 // Q-values (n, B) of n critics on input x (B, in). Returns {q, hidden outputs...} (the hidden outputs only
 // when keep: what critic_backward needs).
+// `low`: empty (fp32), or bf16 shadows of the weights of layers 1.. (index 0 unused), whose hidden-to-hidden
+// products then run in bf16 (the first layer, the output layer, biases and everything else stay fp32).
 TensorList critic_forward(const Tensor& x, const TensorList& weights, const TensorList& biases, const Tensor& w_out,
-                          const Tensor& b_out, bool keep) {
+                          const Tensor& b_out, bool keep, const TensorList& low) {
   check_float_contiguous(x, "critic input");
   const int64_t n = weights[0].size(0), rows = x.size(0);
   TensorList out{Tensor()};
@@ -126,9 +132,13 @@ TensorList critic_forward(const Tensor& x, const TensorList& weights, const Tens
     }
     if (keep) out.push_back(h);
     if (l + 1 == weights.size()) break;
-    Tensor next = at::empty({n, rows, weights[l + 1].size(2)}, x.options());
-    at::bmm_out(next, h, weights[l + 1]);
-    h = next;
+    if (low.empty()) {
+      Tensor next = at::empty({n, rows, weights[l + 1].size(2)}, x.options());
+      at::bmm_out(next, h, weights[l + 1]);
+      h = next;
+    } else {
+      h = at::bmm(h.to(at::kBFloat16), low[l + 1]).to(at::kFloat);
+    }
   }
   Tensor q = at::empty({n, rows}, x.options());
   const int64_t width = h.size(2);
@@ -144,7 +154,7 @@ TensorList critic_forward(const Tensor& x, const TensorList& weights, const Tens
 // returns an empty tensor. Without (empty lists): returns dL/d(x[:, act_from:]) (B, in - act_from) only.
 Tensor critic_backward(const Tensor& dq, const Tensor& x, const TensorList& kept, const TensorList& weights,
                        const Tensor& w_out, const TensorList& weight_grads, const TensorList& bias_grads,
-                       Tensor w_out_grad, Tensor b_out_grad, int64_t act_from) {
+                       Tensor w_out_grad, Tensor b_out_grad, int64_t act_from, const TensorList& low) {
   check_float_contiguous(dq, "dL/dQ");
   const bool grads = !weight_grads.empty();
   const int64_t n = dq.size(0);
@@ -158,17 +168,23 @@ Tensor critic_backward(const Tensor& dq, const Tensor& x, const TensorList& kept
                      grads ? w_out_grad[c].data_ptr<float>() : nullptr, g[c].data_ptr<float>(),
                      grads ? bias_grads[L - 1][c].data_ptr<float>() : nullptr, rows, width, 1);
   for (size_t l = L; l-- > 0;) {
+    const bool lp = !low.empty() && l > 0;  // this layer's products in bf16
+    Tensor g_low = lp ? g.to(at::kBFloat16) : Tensor();
     if (grads) {
+      Tensor in_low = lp ? kept[l - 1].to(at::kBFloat16) : Tensor();
       for (int64_t c = 0; c < n; ++c) {
         Tensor gwc = weight_grads[l][c];
-        at::mm_out(gwc, (l > 0 ? kept[l - 1][c] : x).t(), g[c]);
+        if (lp)
+          gwc.copy_(at::mm(in_low[c].t(), g_low[c]));
+        else
+          at::mm_out(gwc, (l > 0 ? kept[l - 1][c] : x).t(), g[c]);
       }
     }
     if (l == 0) break;
-    Tensor prev = at::empty_like(kept[l - 1]);
+    Tensor prev = lp ? at::bmm(g_low, low[l].transpose(1, 2)).to(at::kFloat) : at::empty_like(kept[l - 1]);
     for (int64_t c = 0; c < n; ++c) {
       Tensor pc = prev[c];
-      at::mm_out(pc, g[c], weights[l][c].t());
+      if (!lp) at::mm_out(pc, g[c], weights[l][c].t());
       relu_mask_colsum_(pc, kept[l - 1][c], grads ? bias_grads[l - 1][c].data_ptr<float>() : nullptr);
     }
     g = prev;
@@ -184,13 +200,14 @@ Tensor critic_backward(const Tensor& dq, const Tensor& x, const TensorList& kept
 
 // An MLP of nn.Linear layers with ReLU on x (B, in), up to its linear output layer. Returns {output, the
 // inputs of every layer...}: x, then each hidden output (what mlp_backward needs).
+// `low`: as critic_forward's.
 TensorList mlp_forward(const Tensor& x, const TensorList& weights, const TensorList& biases, const Tensor& w_out,
-                       const Tensor& b_out) {
+                       const Tensor& b_out, const TensorList& low) {
   check_float_contiguous(x, "policy input");
   TensorList out{Tensor(), x};
   Tensor h = x;
   for (size_t l = 0; l < weights.size(); ++l) {
-    h = at::mm(h, weights[l].t());
+    h = (!low.empty() && l > 0) ? mm_low(h, low[l].t()) : at::mm(h, weights[l].t());
     bias_relu_(h, biases[l]);
     out.push_back(h);
   }
@@ -205,7 +222,8 @@ TensorList mlp_forward(const Tensor& x, const TensorList& weights, const TensorL
 // Back through mlp_forward from dL/d(output) (B, out): writes every weight's gradient. `kept`: the layer
 // inputs mlp_forward returned (x, hidden outputs), rows matching grad_out.
 void mlp_backward(const Tensor& grad_out, const TensorList& kept, const TensorList& weights, const Tensor& w_out,
-                  const TensorList& weight_grads, const TensorList& bias_grads, Tensor w_out_grad, Tensor b_out_grad) {
+                  const TensorList& weight_grads, const TensorList& bias_grads, Tensor w_out_grad, Tensor b_out_grad,
+                  const TensorList& low) {
   check_float_contiguous(grad_out, "dL/d(policy output)");
   const size_t L = weights.size();
   const Tensor& last = kept[L];
@@ -217,8 +235,14 @@ void mlp_backward(const Tensor& grad_out, const TensorList& kept, const TensorLi
   for (size_t l = L; l-- > 0;) {
     if (l + 1 < L) relu_mask_colsum_(g, kept[l + 1], bias_grads[l].data_ptr<float>());
     Tensor gw = weight_grads[l];
-    at::mm_out(gw, g.t(), kept[l]);
-    if (l > 0) g = at::mm(g, weights[l]);
+    if (!low.empty() && l > 0) {
+      Tensor g_low = g.to(at::kBFloat16);
+      gw.copy_(at::mm(g_low.t(), kept[l].to(at::kBFloat16)));
+      g = at::mm(g_low, low[l]).to(at::kFloat);
+    } else {
+      at::mm_out(gw, g.t(), kept[l]);
+      if (l > 0) g = at::mm(g, weights[l]);
+    }
   }
 }
 
@@ -299,18 +323,19 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
                        double log_prob_const, const TensorList& cw, const TensorList& cb, const Tensor& cw_out,
                        const Tensor& cb_out, const TensorList& cgw, const TensorList& cgb, Tensor cgw_out,
                        Tensor cgb_out, const TensorList& tw, const TensorList& tb, const Tensor& tw_out,
-                       const Tensor& tb_out, double alpha, double gamma) {
+                       const Tensor& tb_out, double alpha, double gamma, const TensorList& a_low,
+                       const TensorList& c_low, const TensorList& t_low) {
   const int64_t rows = obs.size(0), A = act.size(1);
   Tensor x = at::cat({next_obs, obs}).sub_(obs_mean).div_(obs_std).clamp_(-obs_clip, obs_clip);
-  TensorList policy = mlp_forward(x, aw, ab, aw_out, ab_out);
+  TensorList policy = mlp_forward(x, aw, ab, aw_out, ab_out, a_low);
   Tensor eps = at::cat({at::randn({rows, A}, obs.options()), at::randn({rows, A}, obs.options())});
   TensorList sample = actor_sample(policy[0], eps, log_std_min, log_std_max, scale, offset, log_prob_const);
   const Tensor& action = sample[0];
   const Tensor& log_prob = sample[1];
 
-  Tensor q_next = critic_forward(at::cat({next_obs, action.narrow(0, 0, rows)}, 1), tw, tb, tw_out, tb_out, false)[0];
+  Tensor q_next = critic_forward(at::cat({next_obs, action.narrow(0, 0, rows)}, 1), tw, tb, tw_out, tb_out, false, t_low)[0];
   Tensor x_c = at::cat({obs, act}, 1);
-  TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true);
+  TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true, c_low);
   const Tensor& q = critic[0];
   const int64_t n = q.size(0);
   Tensor dq = at::empty_like(q);
@@ -330,7 +355,7 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
     }
   }
   TensorList kept(critic.begin() + 1, critic.end());
-  critic_backward(dq, x_c, kept, cw, cw_out, cgw, cgb, cgw_out, cgb_out, 0);
+  critic_backward(dq, x_c, kept, cw, cw_out, cgw, cgb, cgw_out, cgb_out, 0, c_low);
 
   TensorList out{at::scalar_tensor(loss / rows, obs.options())};
   for (size_t i = 0; i < 5; ++i) out.push_back(sample[i].narrow(0, rows, rows));
@@ -344,11 +369,11 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
 TensorList actor_step(const Tensor& obs, const TensorList& from_critic_step, const TensorList& cw, const TensorList& cb,
                       const Tensor& cw_out, const Tensor& cb_out, const TensorList& aw, const Tensor& aw_out,
                       const TensorList& agw, const TensorList& agb, Tensor agw_out, Tensor agb_out,
-                      const Tensor& scale, double alpha) {
+                      const Tensor& scale, double alpha, const TensorList& c_low, const TensorList& a_low) {
   const Tensor &act = from_critic_step[0], &log_prob = from_critic_step[1];
   const int64_t rows = obs.size(0);
   Tensor x_c = at::cat({obs, act}, 1);
-  TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true);
+  TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true, c_low);
   const Tensor& q = critic[0];
   const int64_t n = q.size(0);
   Tensor grad_q = at::zeros_like(q);
@@ -364,11 +389,11 @@ TensorList actor_step(const Tensor& obs, const TensorList& from_critic_step, con
     log_prob_sum += lp[r];
   }
   TensorList kept(critic.begin() + 1, critic.end());
-  Tensor grad_act = critic_backward(grad_q, x_c, kept, cw, cw_out, {}, {}, Tensor(), Tensor(), obs.size(1));
+  Tensor grad_act = critic_backward(grad_q, x_c, kept, cw, cw_out, {}, {}, Tensor(), Tensor(), obs.size(1), c_low);
   Tensor grad_heads = actor_grad_heads(grad_act, from_critic_step[2], from_critic_step[3], from_critic_step[4], scale,
                                        alpha / rows);
   TensorList policy_kept(from_critic_step.begin() + 5, from_critic_step.end());
-  mlp_backward(grad_heads, policy_kept, aw, aw_out, agw, agb, agw_out, agb_out);
+  mlp_backward(grad_heads, policy_kept, aw, aw_out, agw, agb, agw_out, agb_out, a_low);
   return {at::scalar_tensor(loss / rows, obs.options()), at::scalar_tensor(log_prob_sum / rows, obs.options())};
 }
 

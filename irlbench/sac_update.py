@@ -7,8 +7,13 @@ every gradient is a few matrix products written straight into the flat grad buff
 and each Adam step is one fused kernel per network. `tests/test_sac.py` checks it against the autograd update on the
 same batch and seed; `SACConfig.manual_gradients: false` runs the autograd update instead.
 
-`precision="bf16"` (optional; fp32 is the reference): the hidden layers' matrix products run in
-bfloat16 (AMX/AVX512-BF16 CPUs do them 4-6x faster than fp32 here), from bf16 copies of the fp32
+For ReLU agents the same update runs in C++ where it is built (irlbench/sac_native.cpp via irlbench/native.py:
+`_native_update`, two calls with Adam and the polyak step between); the methods below are then used for
+acting only, and they are the Python-op fallback and the reference the C++ update is tested against.
+
+`precision="bf16"` (optional; fp32 is the reference): in the C++ update the hidden-to-hidden products run
+in bfloat16 from bf16 shadows of the weights (`shadows`), all else fp32; in the Python ops below every
+hidden layer's matrix products run in bfloat16 (AMX/AVX512-BF16 CPUs do them 4-6x faster than fp32 here), from bf16 copies of the fp32
 weights made once per step; the output layers, the losses, the distribution math, the gradients'
 accumulation and Adam stay fp32. Output layers stay fp32 because a Q-value of a few hundred would
 lose its units digit in bf16's 8-bit mantissa.
@@ -107,13 +112,15 @@ class ManualSACUpdate:
     """Binds to one SAC agent's flat buffers; `__call__(batch, reward)` is one full SAC update."""
 
     def __init__(self, sac, precision: str = "fp32", native: bool | None = None):
-        """`native`: the layer loops in C++ (irlbench/native.py; fp32 ReLU agents only). None: wherever
-        the kernels are built (IRLBENCH_NATIVE=0 turns them off); False: Python tensor ops only."""
+        """`native`: the update in C++ (irlbench/native.py; ReLU agents). None: wherever the kernels are
+        built (IRLBENCH_NATIVE=0 turns them off); False: Python tensor ops only. With bf16 the C++ update runs
+        the hidden-to-hidden products in bf16 (first layers, biases and the rest fp32); the Python ops run
+        every hidden layer in bf16."""
         cfg = sac.cfg
         self.sac, self.cfg = sac, cfg
         self.dtype = PRECISIONS[precision]
         self.native = None
-        if native is not False and self.dtype == torch.float32 and cfg.activation == "relu":
+        if native is not False and cfg.activation == "relu":
             self.native = native_kernels()
             if native and self.native is None:
                 raise RuntimeError("the C++ SAC kernels are not available on this machine (see the warning)")
@@ -124,11 +131,15 @@ class ManualSACUpdate:
         self.obs_dim = actor.arch["obs_dim"]
         heads_w = sac.actor_flat.span(actor.mean_head.weight, actor.log_std_head.weight, (2 * self.A, H))
         heads_b = sac.actor_flat.span(actor.mean_head.bias, actor.log_std_head.bias, (2 * self.A,))
-        self.actor = _Net(sac.actor_flat, [(m.weight, m.bias) for m in linears], heads_w, heads_b, self.dtype)
-        self.critic = _critic_net(sac.critic_flat, sac.critic, self.dtype)
-        self.target = _critic_net(sac.target_flat, sac.critic_target, self.dtype)
+        net_dtype = torch.float32 if self.native is not None else self.dtype  # C++: fp32 views, bf16 shadows
+        self.actor = _Net(sac.actor_flat, [(m.weight, m.bias) for m in linears], heads_w, heads_b, net_dtype)
+        self.critic = _critic_net(sac.critic_flat, sac.critic, net_dtype)
+        self.target = _critic_net(sac.target_flat, sac.critic_target, net_dtype)
         self.critic_w_act_t = self.critic.w[0][:, self.obs_dim:, :].transpose(1, 2)  # the action's rows only
-        self.low_precision = self.dtype != torch.float32
+        self.low_precision = net_dtype != torch.float32  # the Python ops' bf16 path
+        # the C++ bf16 path: bf16 copies of the weights of layers 1.. (index 0 unused), refreshed each step
+        self.shadows = {} if self.native is None or self.dtype == torch.float32 else {
+            id(net): [torch.empty(0)] + [w.to(self.dtype) for w in net.w[1:]] for net in (self.actor, self.critic, self.target)}
 
     def _squash_constants(self) -> None:
         """Action scale and offset, the log-prob's constant and the observation clip, from the policy's
@@ -149,7 +160,7 @@ class ManualSACUpdate:
         actor, net = self.actor_module, self.actor
         x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip)
         if self.native is not None:  # keep: the layers' inputs, then the last hidden output
-            head, *kept = self.native.mlp_forward(x, net.w, net.b, net.w_out, net.b_out)
+            head, *kept = self.native.mlp_forward(x, net.w, net.b, net.w_out, net.b_out, [])
             if keep is not None:
                 keep.extend(kept)
             return head
@@ -262,21 +273,30 @@ class ManualSACUpdate:
         net.commit_grads()
 
     # -- the update -------------------------------------------------------------------------------
+    def _refreshed_shadows(self, net: _Net) -> list[torch.Tensor]:
+        """The bf16 copies of `net`'s weights, re-cast from the fp32 ones; [] in fp32."""
+        shadows = self.shadows.get(id(net), [])
+        for low, w in zip(shadows[1:], net.w[1:]):
+            low.copy_(w)
+        return shadows
+
     def _native_update(self, batch: dict[str, torch.Tensor], reward: torch.Tensor, alpha: float) -> dict:
         """The update below in two C++ calls (irlbench/sac_native.cpp), Adam and the polyak step between."""
         sac, cfg, actor, critic, target, policy = self.sac, self.cfg, self.actor, self.critic, self.target, self.actor_module
+        a_low, c_low, t_low = (self._refreshed_shadows(net) for net in (actor, critic, target))
         with torch.no_grad():
             q_loss, *for_actor = self.native.critic_step(
                 batch["obs"], batch["act"], batch["next_obs"], batch["terminated"].float().contiguous(),
                 reward.float().contiguous(), policy.obs_mean, policy.obs_std, self.obs_clip, actor.w, actor.b,
                 actor.w_out, actor.b_out, policy.log_std_min, LOG_STD_MAX, self.scale, self.offset, self.log_prob_const,
                 critic.w, critic.b, critic.w_out, critic.b_out, critic.gw, critic.gb, critic.gw_out, critic.gb_out,
-                target.w, target.b, target.w_out, target.b_out, alpha, cfg.gamma)
+                target.w, target.b, target.w_out, target.b_out, alpha, cfg.gamma, a_low, c_low, t_low)
             sac.critic_opt.step()
             sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
             pi_loss, logp_mean = self.native.actor_step(
                 batch["obs"], for_actor, critic.w, critic.b, critic.w_out, critic.b_out, actor.w, actor.w_out,
-                actor.gw, actor.gb, actor.gw_out, actor.gb_out, self.scale, alpha)
+                actor.gw, actor.gb, actor.gw_out, actor.gb_out, self.scale, alpha, self._refreshed_shadows(critic),
+                a_low)
             sac.actor_opt.step()
             if cfg.learn_alpha:
                 torch.add(logp_mean, sac.target_entropy, out=sac.log_alpha.grad).neg_()

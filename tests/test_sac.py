@@ -371,9 +371,18 @@ def test_fast_act_is_the_policy_forward(precision):
             assert got.shape == want.shape and np.allclose(got, want.numpy(), atol=tol)
 
 
-def test_bf16_update_stays_close_to_fp32():
-    """bf16 matrix products perturb each step slightly (8-bit mantissa), not systematically."""
+@pytest.mark.parametrize("native", [True, False], ids=["cpp", "python"])
+def test_bf16_update_stays_close_to_fp32(native):
+    """bf16 matrix products perturb each step slightly (8-bit mantissa), not systematically: the C++ update
+    (hidden-to-hidden products in bf16) and the Python ops (every hidden layer in bf16)."""
+    from irlbench import native as native_module
+    from irlbench.sac_update import ManualSACUpdate
+
+    if native and not native_module.enabled():
+        pytest.skip("IRLBENCH_NATIVE=0")
     fast, ref = _filled_sac(precision="bf16"), _filled_sac()
+    fast._manual = ManualSACUpdate(fast, "bf16", native=native)
+    assert (fast._manual.native is not None) == native and bool(fast._manual.shadows) == native
     torch.manual_seed(0)
     m_bf16 = fast.train_step()
     torch.manual_seed(0)

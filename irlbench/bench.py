@@ -17,7 +17,7 @@ import yaml
 from irlbench.config import build_dataclass
 from irlbench.envs import get_task, make_env, task_names
 from irlbench.runs import git_commit, package_versions, write_text
-from irlbench.runtime import configure_process
+from irlbench.runtime import configure_process, denormals_flushed
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 
@@ -158,8 +158,8 @@ def peak_memory_mib(task_name: str = "Hopper-v4", buffer_size: int = 1_000_000) 
 
 def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 500, rounds: int = 5) -> list[dict]:
     """SB3's SAC and irlbench's (fp32, and bf16 matrix products) at the same settings, taking turns;
-    then the update alone: irlbench's hand-derived update in fp32 and bf16, its autograd form, and the
-    fp32 matmul floor, all four taking turns."""
+    then the update alone: irlbench's hand-derived update in fp32 and bf16 and the fp32 matmul floor,
+    taking turns, and the update's autograd form."""
     configure_process(threads=1)  # SB3 runs in this process too: same threads, same allocator
     task = get_task(task_name)
     env = make_env(task)
@@ -168,21 +168,27 @@ def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 5
     chunk = max(1, steps // rounds)
     for label, batch, lr, alpha in [("SB3 defaults", 256, 3e-4, None), ("reference IRL", 100, 1e-3, 0.2)]:
         args = (task_name, batch, lr, alpha, steps, warmup)
-        sb3 = _sb3_agent(*args)
+        sb3, sb3_flushed = _sb3_agent(*args), _sb3_agent(*args)
         fp32, fp32_stepper = _our_agent(*args)
         bf16, bf16_stepper = _our_agent(*args, precision="bf16")
+
+        def sb3_ftz():  # SB3 given the flush-to-zero irlbench's update runs under (beside the goal's plain SB3)
+            with denormals_flushed():
+                sb3_flushed(chunk)
         secs = take_turns({"sb3": lambda: sb3(chunk), "fp32": lambda: fp32_stepper.step(chunk),
-                           "bf16": lambda: bf16_stepper.step(chunk)}, rounds)
+                           "bf16": lambda: bf16_stepper.step(chunk), "sb3_ftz": sb3_ftz}, rounds)
         sps = {k: chunk * rounds / v for k, v in secs.items()}
         autograd = SAC(obs_dim, act_dim, env.action_space.low, env.action_space.high,
                        replace(fp32.cfg, manual_gradients=False), seed=0)
         autograd.load_state_dict_full(fp32.state_dict_full())
-        ms = update_ms({"fp32": fp32, "bf16": bf16, "autograd": autograd},
-                       others={"floor": floor_gemms(obs_dim, act_dim, batch)})
+        # the autograd form in turns of its own: its allocations would slow its neighbours' turns
+        ms = update_ms({"fp32": fp32, "bf16": bf16}, others={"floor": floor_gemms(obs_dim, act_dim, batch)})
+        ms |= update_ms({"autograd": autograd}, updates=100, rounds=2)
         floor = ms["floor"]
         rows.append({"task": task_name, "setting": label, "batch": batch, "sb3_steps_s": round(sps["sb3"], 1),
                      "irlbench_steps_s": round(sps["fp32"], 1), "ratio": round(sps["fp32"] / sps["sb3"], 2),
                      "bf16_steps_s": round(sps["bf16"], 1), "bf16_ratio": round(sps["bf16"] / sps["sb3"], 2),
+                     "sb3_ftz_steps_s": round(sps["sb3_ftz"], 1), "ratio_vs_sb3_ftz": round(sps["fp32"] / sps["sb3_ftz"], 2),
                      "update_ms": round(ms["fp32"], 2), "autograd_update_ms": round(ms["autograd"], 2),
                      "bf16_update_ms": round(ms["bf16"], 2), "matmul_floor_ms": round(floor, 2),
                      "update_over_floor": round(ms["fp32"] / floor, 2),

@@ -24,6 +24,7 @@ from irlbench.buffers import ReplayBuffer
 from irlbench.config import positive
 from irlbench.flat import FlatAdam, FlatParameters
 from irlbench.networks import EnsembleQ, GaussianPolicy
+from irlbench.runtime import denormals_flushed
 
 # Relabels a sampled batch (obs, act, next_obs, env_reward, terminated) with a learned reward.
 RewardFn = Callable[[dict], torch.Tensor]
@@ -156,7 +157,11 @@ class SAC(nn.Module):
             self.target_flat.data.lerp_(self.critic_flat.data, self.cfg.tau)
 
     def update(self, batch: dict[str, torch.Tensor], reward_fn: RewardFn | None = None) -> dict[str, torch.Tensor]:
-        """One gradient step of critics, actor and entropy weight on a batch."""
+        """One gradient step of critics, actor and entropy weight on a batch (denormals flushed to zero)."""
+        with denormals_flushed():
+            return self._update(batch, reward_fn)
+
+    def _update(self, batch: dict[str, torch.Tensor], reward_fn: RewardFn | None) -> dict[str, torch.Tensor]:
         with torch.no_grad():
             reward = batch["env_reward"] if reward_fn is None else reward_fn(batch).reshape(-1)
         if self._manual is not None and self.actor is self._manual.actor_module:

@@ -50,7 +50,10 @@ void relu_mask_colsum_(Tensor& g, const Tensor& out, float* __restrict__ bias_gr
   }
 }
 
-constexpr int64_t kLanes = 16;  // one AVX-512 register of floats: independent partial sums the compiler vectorises
+constexpr int64_t kLanes = 16;
+// up to this many output columns the per-row kernels below beat BLAS (measured, 512 x 256 input: 25 vs 53 us
+// at 3 columns, 51 vs 54 at 6, 73 vs 59 at 8, 405 vs 94 at 48); wider heads (Ant, Humanoid, pen) use BLAS
+constexpr int64_t kNarrow = 6;  // one AVX-512 register of floats: independent partial sums the compiler vectorises
 
 // out[r, k] (+)= sum_j h[r, j] w[k, j] (+ bias[k]): a product with few output columns (Q heads, policy heads,
 // dL/d(action)) as per-row dot products; BLAS packs the whole (R, H) input for those and runs 2-4x slower
@@ -191,8 +194,13 @@ Tensor critic_backward(const Tensor& dq, const Tensor& x, const TensorList& kept
   }
   if (grads) return Tensor();
   const int64_t n_act = x.size(1) - act_from, width0 = g.size(2);
+  if (n_act > kNarrow) {  // dL/dx = g W0^T; the action's columns are W0's rows act_from..
+    Tensor grad_act = at::mm(g[0], weights[0][0].narrow(0, act_from, n_act).t());
+    for (int64_t c = 1; c < n; ++c) grad_act.addmm_(g[c], weights[0][c].narrow(0, act_from, n_act).t());
+    return grad_act;
+  }
   Tensor grad_act = at::empty({rows, n_act}, x.options());
-  for (int64_t c = 0; c < n; ++c)  // dL/dx = g W0^T; the action's columns are W0's rows act_from..
+  for (int64_t c = 0; c < n; ++c)
     rows_dot_(g[c].data_ptr<float>(), weights[0][c].data_ptr<float>() + act_from * width0, nullptr,
               grad_act.data_ptr<float>(), rows, width0, n_act, c > 0);
   return grad_act;
@@ -212,6 +220,10 @@ TensorList mlp_forward(const Tensor& x, const TensorList& weights, const TensorL
     out.push_back(h);
   }
   check_float_contiguous(w_out, "policy output weight");
+  if (w_out.size(0) > kNarrow) {
+    out[0] = at::addmm(b_out, h, w_out.t());
+    return out;
+  }
   Tensor head = at::empty({h.size(0), w_out.size(0)}, x.options());
   rows_dot_(h.data_ptr<float>(), w_out.data_ptr<float>(), b_out.data_ptr<float>(), head.data_ptr<float>(), h.size(0),
             h.size(1), w_out.size(0), false);
@@ -228,10 +240,17 @@ void mlp_backward(const Tensor& grad_out, const TensorList& kept, const TensorLi
   const size_t L = weights.size();
   const Tensor& last = kept[L];
   at::sum_out(b_out_grad, grad_out, {0});
-  Tensor g = at::empty_like(last);
-  skinny_backward_(grad_out.data_ptr<float>(), last.data_ptr<float>(), w_out.data_ptr<float>(),
-                   w_out_grad.data_ptr<float>(), g.data_ptr<float>(), bias_grads[L - 1].data_ptr<float>(), last.size(0),
-                   last.size(1), grad_out.size(1));
+  Tensor g;
+  if (grad_out.size(1) > kNarrow) {
+    at::mm_out(w_out_grad, grad_out.t(), last);
+    g = at::mm(grad_out, w_out);
+    relu_mask_colsum_(g, last, bias_grads[L - 1].data_ptr<float>());
+  } else {
+    g = at::empty_like(last);
+    skinny_backward_(grad_out.data_ptr<float>(), last.data_ptr<float>(), w_out.data_ptr<float>(),
+                     w_out_grad.data_ptr<float>(), g.data_ptr<float>(), bias_grads[L - 1].data_ptr<float>(),
+                     last.size(0), last.size(1), grad_out.size(1));
+  }
   for (size_t l = L; l-- > 0;) {
     if (l + 1 < L) relu_mask_colsum_(g, kept[l + 1], bias_grads[l].data_ptr<float>());
     Tensor gw = weight_grads[l];

@@ -267,12 +267,13 @@ def test_layer_norm_critic_is_acmes_layer_norm_mlp():
         assert torch.allclose(q(obs, act)[i], want, atol=1e-5)
 
 
-def _filled_sac(seed=0, **cfg):
+def _filled_sac(seed=0, act_dim=2, **cfg):
     rng = np.random.default_rng(seed)
     cfg = {"batch_size": 16, "hidden_sizes": (16, 16), "buffer_size": 256, **cfg}
-    sac = SAC(5, 2, np.array([-2.0, -1.0]), np.array([2.0, 1.0]), SACConfig(**cfg), seed=0)
+    high = np.linspace(2.0, 1.0, act_dim)
+    sac = SAC(5, act_dim, -high, high, SACConfig(**cfg), seed=0)
     for i in range(64):
-        sac.buffer.add(rng.normal(size=5), rng.uniform(-1, 1, 2), rng.normal(), rng.normal(size=5), i % 9 == 0)
+        sac.buffer.add(rng.normal(size=5), rng.uniform(-1, 1, act_dim), rng.normal(), rng.normal(size=5), i % 9 == 0)
     return sac
 
 
@@ -320,7 +321,8 @@ def _assert_updates_alike(fast, ref, steps: int = 5):
 
 @pytest.mark.parametrize("cfg", [dict(), dict(learn_alpha=False, alpha=0.3),
                                  dict(n_critics=3, hidden_sizes=(16, 8, 12), gamma=0.9, tau=0.2, actor_lr=1e-3),
-                                 dict(n_critics=1, hidden_sizes=(24,), batch_size=1)])
+                                 dict(n_critics=1, hidden_sizes=(24,), batch_size=1),
+                                 dict(act_dim=8)])  # wide heads and dL/da: BLAS instead of the per-row kernels
 def test_native_kernels_equal_the_python_ops(cfg):
     """The C++ update (irlbench/sac_native.cpp) against the same update as Python tensor ops: same
     batches and RNG, every weight, Adam moment and metric after 5 updates. Needs the kernels built (g++ and

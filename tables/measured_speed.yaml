@@ -1,22 +1,23 @@
 # written by `irlbench bench --speed`: SAC env steps/s per task on this machine
 env_steps_per_s:
-  InvertedPendulum-v4: 493.4
-  Pendulum-v1: 539.7
-  Hopper-v4: 152.7
-  Walker2d-v4: 188.2
-  HalfCheetah-v4: 181.9
-  Ant-v4: 193.8
-  Humanoid-v4: 115.8
-  GridWorld-v0: 644.4
-  PendulumHeavy-v1: 794.9
-  LunarLanderContinuous-v3: 104.8
-  LunarLanderWind-v3: 91.1
-  AntMaze_UMazeDense-v4: 81.8
-  AntMaze_MediumDense-v4: 88.7
-  AntMaze_LargeDense-v4: 92.3
-  AdroitHandPen-v1: 85.4
+  InvertedPendulum-v4: 697.4
+  Pendulum-v1: 1039.6
+  Hopper-v4: 204.8
+  Walker2d-v4: 235.7
+  HalfCheetah-v4: 297.4
+  Ant-v4: 267.7
+  Humanoid-v4: 181.8
+  GridWorld-v0: 1146.2
+  PendulumHeavy-v1: 1438.3
+  LunarLanderContinuous-v3: 174.2
+  LunarLanderWind-v3: 171.7
+  AntMaze_UMazeDense-v4: 133.6
+  AntMaze_MediumDense-v4: 131.0
+  AntMaze_LargeDense-v4: 133.9
+  AdroitHandPen-v1: 125.7
+  AntHeading-v0: 146.1
 machine: x86_64
-commit: 15d2f1c755401f6fe8f558e0b4686777f8825286
+commit: ce9f3a5b116d80300cf21e2245eaa36eee648b28-dirty
 versions:
   python: 3.11.7
   irlbench: 0.1.0

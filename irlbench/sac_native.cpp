@@ -345,6 +345,11 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
                        const Tensor& tb_out, double alpha, double gamma, const TensorList& a_low,
                        const TensorList& c_low, const TensorList& t_low) {
   const int64_t rows = obs.size(0), A = act.size(1);
+  TORCH_CHECK(reward.numel() == rows && terminated.numel() == rows && reward.is_contiguous() &&
+                  terminated.is_contiguous() && reward.scalar_type() == at::kFloat &&
+                  terminated.scalar_type() == at::kFloat,
+              "sac_native: reward and terminated must be contiguous fp32 with one value per batch row (", rows,
+              "), got ", reward.numel(), " and ", terminated.numel());
   Tensor x = at::cat({next_obs, obs}).sub_(obs_mean).div_(obs_std).clamp_(-obs_clip, obs_clip);
   TensorList policy = mlp_forward(x, aw, ab, aw_out, ab_out, a_low);
   Tensor eps = at::cat({at::randn({rows, A}, obs.options()), at::randn({rows, A}, obs.options())});

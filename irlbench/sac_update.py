@@ -159,11 +159,8 @@ class ManualSACUpdate:
         each layer's input: the hidden layers' in the compute dtype, then the output layer's in fp32."""
         actor, net = self.actor_module, self.actor
         x = ((obs - actor.obs_mean) / actor.obs_std).clamp(-actor.obs_clip, actor.obs_clip)
-        if self.native is not None:  # keep: the layers' inputs, then the last hidden output
-            head, *kept = self.native.mlp_forward(x, net.w, net.b, net.w_out, net.b_out, [])
-            if keep is not None:
-                keep.extend(kept)
-            return head
+        if self.native is not None and keep is None:  # acting (the C++ update runs its own policy pass)
+            return self.native.mlp_forward(x, net.w, net.b, net.w_out, net.b_out, [])[0]
         x = self._hidden_layers(x, torch.addmm, net.w_t, net.b, keep)
         return torch.addmm(net.b_out, x, net.w_out_t)
 

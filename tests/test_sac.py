@@ -330,7 +330,7 @@ def test_native_kernels_equal_the_python_ops(cfg):
     from irlbench import native
     from irlbench.sac_update import ManualSACUpdate
 
-    if not native.enabled():
+    if not native.enabled():  # the user switched the C++ path off for this run: nothing of it to test
         pytest.skip("IRLBENCH_NATIVE=0")
     assert native.kernels() is not None, "the C++ SAC kernels did not build (see the warning above)"
     fast, ref = _filled_sac(**cfg), _filled_sac(**cfg)
@@ -380,7 +380,7 @@ def test_bf16_update_stays_close_to_fp32(native):
     from irlbench import native as native_module
     from irlbench.sac_update import ManualSACUpdate
 
-    if native and not native_module.enabled():
+    if native and not native_module.enabled():  # C++ path switched off for this run; the python case still runs
         pytest.skip("IRLBENCH_NATIVE=0")
     fast, ref = _filled_sac(precision="bf16"), _filled_sac()
     fast._manual = ManualSACUpdate(fast, "bf16", native=native)

@@ -30,13 +30,16 @@ class RunConfig:
     checkpoint_every: int | None = None  # checkpoint interval (None: at every evaluation)
     demos: str | None = None       # demo source: path to .npz or `minari:<id>` (None: the task's committed demos)
     keep_best: bool = False        # also keep the state at the best evaluation (best.pt), e.g. for a transfer
+    divergence_bound: float | None = None   # a metric above this in magnitude ... (None: 1e10)
+    divergence_patience: int | None = None  # ... for this many iterations in a row = diverged (None: 3)
 
     def __post_init__(self):
         from irlbench.config import positive
 
         positive("run", total_steps=self.total_steps, eval_every=self.eval_every,
                  eval_episodes=self.eval_episodes, n_expert_trajs=self.n_expert_trajs,
-                 checkpoint_every=self.checkpoint_every)
+                 checkpoint_every=self.checkpoint_every, divergence_bound=self.divergence_bound,
+                 divergence_patience=self.divergence_patience)
 
 
 @dataclass

@@ -7,7 +7,7 @@ import os
 import signal
 import sys
 
-from irlbench.errors import UserError
+from irlbench.errors import UserError, one_line
 
 
 def _single_thread() -> None:
@@ -61,6 +61,12 @@ def cmd_expert(args) -> int:
     from irlbench.envs import get_task
     from irlbench.experts import ensure_expert
 
+    from irlbench.trainer import check_seed
+
+    check_seed(args.seed)
+    for flag, value in (("--n-demos", args.n_demos), ("--steps", args.steps)):
+        if value is not None and value <= 0:
+            raise UserError(f"{flag} must be a positive integer, got {value}")
     task = get_task(args.env)
     changes = {k: v for k, v in {"algo": args.algo, "steps": args.steps}.items() if v is not None}
     if changes:
@@ -87,9 +93,12 @@ def cmd_run(args) -> int:
     from irlbench.tables import print_run_summary
     from irlbench.trainer import run_experiment
 
+    from irlbench.sweep import check_suite_name
+
     overrides = parse_set_overrides(args.set or [])
     if args.steps is not None and args.steps <= 0:
         raise UserError(f"--steps must be a positive integer, got {args.steps}")
+    check_suite_name(args.suite, nested=True)
     folder, rows = run_experiment(args.algo, args.env, args.seed, overrides, args.steps, args.suite,
                                   Path(args.results), progress=not args.no_progress, argv=args.argv)
     print_run_summary(folder, rows)
@@ -100,18 +109,18 @@ def cmd_transfer(args) -> int:
     _single_thread()
     from pathlib import Path
 
-    import yaml
-
     from irlbench.config import deep_merge, parse_set_overrides
     from irlbench.envs import get_task, make_env
     from irlbench.runs import write_json
     from irlbench.transfer import load_run, plot_trajectories, rollout_xy
     from irlbench.trainer import run_experiment
 
+    from irlbench.runs import read_run_config
+
     source = Path(args.source)
     if not (source / "config.yaml").exists():
         raise UserError(f"--from {source}: not a run folder (no config.yaml); expected e.g. results/runs/piro/<task>/seed0")
-    stored = yaml.safe_load((source / "config.yaml").read_text())
+    stored = read_run_config(source / "config.yaml")
     overrides = parse_set_overrides(args.set or [])
     if "reward_from" in overrides or "reward_from_best" in overrides:
         raise UserError("--set reward_from / reward_from_best are what --from / --checkpoint give; leave them out")
@@ -167,7 +176,7 @@ def cmd_sweep(args) -> int:
     _single_thread()
     from pathlib import Path
 
-    from irlbench.sweep import estimate, expand, load_suite, missing_demos, run_suite
+    from irlbench.sweep import estimate, expand, load_suite, missing_demos, run_suite, summarise
 
     suite = load_suite(args.suite, args.scale, args.seeds)
     runs = expand(suite)
@@ -190,12 +199,14 @@ def cmd_sweep(args) -> int:
     if args.confirm and sys.stdin.isatty() and input("run it? [y/N] ").strip().lower() not in ("y", "yes"):
         print("not started")
         return 0
-    results = run_suite(suite, Path(args.results), workers=workers, backend=args.backend)
-    failed = [(spec, status) for spec, status in results if status != "ok"]
-    for spec, status in failed:
-        print(f"{spec.algo} {spec.task} seed {spec.seed}: {status}", file=sys.stderr)
-    print(f"suite {suite.name}: {len(results) - len(failed)} runs complete, {len(failed)} failed")
-    return 2 if failed and not args.keep_going else 0
+    results = run_suite(suite, Path(args.results), workers=workers, backend=args.backend, wait=args.wait)
+    for spec, status in results:
+        if status != "ok":
+            print(f"{spec.algo} {spec.task} seed {spec.seed}: {status}", file=sys.stderr)
+    counts = summarise(results)
+    print(f"suite {suite.name}: {counts['ok']} runs complete, {counts['diverged']} diverged, {counts['failed']} failed, "
+          f"{counts['skipped']} skipped (running elsewhere; --wait waits for them)")
+    return 2 if (counts["failed"] or counts["diverged"]) and not args.keep_going else 0
 
 
 def _expert_returns(tasks) -> dict:
@@ -229,9 +240,11 @@ def cmd_table(args) -> int:
     algos, tasks = suite.algo_names(), list(suite.tasks)
     paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
     table = build_table(df, algos, tasks, _expert_returns(tasks), suite.highlight, paper, suite.paper_columns)
+    gain = f" Gain = {suite.highlight} minus the best other method." if suite.highlight in algos else ""
     caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
-               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run. Expert = mean return "
-               f"of the task's committed demos. Gain = {suite.highlight} minus the best other method. Runtime per "
+               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged or failed "
+               f"runs are named in their cell and not counted (nor in the IQM). Expert = mean return "
+               f"of the task's committed demos.{gain} Runtime per "
                f"iteration = wall seconds per 5,000 env steps, range over tasks.")
     aggregate = iqm_aggregate(df, algos, tasks)
     agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | [{r.ci_low:.3f}, {r.ci_high:.3f}] |\n" for r in aggregate.itertuples())
@@ -256,15 +269,19 @@ def cmd_plot(args) -> int:
     if args.kind == "grid":
         return _plot_grid(args)
 
-    from irlbench.sweep import TABLES_DIR, load_suite
+    from irlbench.sweep import TABLES_DIR, check_suite_name, load_suite, suite_names
 
+    check_suite_name(args.suite, nested=True)
     suite_name, groups = args.suite, {}
-    if (TABLES_DIR / f"{args.suite}.yaml").exists():
+    is_suite = (TABLES_DIR / f"{args.suite}.yaml").exists()
+    if is_suite:
         suite = load_suite(args.suite, args.scale)
         suite_name, groups = suite.name, dict(suite.groups)
     df = load_results(Path(args.results), suite_name)
     if df.empty:
-        raise UserError(f"no results under {Path(args.results) / suite_name}; run `irlbench sweep --suite {args.suite}` first")
+        hint = (f"run `irlbench sweep --suite {args.suite}` first" if is_suite else
+                f"{args.suite!r} is neither a suite ({', '.join(suite_names())}) nor a results folder with runs")
+        raise UserError(f"no results under {Path(args.results) / suite_name}; {hint}")
     present = set(df["task"])
     groups = {g: [t for t in tasks if t in present] for g, tasks in groups.items()}
     groups = {g: tasks for g, tasks in groups.items() if tasks}
@@ -291,11 +308,24 @@ def _plot_grid(args) -> int:
     files = sorted(Path(args.results, args.suite).glob(f"*/{task.name}/seed{args.seed}/recovered_reward.npy"))
     if not files:
         raise UserError(f"no recovered rewards under {Path(args.results) / args.suite}; run reward learners on {task.name} first")
-    rewards = {f.parts[-4]: np.load(f, allow_pickle=False) for f in files}
+    rewards = {f.parts[-4]: _load_reward_map(f) for f in files}
     out = Path(args.out or f"tables/{args.suite}_grid")
     paths = plot_grid_rewards(rewards, make_env(task).unwrapped, out)
     print("wrote " + ", ".join(map(str, paths)))
     return 0
+
+
+def _load_reward_map(path):
+    """A recovered_reward.npy: plain numbers only (never a pickle), or a one-line error naming the file."""
+    import numpy as np
+
+    try:
+        reward = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
+        raise UserError(f"{path}: not a plain array of numbers ({one_line(exc)[:100]}); remove it or rerun its run") from None
+    if not np.issubdtype(reward.dtype, np.number) or not np.isfinite(reward).all():
+        raise UserError(f"{path}: expected finite numbers, got dtype {reward.dtype}; remove it or rerun its run")
+    return reward
 
 
 def _bench_side_by_side(args) -> int:
@@ -334,14 +364,26 @@ def cmd_bench(args) -> int:
     from irlbench.bench import measure_speed, write_speed
     from irlbench.sweep import SPEED_FILE, TABLES_DIR
 
+    from irlbench.envs import get_task
+    from irlbench.runs import REPO_ROOT
+
+    if args.steps <= 0:
+        raise UserError(f"--steps must be a positive integer, got {args.steps}")
+    for name in args.tasks or []:
+        get_task(name)
     if not args.speed:
         return _bench_side_by_side(args)
     from irlbench.sweep import measured_speed
 
     data = measure_speed(args.tasks or None, args.steps)
-    data["env_steps_per_s"] = {**measured_speed(), **data["env_steps_per_s"]}  # keep tasks not re-measured
-    write_speed(TABLES_DIR / SPEED_FILE, data)
-    print(f"written to {TABLES_DIR / SPEED_FILE}")
+    if args.update_estimates:  # the tracked file the sweep's cost estimate reads: only when asked
+        data["env_steps_per_s"] = {**measured_speed(), **data["env_steps_per_s"]}  # keep tasks not re-measured
+        out = TABLES_DIR / SPEED_FILE
+    else:
+        out = REPO_ROOT / "results" / "bench" / SPEED_FILE
+    write_speed(out, data)
+    print(f"written to {out}" + ("" if args.update_estimates else
+                                 " (--update-estimates writes it into tables/ for the sweep's cost estimate)"))
     return 0
 
 
@@ -418,6 +460,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dry-run", action="store_true", help="print the runs and the estimated cost, run nothing")
     s.add_argument("--confirm", action="store_true", help="print the cost and ask before running")
     s.add_argument("--keep-going", action="store_true", help="exit 0 even when some runs failed (tables show them missing)")
+    s.add_argument("--wait", action="store_true",
+                   help="wait for runs that another process is running (default: skip them), then collect them")
     s.set_defaults(func=cmd_sweep)
 
     s = sub.add_parser("pin", help="show the pinned small-scale scores, or re-run and rewrite them (--update)")
@@ -429,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--speed", action="store_true", help="instead: SAC env steps/s on each task -> tables/measured_speed.yaml")
     s.add_argument("--tasks", nargs="*", default=None)
     s.add_argument("--steps", type=int, default=1000)
+    s.add_argument("--update-estimates", action="store_true",
+                   help="with --speed: write the speeds into tables/measured_speed.yaml (the sweep's cost estimate; a "
+                        "tracked file) instead of results/bench/")
     s.add_argument("--no-phases", action="store_true",
                    help="skip the PIRO / ML-IRL outer-iteration phase split (two iterations each, a few minutes)")
     s.set_defaults(func=cmd_bench)
@@ -464,7 +511,7 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         if args.debug:
             raise
-        print(f"irlbench: error: {exc}", file=sys.stderr)
+        print(f"irlbench: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("irlbench: interrupted; finished results are kept, rerun the same command to resume", file=sys.stderr)

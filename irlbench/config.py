@@ -7,6 +7,7 @@ UserErrors that name the key and what is accepted.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import types
 import typing
@@ -50,7 +51,10 @@ def parse_set_overrides(items: list[str]) -> dict[str, Any]:
         except yaml.YAMLError:
             raise UserError(f"malformed --set {item!r}: value {raw!r} is not a YAML scalar") from None
         if isinstance(value, dict):
-            raise UserError(f"malformed --set {item!r}: value must be a scalar or a list")
+            if re.fullmatch(r"[^\s:{}]+:", raw.strip()):  # `run.demos=minari:` is a string ending in a colon
+                value = raw.strip()
+            else:
+                raise UserError(f"malformed --set {item!r}: value must be a scalar or a list")
         value = _yaml11_number(value)
         node = out
         parts = key.split(".")
@@ -143,8 +147,10 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
     return value
 
 
-def build_dataclass(cls: type, values: Mapping[str, Any], where: str = "config"):
-    """Instantiate a (frozen) dataclass from a mapping, rejecting unknown keys by name."""
+def build_dataclass(cls: type, values: Mapping[str, Any], where: str | None = None):
+    """Instantiate a (frozen) dataclass from a mapping, rejecting unknown keys and out-of-range values by name
+    (`where` prefixes the names in messages; default: the class name without 'Config', e.g. sac, run)."""
+    where = where or (cls.__name__.removesuffix("Config").lower() or "config")
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     kwargs = {}
@@ -155,6 +161,7 @@ def build_dataclass(cls: type, values: Mapping[str, Any], where: str = "config")
                 f"accepted: {', '.join(sorted(fields))}"
             )
         kwargs[key] = _coerce(value, hints[key], f"{where}.{key}")
+        check_range(key, kwargs[key], f"{where}.{key}")
     try:
         obj = cls(**kwargs)
     except (TypeError, ValueError) as exc:
@@ -176,5 +183,69 @@ def to_plain(obj: Any) -> Any:
 def positive(where: str, **values: float) -> None:
     """Raise a UserError for the first value that is not > 0 (used in __post_init__)."""
     for name, value in values.items():
-        if value is not None and value <= 0:
+        if value is not None and not value > 0:  # `not >`: NaN fails too
             raise UserError(f"{where}.{name} must be > 0, got {value!r}")
+
+
+# -- value ranges, checked for every key wherever a config is resolved --------------------------
+# A rule per name pattern, so that every algorithm's fields are checked alike without a check per
+# class: learning rates and sizes must be > 0, decays >= 0, fractions in [0, 1], every number finite.
+# Counts where 0 is meaningful (learning_starts, reward_clamp = no clamp, ...) match no rule.
+POSITIVE_COUNTS = {"agent_trajs", "epochs", "max_epochs", "chunk", "iterations_per_call", "updates_per_iteration",
+                   "patience", "snippet_length", "pref_levels", "pref_episodes_per_level", "n_interpolations",
+                   "n_features", "bottleneck", "policy_backups", "disc_every", "agent_window", "max_reward_updates",
+                   "beta_rounds", "expert_resample", "buffer_size", "n_critics", "update_every", "eval_episodes",
+                   "n_expert_trajs", "total_steps", "eval_every", "checkpoint_every"}
+NON_NEGATIVE = {"reward_clamp", "disc_clamp", "reward_bound", "grad_penalty", "gp_weight", "ent_weight", "l2_weight",
+                "pref_weight", "chi_alpha", "mu_init", "mu_min", "mu_max", "epsilon", "alpha", "learning_starts",
+                "prior_variance", "refine_scale", "target_distance", "bound_scale", "scale_factor"}
+FRACTIONS = {"holdout_fraction", "reset_prob", "beta_decay"}  # (sac.tau and gamma: SACConfig checks them)
+# Hard limits that keep a typo from allocating the machine away (a 1e13-row buffer, a 1e12 batch).
+UPPER_LIMITS = {"buffer_size": 100_000_000, "batch_size": 1_000_000, "hidden_sizes": 65_536}
+
+
+def _is_rate(name: str) -> bool:
+    return name == "lr" or name.endswith("_lr") or name.startswith("lr_")
+
+
+def _is_positive_count(name: str) -> bool:
+    return (name in POSITIVE_COUNTS or name.endswith("batch_size")
+            or (name.endswith("_steps") and name != "learning_starts"))
+
+
+def check_range(name: str, value: Any, where: str) -> None:
+    """One-line UserError when a config value is outside what its name allows (see the rules above)."""
+    if value is None or isinstance(value, bool):
+        return
+    if isinstance(value, tuple):
+        if name.endswith("hidden_sizes"):
+            for i, width in enumerate(value):
+                if not isinstance(width, int) or width <= 0:
+                    raise UserError(f"{where}[{i}] must be a positive layer width, got {width!r}")
+                if width > UPPER_LIMITS["hidden_sizes"]:
+                    raise UserError(f"{where}[{i}] = {width} is above the limit {UPPER_LIMITS['hidden_sizes']:,}")
+        return
+    if isinstance(value, str):
+        if name.endswith("activation"):
+            from irlbench.networks import ACTIVATIONS
+
+            if value not in ACTIVATIONS:
+                raise UserError(f"{where} must be one of {', '.join(sorted(ACTIVATIONS))}, got {value!r}"
+                                f"{did_you_mean(value, sorted(ACTIVATIONS))}")
+        return
+    if not isinstance(value, (int, float)):
+        return
+    if isinstance(value, float) and not math.isfinite(value):
+        raise UserError(f"{where} must be a finite number, got {value!r}")
+    if (_is_rate(name) or _is_positive_count(name)) and value <= 0:
+        raise UserError(f"{where} must be > 0, got {value!r}")
+    if name in NON_NEGATIVE and value < 0:
+        raise UserError(f"{where} must be >= 0, got {value!r}")
+    if name in FRACTIONS and not 0 <= value <= 1:
+        raise UserError(f"{where} must lie in [0, 1], got {value!r}")
+    if "weight_decay" in name and value < 0:
+        raise UserError(f"{where} must be >= 0, got {value!r}")
+    limit = UPPER_LIMITS.get(name) or (UPPER_LIMITS["batch_size"] if name.endswith("batch_size") else None)
+    if limit is not None and value > limit:
+        raise UserError(f"{where} = {value:,} is above the limit {limit:,} (a typo? it would allocate "
+                        f"{'that many transitions' if name == 'buffer_size' else 'a batch that large'})")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import sys
 import zipfile
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from irlbench.errors import UserError
+from irlbench.errors import UserError, one_line
 
 FORMAT_VERSION = 1
 REQUIRED = ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths")
@@ -172,6 +173,8 @@ def load_npz(path: Path) -> ExpertDemos:
     path = Path(path)
     if not path.exists():
         raise UserError(f"demo file {path} does not exist; create it with `irlbench expert --env <task>` or point --set run.demos= at a file or minari:<dataset id>")
+    if not path.is_file():
+        raise UserError(f"demo source {path} is a directory, not a file; point --set run.demos= at its demos.npz")
     with open(path, "rb") as fh:
         magic = fh.read(4)
     if magic[:1] == b"\x80":
@@ -198,6 +201,8 @@ def load_npz(path: Path) -> ExpertDemos:
             meta = json.loads(str(arrays.pop("meta_json")))
         except json.JSONDecodeError:
             raise UserError(f"{path}: metadata is not valid JSON") from None
+        if not isinstance(meta, dict):
+            raise UserError(f"{path}: metadata (meta_json) must be a JSON object, got {type(meta).__name__}")
     demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"), meta=meta)
     demos.validate(str(path))
     return demos
@@ -216,12 +221,22 @@ def flatten_dict_observations(space, observations: dict) -> np.ndarray:
 
 def load_minari(dataset_id: str) -> ExpertDemos:
     """A local Minari dataset (offline), e.g. `minari:D4RL/pen/human-v2`."""
+    if not dataset_id.strip():
+        raise UserError("minari: needs a dataset id, e.g. --set run.demos=minari:mujoco/hopper/expert-v0")
     try:
         import minari
 
+        local = set(minari.list_local_datasets())
+    except Exception as exc:
+        raise UserError(f"cannot load Minari dataset {dataset_id!r}: Minari's local store is unreadable ({one_line(exc)})") from None
+    if dataset_id not in local:
+        where = os.environ.get("MINARI_DATASETS_PATH", "~/.minari/datasets")
+        raise UserError(f"cannot load Minari dataset {dataset_id!r}: it is not in the local store ({where}); "
+                        f"download it first (`minari download {dataset_id}`); local: {', '.join(sorted(local)) or 'none'}")
+    try:
         dataset = minari.load_dataset(dataset_id)
-    except Exception as exc:  # minari raises several types for a missing dataset
-        raise UserError(f"cannot load Minari dataset {dataset_id!r}: {exc}") from None
+    except Exception as exc:  # minari raises several types for a broken dataset
+        raise UserError(f"cannot load Minari dataset {dataset_id!r}: {one_line(exc)}") from None
     obs, act, rew, term, trunc, lengths = [], [], [], [], [], []
     for ep in dataset.iterate_episodes():
         if isinstance(ep.observations, dict):  # the same flattening as make_env (AntMaze datasets)

@@ -15,3 +15,9 @@ def did_you_mean(name: str, accepted: list[str]) -> str:
         close = difflib.get_close_matches(name.lower(), list(lowered), n=1, cutoff=0.5)
         close = [lowered[c] for c in close]
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line (type and message, inner newlines folded), for messages and status files."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if isinstance(exc, UserError) else f"{type(exc).__name__}: {text}"

@@ -23,7 +23,7 @@ from tqdm.auto import tqdm
 from irlbench.config import build_dataclass, deep_merge
 from irlbench.data import ExpertDemos, load_npz
 from irlbench.envs import TaskSpec, is_mujoco, make_env, sim_state
-from irlbench.errors import UserError
+from irlbench.errors import UserError, one_line
 from irlbench.evaluate import evaluate, random_policy_return
 from irlbench.networks import GaussianPolicy
 from irlbench.runs import REPO_ROOT, atomic_write, package_versions, write_json
@@ -165,6 +165,48 @@ def _ppo_policy_export(model, vec_normalize, task_env) -> GaussianPolicy:
     return policy.eval()
 
 
+PPO_STATE_FILE, LEGACY_PPO_FILES = "ppo_state.pt", ("ppo_checkpoint.zip", "ppo_vecnormalize.pkl")
+
+
+def _vecnormalize_state(venv) -> dict:
+    """VecNormalize's running statistics as tensors (its own save is a pickle, which can run code when loaded)."""
+    t = lambda x: torch.as_tensor(np.asarray(x, dtype=np.float64))
+    return {"obs_mean": t(venv.obs_rms.mean), "obs_var": t(venv.obs_rms.var), "obs_count": float(venv.obs_rms.count),
+            "ret_mean": t(venv.ret_rms.mean), "ret_var": t(venv.ret_rms.var), "ret_count": float(venv.ret_rms.count),
+            "returns": t(venv.returns)}
+
+
+def _load_vecnormalize_state(venv, state: dict) -> None:
+    venv.obs_rms.mean, venv.obs_rms.var = state["obs_mean"].numpy(), state["obs_var"].numpy()
+    venv.obs_rms.count = state["obs_count"]
+    venv.ret_rms.mean, venv.ret_rms.var = state["ret_mean"].numpy(), state["ret_var"].numpy()
+    venv.ret_rms.count = state["ret_count"]
+    venv.returns = state["returns"].numpy()
+
+
+def _ppo_state(model, venv) -> dict:
+    """Everything a PPO training resumes from, as plain tensors and numbers (loaded with weights_only=True)."""
+    return {"policy": model.policy.state_dict(), "optimizer": model.policy.optimizer.state_dict(),
+            "num_timesteps": int(model.num_timesteps), "n_updates": int(model._n_updates),
+            "vecnormalize": _vecnormalize_state(venv) if hasattr(venv, "obs_rms") else None}
+
+
+def _read_ppo_state(folder: Path) -> dict:
+    """A PPO state irlbench wrote; SB3 zips and VecNormalize pickles of earlier versions are refused by name."""
+    path = folder / PPO_STATE_FILE
+    legacy = [folder / name for name in LEGACY_PPO_FILES if (folder / name).exists()]
+    if not path.exists() and legacy:
+        raise UserError(f"{legacy[0]}: an SB3 zip / pickle checkpoint, which can run code when loaded, so irlbench "
+                        f"does not load it; remove {', '.join(p.name for p in legacy)} to train from scratch")
+    try:
+        state = torch.load(path, weights_only=True)
+        if not isinstance(state, dict) or not {"policy", "optimizer", "num_timesteps"} <= state.keys():
+            raise ValueError("not an irlbench PPO state")
+        return state
+    except Exception as exc:
+        raise UserError(f"{path}: unreadable PPO state ({one_line(exc)[:120]}); remove it to train from scratch") from None
+
+
 def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -178,26 +220,30 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     log_std_init = float(hp.pop("log_std_init", 0.0))
     venv = DummyVecEnv([lambda: make_env(task)])
     venv.seed(seed)
-    ckpt, norm_ckpt, meta_path = work / "ppo_checkpoint.zip", work / "ppo_vecnormalize.pkl", work / "ppo_progress.json"
-    start_from = work if ckpt.exists() else _warm_start_dir(task, seed)
+    ckpt, meta_path = work / PPO_STATE_FILE, work / "ppo_progress.json"
+    own = ckpt.exists() or any((work / name).exists() for name in LEGACY_PPO_FILES)
+    start_from = work if own else _warm_start_dir(task, seed)
+    if normalize_obs:
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
+    model = PPO("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
+                policy_kwargs=dict(activation_fn=activation, net_arch=dict(pi=net_arch, vf=net_arch),
+                                   log_std_init=log_std_init, ortho_init=False), **hp)
+    saved = {"history": [], "best_return": -np.inf, "wall_s": 0.0}
     if start_from is not None:
-        # Our own checkpoint (an earlier, interrupted call, or the warm-start task's): SB3's format, never a
-        # downloaded file.
-        if normalize_obs:
-            venv = VecNormalize.load(str(start_from / norm_ckpt.name), venv)
-        model = PPO.load(str(start_from / ckpt.name), env=venv, device="cpu")
+        # Our own state (an earlier, interrupted call, or the warm-start task's): plain tensors, never a pickle
+        state = _read_ppo_state(start_from)
+        try:
+            model.policy.load_state_dict(state["policy"])
+            model.policy.optimizer.load_state_dict(state["optimizer"])
+            if normalize_obs and state.get("vecnormalize") is not None:
+                _load_vecnormalize_state(venv, state["vecnormalize"])
+        except (RuntimeError, KeyError, ValueError) as exc:
+            raise UserError(f"{start_from / PPO_STATE_FILE}: does not fit this task's PPO ({one_line(exc)[:120]})") from None
         if start_from == work:
+            model.num_timesteps, model._n_updates = state["num_timesteps"], state.get("n_updates", 0)
             saved = json.loads(meta_path.read_text())
         else:
-            model.num_timesteps = 0
-            saved = {"history": [], "best_return": -np.inf, "wall_s": 0.0, "warm_start": spec.warm_start}
-    else:
-        if normalize_obs:
-            venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
-        model = PPO("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
-                    policy_kwargs=dict(activation_fn=activation, net_arch=dict(pi=net_arch, vf=net_arch),
-                                       log_std_init=log_std_init, ortho_init=False), **hp)
-        saved = {"history": [], "best_return": -np.inf, "wall_s": 0.0}
+            saved = {**saved, "warm_start": spec.warm_start}
     eval_env = make_env(task)
     start = time.perf_counter() - saved["wall_s"]
     bar = _progress(task, spec.steps, model.num_timesteps, progress)
@@ -215,9 +261,8 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
                     save_policy(policy, work / "best")
                 bar.set_postfix(eval=f"{result.return_mean:.0f}", best=f"{saved['best_return']:.0f}")
                 saved["wall_s"] = time.perf_counter() - start
-                atomic_write(ckpt, lambda f: model.save(f), binary=True)
-                if normalize_obs:
-                    atomic_write(norm_ckpt, lambda f: f.write(__import__("pickle").dumps(venv)), binary=True)
+                state = _ppo_state(model, venv)
+                atomic_write(ckpt, lambda f: torch.save(state, f), binary=True)
                 write_json(meta_path, saved)
             return self.num_timesteps < spec.steps
 
@@ -236,7 +281,8 @@ def _warm_start_dir(task: TaskSpec, seed: int) -> Path | None:
         return None
     source = get_task(task.expert.warm_start)
     folder = work_dir_for(source, seed)
-    if source.expert.algo != "ppo" or not (folder / "ppo_checkpoint.zip").exists():
+    if source.expert.algo != "ppo" or not ((folder / PPO_STATE_FILE).exists()
+                                           or any((folder / name).exists() for name in LEGACY_PPO_FILES)):
         raise UserError(f"{task.name}'s expert starts from {source.name}'s PPO checkpoint, which is not in {folder}; "
                         f"train it first: `irlbench expert --env {source.name} --out <scratch folder>` (with the "
                         "default --out its committed demos come from the cache and nothing trains)")

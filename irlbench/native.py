@@ -40,7 +40,9 @@ def _cpu_flags() -> str:
 def build_name() -> str:
     import torch
 
-    tag = hashlib.sha1(f"{_cpu_flags()}|{torch.__version__}".encode()).hexdigest()[:10]
+    # the source's hash too: checkouts of different versions share one cache and keep a build each
+    source = hashlib.sha1(SOURCE.read_bytes()).hexdigest()
+    tag = hashlib.sha1(f"{_cpu_flags()}|{torch.__version__}|{source}".encode()).hexdigest()[:10]
     return f"irlbench_sac_native_{tag}"
 
 

@@ -12,12 +12,15 @@ def save_figure(fig, out: Path) -> list[Path]:
     """Write a figure as PNG and PDF next to each other and close it."""
     import matplotlib.pyplot as plt
 
+    from irlbench.runs import atomic_write
+
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     paths = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    for p in paths:
-        fig.savefig(p, dpi=120)
-    plt.close(fig)
+    try:
+        for p in paths:  # atomic: a kill mid-write leaves the previous figure, never half of one
+            atomic_write(p, lambda f, fmt=p.suffix[1:]: fig.savefig(f, dpi=120, format=fmt), binary=True)
+    finally:
+        plt.close(fig)
     return paths
 
 

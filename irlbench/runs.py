@@ -21,7 +21,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable, Iterator
 
-from irlbench.errors import UserError
+from irlbench.errors import UserError, one_line
 
 # The one results schema: a row per evaluation, for every algorithm.
 EVAL_FIELDS = ["algo", "task", "seed", "iteration", "env_steps", "updates", "wall_s",
@@ -87,6 +87,84 @@ def read_rows(path: Path) -> list[dict]:
     return list(csv.DictReader(io.StringIO(text)))
 
 
+def read_eval_rows(path: Path) -> list[dict]:
+    """evals.csv rows, checked: the header is runs.EVAL_FIELDS and every number parses; a damaged file is a
+    one-line UserError naming it."""
+    try:
+        rows = read_rows(path)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise UserError(f"{path}: unreadable result rows ({exc}); remove the run folder to run it again") from None
+    if not rows:
+        return rows
+    if list(rows[0].keys()) != EVAL_FIELDS:
+        raise UserError(f"{path}: not an irlbench evals.csv (header {', '.join(map(str, rows[0].keys()))[:80]!r}); "
+                        "remove the run folder to run it again")
+    for i, row in enumerate(rows):
+        try:
+            for key in ("seed", "iteration", "env_steps", "updates"):
+                int(row[key])
+            for key in ("wall_s", "return_mean", "return_std", "normalised"):
+                float(row[key])
+        except (TypeError, ValueError):
+            raise UserError(f"{path}: row {i + 1} is damaged ({key}={row.get(key)!r}); remove the run folder "
+                            "to run it again") from None
+    return rows
+
+
+def read_status(folder: Path) -> dict | None:
+    """status.json of a run folder (None when absent); a damaged one is a one-line UserError naming it."""
+    path = Path(folder) / "status.json"
+    if not path.exists():
+        return None
+    try:
+        status = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: damaged status file ({one_line(exc)}); remove it and rerun the run's command "
+                        "to resume it from its checkpoint") from None
+    if not isinstance(status, dict) or not isinstance(status.get("status"), str):
+        raise UserError(f"{path}: not a run status (expected an object with a 'status' string); remove it and "
+                        "rerun the run's command to resume it from its checkpoint")
+    return status
+
+
+def read_run_config(path: Path) -> dict:
+    """A run folder's config.yaml (safe YAML, a mapping with the run's keys) or a one-line UserError."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise UserError(f"{path}: damaged run config ({one_line(exc)[:120]}); remove the run folder to run it "
+                        "again") from None
+    missing = [k for k in ("algo", "task", "seed", "algorithm", "sac", "run") if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise UserError(f"{path}: not an irlbench run config (missing {', '.join(missing)}); remove the run folder "
+                        "to run it again")
+    return data
+
+
+def cut_jsonl(path: Path, last_iteration: int) -> None:
+    """Keep the lines of a metrics/recovery log up to `last_iteration` (a resume recomputes the rest); a torn or
+    foreign line is dropped too."""
+    if not path.exists():
+        return
+    kept = []
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(row, dict) and isinstance(row.get("iteration"), int) and row["iteration"] <= last_iteration:
+            kept.append(line + "\n")
+    write_text(path, "".join(kept))
+
+
+def remove_stale_temp_files(folder: Path) -> None:
+    """Temp files of atomic writes that a kill inside the write left behind (called under the folder's lock)."""
+    for tmp in Path(folder).glob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+
+
 def truncate_rows(path: Path, keep: int) -> None:
     """Keep the header and the first `keep` rows (resume drops rows written after a checkpoint)."""
     if not path.exists():
@@ -95,19 +173,24 @@ def truncate_rows(path: Path, keep: int) -> None:
     write_text(path, "".join(lines[: keep + 1]))
 
 
+class RunInUseError(UserError):
+    """Another process holds the run folder's lock: the run is going on elsewhere."""
+
+
 @contextmanager
-def locked(folder: Path) -> Iterator[None]:
-    """An exclusive lock on a run folder: a second process on the same run fails at once."""
+def locked(folder: Path, wait: bool = False) -> Iterator[None]:
+    """An exclusive lock on a run folder: a second process on the same run fails at once (or, with `wait`,
+    blocks until the first lets go)."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fh = open(folder / ".lock", "w")
     except OSError as exc:
         raise UserError(f"cannot write the run folder {folder}: {exc.strerror or exc}") from None
     try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fh, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         fh.close()
-        raise UserError(f"run folder {folder} is in use by another process") from None
+        raise RunInUseError(f"run folder {folder} is in use by another process") from None
     try:
         yield
     finally:

@@ -9,13 +9,15 @@ instance or an existing cluster (`RAY_ADDRESS`; the results folder must then be 
 from __future__ import annotations
 
 import os
+import re
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from multiprocessing import get_context
 from pathlib import Path
+from typing import Any
 
 from irlbench.config import build_dataclass, load_yaml
-from irlbench.errors import UserError
+from irlbench.errors import UserError, did_you_mean, one_line
 from irlbench.runs import REPO_ROOT
 
 TABLES_DIR = REPO_ROOT / "tables"
@@ -68,12 +70,30 @@ class RunSpec:
     overrides: dict
 
 
+SUITE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+def suite_names() -> list[str]:
+    return sorted(p.stem for p in TABLES_DIR.glob("*.yaml") if p.name != SPEED_FILE)
+
+
+def check_suite_name(name: str, nested: bool = False) -> None:
+    """Suite names become folders under the results root: plain names only (`nested`: a/b for transfers),
+    never absolute or with '..', so no suite writes outside the results root."""
+    parts = name.split("/") if nested else [name]
+    if not name or not all(SUITE_NAME.match(p) and p not in (".", "..") for p in parts):
+        raise UserError(f"suite name {name!r} must be letters, digits, '_', '-' or '.'"
+                        f"{' (parts joined by /)' if nested else ''}, not a path")
+
+
 def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) -> SuiteSpec:
+    check_suite_name(name)
     path = TABLES_DIR / f"{name}.yaml"
     if not path.exists():
-        known = sorted(p.stem for p in TABLES_DIR.glob("*.yaml") if p.name != SPEED_FILE)
-        raise UserError(f"unknown suite {name!r}; accepted: {', '.join(known)}")
-    suite = build_dataclass(SuiteSpec, {"name": name, **load_yaml(path)}, where=f"suite[{name}]").at_scale(scale)
+        raise UserError(f"unknown suite {name!r}{did_you_mean(name, suite_names())}; accepted: {', '.join(suite_names())}")
+    suite = build_dataclass(SuiteSpec, {"name": name, **load_yaml(path)}, where=f"suite[{name}]")
+    validate_suite(suite)
+    suite = suite.at_scale(scale)
     if scale not in (None, "full"):
         suite = replace(suite, name=f"{name}-{scale}")  # results/<suite>-<scale>/: scales never mix
     if n_seeds is not None:
@@ -81,6 +101,61 @@ def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) 
             raise UserError(f"--seeds must be a positive integer, got {n_seeds}")
         suite = replace(suite, seeds=tuple(range(n_seeds)))
     return suite
+
+
+def _check_steps(steps: Any, where: str, algos: list[str]) -> None:
+    if not isinstance(steps, dict):
+        raise UserError(f"{where} must map an algorithm (or 'default') to a budget, got {steps!r}")
+    for key, value in steps.items():
+        if key != "default" and key not in algos:
+            raise UserError(f"{where}: {key!r} is not an algorithm of the suite{did_you_mean(str(key), algos)}; "
+                            f"accepted: default, {', '.join(algos)}")
+        if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+            raise UserError(f"{where}.{key} must be a positive integer budget, got {value!r}")
+
+
+def validate_suite(suite: SuiteSpec) -> None:
+    """Everything a suite file says is checked when it is loaded (and so by --dry-run): algorithms, tasks,
+    budgets and overrides of the suite and of every scale, used or not."""
+    from irlbench.envs import get_task
+    from irlbench.registry import get_algorithm_entry
+    from irlbench.trainer import resolve_config
+
+    where = f"suite[{suite.name}]"
+    if isinstance(suite.algos, str) and suite.algos != "all":
+        raise UserError(f"{where}.algos must be a list of algorithms or 'all', got {suite.algos!r}")
+    algos = suite.algo_names()
+    for algo in algos:
+        get_algorithm_entry(algo)
+    for task in suite.tasks:
+        get_task(task)
+    _check_steps(suite.steps, f"{where}.steps", algos)
+    if not isinstance(suite.overrides, dict):
+        raise UserError(f"{where}.overrides must map an algorithm to its settings, got {suite.overrides!r}")
+    scales = [build_dataclass(ScaleSpec, spec or {}, where=f"{where}.scales.{name}") for name, spec in suite.scales.items()]
+    for name, sc in zip(suite.scales, scales):
+        _check_steps(sc.steps, f"{where}.scales.{name}.steps", algos)
+        for task in sc.tasks or ():
+            get_task(task)
+    tasks = list(dict.fromkeys([*suite.tasks, *(t for sc in scales for t in sc.tasks or ())]))
+    for algo, values in suite.overrides.items():
+        if algo not in algos:
+            raise UserError(f"{where}.overrides: {algo!r} is not an algorithm of the suite{did_you_mean(str(algo), algos)}")
+        if not isinstance(values, dict):
+            raise UserError(f"{where}.overrides.{algo} must be a mapping of {algo} settings, got {values!r}")
+        compatible = [t for t in tasks if _tabular_fits(algo, t)]
+        try:  # resolved exactly as the runs will resolve it: unknown keys and bad values fail now
+            if compatible:
+                resolve_config(algo, compatible[0], 0, values)
+        except UserError as exc:
+            raise UserError(f"{where}.overrides.{algo}: {exc}") from None
+
+
+def _tabular_fits(algo: str, task: str) -> bool:
+    from irlbench.envs import get_task
+    from irlbench.registry import get_algorithm_entry
+
+    return get_algorithm_entry(algo).tabular == (get_task(task).expert.algo == "exact")
 
 
 def expand(suite: SuiteSpec) -> list[RunSpec]:
@@ -134,8 +209,9 @@ def estimate(runs: list[RunSpec]) -> dict:
             continue
         steps = r.steps or get_task(r.task).total_steps
         env_steps += steps
-        if r.task in speed:
-            hours += steps / speed[r.task] / 3600
+        rate = speed.get(r.task)
+        if isinstance(rate, (int, float)) and not isinstance(rate, bool) and rate > 0:  # a zero or junk speed is unknown
+            hours += steps / rate / 3600
         else:
             unknown.add(r.task)
     return {"runs": len(runs), "offline_runs": offline, "env_steps": env_steps, "hours": hours,
@@ -149,24 +225,57 @@ def missing_demos(runs: list[RunSpec]) -> list[str]:
 
 
 # -- running ----------------------------------------------------------------------------------
-def _run_one(spec: RunSpec, suite: str, results_root: str) -> tuple[RunSpec, str]:
+# Outcomes of one run in a sweep: "ok", "skipped (running elsewhere)", "diverged: ..." or "failed: ...".
+SKIPPED = "skipped (running elsewhere)"
+
+
+def _run_one(spec: RunSpec, suite: str, results_root: str, wait: bool = False) -> tuple[RunSpec, str]:
+    """One run of a sweep; never raises (a failure is the outcome, and the run folder's status says why)."""
     os.environ["OMP_NUM_THREADS"] = "1"
     from irlbench.runtime import configure_process
 
     configure_process(threads=1)
-    from irlbench.trainer import run_experiment
+    from irlbench.runs import RunInUseError, locked, run_dir
+    from irlbench.trainer import DivergenceError, run_experiment
 
     try:
+        if wait:  # wait for the process running it elsewhere to let go; then it resumes or returns finished
+            with locked(run_dir(Path(results_root), suite, spec.algo, spec.task, spec.seed), wait=True):
+                pass
         run_experiment(spec.algo, spec.task, spec.seed, spec.overrides, spec.steps, suite, Path(results_root), progress=False)
         return spec, "ok"
-    except UserError as exc:
-        return spec, f"error: {exc}"
+    except RunInUseError:
+        return spec, SKIPPED
+    except DivergenceError as exc:
+        return spec, f"diverged: {one_line(exc)}"
+    except Exception as exc:  # one crash never stops the sweep
+        return spec, f"failed: {one_line(exc)}"
 
 
-def run_suite(suite: SuiteSpec, results_root: Path, workers: int = 1, backend: str = "local") -> list[tuple[RunSpec, str]]:
+def summarise(results: list[tuple[RunSpec, str]]) -> dict[str, int]:
+    """Counts of the outcomes: ok / diverged / failed / skipped."""
+    kinds = {"ok": 0, "diverged": 0, "failed": 0, "skipped": 0}
+    for _, outcome in results:
+        kinds["ok" if outcome == "ok" else outcome.split(":")[0].split(" ")[0]] += 1
+    return kinds
+
+
+def run_suite(suite: SuiteSpec, results_root: Path, workers: int = 1, backend: str = "local",
+              wait: bool = False) -> list[tuple[RunSpec, str]]:
+    """Every run of the suite, with its outcome; with `wait`, runs held by another process are waited for
+    at the end (and then resume or return finished) instead of being skipped."""
+    results = _run_all(expand(suite), suite, results_root, workers, backend)
+    if wait:
+        held = [spec for spec, outcome in results if outcome == SKIPPED]
+        root = str(Path(results_root).resolve())
+        results = [r for r in results if r[1] != SKIPPED] + [_run_one(spec, suite.name, root, wait=True) for spec in held]
+    return results
+
+
+def _run_all(runs: list[RunSpec], suite: SuiteSpec, results_root: Path, workers: int,
+             backend: str) -> list[tuple[RunSpec, str]]:
     from tqdm.auto import tqdm
 
-    runs = expand(suite)
     results = []
     bar = tqdm(total=len(runs), desc=f"suite {suite.name}", unit="run")
     root = str(Path(results_root).resolve())
@@ -180,9 +289,12 @@ def run_suite(suite: SuiteSpec, results_root: Path, workers: int = 1, backend: s
             bar.update(1)
     else:
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(_run_one, spec, suite.name, root) for spec in runs]
+            futures = {pool.submit(_run_one, spec, suite.name, root): spec for spec in runs}
             for fut in as_completed(futures):
-                results.append(fut.result())
+                try:
+                    results.append(fut.result())
+                except Exception as exc:  # the worker process itself died (killed, out of memory)
+                    results.append((futures[fut], f"failed: worker process died ({one_line(exc)})"))
                 bar.update(1)
     bar.close()
     return results
@@ -193,8 +305,12 @@ def _run_ray(runs: list[RunSpec], suite: str, root: str, workers: int, bar) -> l
         import ray
     except ImportError:
         raise UserError("the ray backend needs Ray: pip install 'irlbench[ray]'") from None
+    from irlbench import reaper
+
     address = os.environ.get("RAY_ADDRESS")
     started = not ray.is_initialized()
+    # a local instance started here dies with this process, even a SIGKILLed one (irlbench/reaper.py)
+    watchdog = reaper.start() if started and not address else None
     if started:
         kwargs = {"address": address} if address else {"num_cpus": max(1, workers), "include_dashboard": False}
         ray.init(ignore_reinit_error=True, log_to_driver=False, **kwargs)
@@ -210,3 +326,6 @@ def _run_ray(runs: list[RunSpec], suite: str, root: str, workers: int, bar) -> l
     finally:
         if started:
             ray.shutdown()
+        if watchdog is not None:
+            watchdog.kill()
+            watchdog.wait()

@@ -7,18 +7,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from irlbench.runs import read_rows
+from irlbench.runs import read_eval_rows, read_status
 
 
 def load_results(results_root: Path, suite: str) -> pd.DataFrame:
     """Every evaluation row under results/<suite>/, with its run's status."""
     frames = []
     for path in sorted(Path(results_root, suite).glob("*/*/seed*/evals.csv")):
-        rows = read_rows(path)
+        rows = read_eval_rows(path)
         if rows:
             frame = pd.DataFrame(rows)
-            status_path = path.parent / "status.json"
-            frame["status"] = __import__("json").loads(status_path.read_text()).get("status") if status_path.exists() else "unknown"
+            frame["status"] = (read_status(path.parent) or {}).get("status", "unknown")
             frames.append(frame)
     if not frames:
         return pd.DataFrame()
@@ -57,6 +56,14 @@ def print_run_summary(folder: Path, rows: list[dict]) -> None:
 MISSING = "—"
 
 
+NOT_COUNTED = ("diverged", "failed")  # statuses whose last evaluation is not a final score
+
+
+def counted_runs(final: pd.DataFrame) -> pd.DataFrame:
+    """The final rows of runs that count: not diverged or failed (their last good evaluation is no score)."""
+    return final[~final["status"].isin(NOT_COUNTED)] if "status" in final.columns else final
+
+
 def cell_stats(final: pd.DataFrame) -> pd.DataFrame:
     """(task, algo) -> mean, std (population, over seeds), n of the final return."""
     return final.groupby(["task", "algo"])["return_mean"].agg(mean="mean", std=lambda x: float(np.std(x)),
@@ -75,12 +82,15 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
                 paper_columns: dict | None = None) -> pd.DataFrame:
     """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain."""
     final = final_rows(df) if not df.empty else df
-    stats = cell_stats(final) if not df.empty else pd.DataFrame(columns=["task", "algo", "mean", "std", "n"])
-    lookup = {(r.task, r.algo): r for r in stats.itertuples()}
-    diverged = {}
+    unfinished = {}  # (task, algo) -> "1 diverged, 2 failed": such runs have no final score and are not counted
     if not df.empty and "status" in final.columns:
-        bad = final[final["status"] == "diverged"]
-        diverged = bad.groupby(["task", "algo"]).size().to_dict()
+        bad = final[final["status"].isin(NOT_COUNTED)]
+        for (task, algo), group in bad.groupby(["task", "algo"]):
+            counts = group["status"].value_counts()
+            unfinished[(task, algo)] = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+        final = counted_runs(final)
+    stats = cell_stats(final) if not final.empty else pd.DataFrame(columns=["task", "algo", "mean", "std", "n"])
+    lookup = {(r.task, r.algo): r for r in stats.itertuples()}
     columns = ["Expert", *algos] + (["Gain"] if highlight in algos else [])
     rows, index = [], []
     for task in tasks:
@@ -89,8 +99,8 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
         for algo in algos:
             r = lookup.get((task, algo))
             row[algo] = f"{r.mean:.1f} ± {r.std:.1f}" if r is not None else MISSING
-            if (task, algo) in diverged:  # a diverged run's last good evaluation counts, flagged
-                row[algo] += f" ({diverged[(task, algo)]} diverged)"
+            if (task, algo) in unfinished:
+                row[algo] += f" ({unfinished[(task, algo)]}, not counted)"
             if r is not None:
                 means[algo] = r.mean
         if "Gain" in columns:
@@ -137,7 +147,7 @@ def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: in
     from rliable import library as rly
     from rliable import metrics
 
-    final = final_rows(df)
+    final = counted_runs(final_rows(df))
     scores, skipped = {}, []
     for algo in algos:
         sub = final[(final["algo"] == algo) & final["task"].isin(tasks)]

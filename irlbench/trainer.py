@@ -35,12 +35,15 @@ from irlbench.data import load_demos
 from irlbench.envs import TaskSpec, get_task, make_env, task_names
 from irlbench.errors import UserError
 from irlbench.evaluate import evaluate, normalised_score
-from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, locked, read_rows, run_dir, run_metadata,
-                           truncate_rows, write_json, write_text)
+from irlbench.errors import one_line
+from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, cut_jsonl, locked, read_eval_rows, read_run_config,
+                           read_status, remove_stale_temp_files, run_dir, run_metadata, truncate_rows, write_json,
+                           write_text)
 from irlbench.sac import SACConfig
 
 DEFAULT_RESULTS = Path("results")
 CHECKPOINT_FILE, BEST_FILE = "checkpoint.pt", "best.pt"  # the latest state; the best evaluation's (run.keep_best)
+DIVERGENCE_BOUND, DIVERGENCE_PATIENCE = 1e10, 3  # run.divergence_bound / _patience when left at None
 
 
 class DivergenceError(UserError):
@@ -74,14 +77,20 @@ def algorithm_yaml(name: str) -> dict:
 def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None = None,
                    steps: int | None = None) -> ResolvedConfig:
     """algorithms/<algo>.yaml default + task block + overrides; task spec supplies run and sac defaults."""
+    check_seed(seed)
     cls = registry.load_algorithm_class(algo)
     task = get_task(task_name)
+    entry = registry.get_algorithm_entry(algo)
+    if entry.tabular and task.expert.algo != "exact":
+        tabular_tasks = [n for n in task_names() if get_task(n).expert.algo == "exact"]
+        raise UserError(f"{algo} is a tabular method: it runs only on tasks with an exact tabular MDP "
+                        f"({', '.join(tabular_tasks)}), not on {task.name}")
     layers = algorithm_yaml(algo)
     merged = deep_merge(layers.get("default", {}), layers.get(task.name, {}), overrides or {})
-    sac_values = deep_merge(task.sac, merged.pop("sac", {}) or {})
+    sac_values = deep_merge(task.sac, _block(merged, "sac"))
     run_values = deep_merge({"total_steps": task.total_steps, "eval_every": task.eval_every,
                              "eval_episodes": task.eval_episodes, "n_expert_trajs": task.n_expert_trajs},
-                            merged.pop("run", {}) or {})
+                            _block(merged, "run"))
     if steps is not None:
         run_values["total_steps"] = steps
     if merged.get("lfo") and not registry.get_algorithm_entry(algo).lfo:
@@ -94,6 +103,25 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
                           algorithm=algorithm,
                           sac=build_dataclass(SACConfig, sac_values, where="sac"),
                           run=build_dataclass(RunConfig, run_values, where="run"))
+
+
+MAX_SEED = 2**32 - 1  # numpy's and gymnasium's seeds are 32-bit
+
+
+def check_seed(seed: Any) -> None:
+    """Seeds are integers in [0, 2**32 - 1]: what numpy, torch and gymnasium all accept."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise UserError(f"--seed must be an integer in [0, {MAX_SEED}], got {seed!r}")
+
+
+def _block(merged: dict, name: str) -> dict:
+    """Pop the `sac:` or `run:` block; a scalar there (`--set sac=3`) is a one-line error."""
+    value = merged.pop(name, None)
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise UserError(f"{name} must be a mapping of {name} settings (e.g. --set {name}.KEY=VALUE), got {value!r}")
+    return value
 
 
 def _finite(metrics: dict[str, float]) -> None:
@@ -145,38 +173,49 @@ class Trainer:
         config_path = self.folder / "config.yaml"
         if not config_path.exists():
             return "fresh"
-        if not same_config(yaml.safe_load(config_path.read_text()), self.cfg.to_dict()):
+        if not same_config(read_run_config(config_path), self.cfg.to_dict()):
             raise UserError(f"{self.folder} holds a run with a different config; use another --suite or remove it")
-        status = json.loads((self.folder / "status.json").read_text()).get("status") if (self.folder / "status.json").exists() else None
-        if status == "complete":
+        if (read_status(self.folder) or {}).get("status") == "complete":
             return "complete"
-        return "resume" if (self.folder / "checkpoint.pt").exists() else "fresh"
+        return "resume" if (self.folder / CHECKPOINT_FILE).exists() else "fresh"
 
     # -- loop ----------------------------------------------------------------------------
     def run(self) -> list[dict]:
         # Bad input (demos, config) fails here, before the run folder is created.
         algo = None if (self.folder / "config.yaml").exists() else self._build()
         with locked(self.folder):
+            remove_stale_temp_files(self.folder)
             mode = self._check_folder()
             if mode == "complete":
-                return read_rows(self.folder / "evals.csv")
-            algo = algo or self._build()
+                rows = read_eval_rows(self.folder / "evals.csv")
+                if not rows:
+                    raise UserError(f"{self.folder / 'evals.csv'}: the run is marked complete but has no evaluation "
+                                    "rows (a damaged folder); remove the run folder to run it again")
+                return rows
             counters = {"progress": 0, "env_steps": 0, "updates": 0, "iteration": 0, "wall_s": 0.0, "rows": 0}
-            if mode == "resume":
-                counters = self._load_checkpoint(algo)
-            else:
-                for stale in ("evals.csv", "metrics.jsonl", "recovery.jsonl"):
-                    (self.folder / stale).unlink(missing_ok=True)
-                write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
-                write_json(self.folder / "meta.json", run_metadata(self.argv))
-            write_json(self.folder / "status.json", {"status": "running"})
             try:
+                algo = algo or self._build()
+                if mode == "resume":
+                    counters = self._load_checkpoint(algo)
+                else:
+                    for stale in ("evals.csv", "metrics.jsonl", "recovery.jsonl"):
+                        (self.folder / stale).unlink(missing_ok=True)
+                    write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
+                    write_json(self.folder / "meta.json", run_metadata(self.argv))
+                write_json(self.folder / "status.json", {"status": "running"})
                 self._loop(algo, counters)
             except DivergenceError as exc:
                 write_json(self.folder / "status.json", {"status": "diverged", "reason": str(exc), **counters})
                 raise
+            except KeyboardInterrupt:
+                write_json(self.folder / "status.json", {"status": "interrupted", **counters})
+                raise
+            except Exception as exc:  # any failure is recorded with its reason; the caller decides what follows
+                if (self.folder / "config.yaml").exists():
+                    write_json(self.folder / "status.json", {"status": "failed", "reason": one_line(exc), **counters})
+                raise
             write_json(self.folder / "status.json", {"status": "complete", **counters})
-            return read_rows(self.folder / "evals.csv")
+            return read_eval_rows(self.folder / "evals.csv")
 
     def _loop(self, algo: Algorithm, c: dict) -> None:
         run = self.cfg.run
@@ -185,8 +224,9 @@ class Trainer:
         bar = tqdm(total=run.total_steps, initial=c["progress"], disable=not self.progress, dynamic_ncols=True,
                    desc=f"{self.cfg.algo} {self.cfg.task.name} s{self.cfg.seed}", mininterval=1.0,
                    unit="upd" if algo.offline else "step", unit_scale=True)
-        self.best_return = max((float(r["return_mean"]) for r in read_rows(self.folder / "evals.csv")),
+        self.best_return = max((float(r["return_mean"]) for r in read_eval_rows(self.folder / "evals.csv")),
                                default=-np.inf) if c["rows"] else -np.inf
+        self._over_bound = 0
         if c["progress"] == 0 and c["rows"] == 0:
             self._evaluate(algo, c, time.perf_counter() - start, bar)
         while c["progress"] < run.total_steps:
@@ -197,6 +237,7 @@ class Trainer:
             if info.steps <= 0 or info.steps > limit:
                 raise RuntimeError(f"{self.cfg.algo}.train_iteration advanced {info.steps} steps, allowed 1..{limit}")
             _finite(info.metrics)
+            self._check_bound(info.metrics)
             c["progress"] += info.steps
             c["env_steps"] += info.env_steps
             c["updates"] += info.updates
@@ -209,6 +250,19 @@ class Trainer:
                 c["wall_s"] = time.perf_counter() - start
                 self._save_checkpoint(algo, c)
         bar.close()
+
+    def _check_bound(self, metrics: dict[str, float]) -> None:
+        """Finite divergence: a metric above run.divergence_bound in magnitude for run.divergence_patience
+        iterations in a row (a critic loss of 1e32 is finite and meaningless)."""
+        run = self.cfg.run
+        bound = run.divergence_bound if run.divergence_bound is not None else DIVERGENCE_BOUND
+        patience = run.divergence_patience if run.divergence_patience is not None else DIVERGENCE_PATIENCE
+        over = {k: v for k, v in metrics.items() if isinstance(v, (int, float)) and abs(v) > bound}
+        self._over_bound = self._over_bound + 1 if over else 0
+        if self._over_bound >= patience:
+            name, value = max(over.items(), key=lambda kv: abs(kv[1]))
+            raise DivergenceError(f"training diverged: {name} = {value:.3g}, above the bound {bound:g} "
+                                  f"(run.divergence_bound) for {patience} iterations in a row")
 
     def _evaluate(self, algo: Algorithm, c: dict, wall_s: float, bar) -> None:
         run = self.cfg.run
@@ -260,12 +314,20 @@ class Trainer:
         try:
             state = torch.load(self.folder / "checkpoint.pt", weights_only=True)
         except Exception as exc:
-            raise UserError(f"{self.folder / 'checkpoint.pt'}: unreadable checkpoint ({exc}); remove it to restart") from None
-        algo.load_state_dict(state["algorithm"])
-        torch.set_rng_state(state["torch_rng"])
-        counters = state["counters"]
+            raise UserError(f"{self.folder / 'checkpoint.pt'}: unreadable checkpoint ({one_line(exc)}); "
+                            "remove it to restart the run") from None
+        try:
+            algo.load_state_dict(state["algorithm"])
+            torch.set_rng_state(state["torch_rng"])
+            counters = dict(state["counters"])
+        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+            raise UserError(f"{self.folder / CHECKPOINT_FILE}: a checkpoint of another run or version "
+                            f"({one_line(exc)}); remove it to restart the run") from None
         # rows appended after the checkpoint are recomputed by the resumed run
+        read_eval_rows(self.folder / "evals.csv")  # a damaged file fails here, by name
         truncate_rows(self.folder / "evals.csv", counters["rows"])
+        for name in ("metrics.jsonl", "recovery.jsonl"):
+            cut_jsonl(self.folder / name, counters["iteration"])
         return counters
 
 

@@ -81,9 +81,9 @@ def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkey
     (tmp_path / "PendulumTarget").mkdir()
     train_expert(source, 0, False, tmp_path / "Pendulum-v1")
     loaded = []
-    real_load = __import__("stable_baselines3").PPO.load
-    monkeypatch.setattr("stable_baselines3.PPO.load", lambda path, **kw: loaded.append(path) or real_load(path, **kw))
+    real_read = experts._read_ppo_state
+    monkeypatch.setattr(experts, "_read_ppo_state", lambda folder: loaded.append(folder) or real_read(folder))
     train_expert(target, 0, False, tmp_path / "PendulumTarget")
-    assert loaded == [str(tmp_path / "Pendulum-v1" / "ppo_checkpoint.zip")]
+    assert loaded == [tmp_path / "Pendulum-v1"]
     summary = json.loads((tmp_path / "PendulumTarget" / "training.json").read_text())
     assert [h["env_steps"] for h in summary["history"]] == [64]  # its own budget, counted from 0

@@ -38,11 +38,18 @@ def test_means_stds_missing_cells_and_gain(synthetic):
     assert table.loc["runtime per iteration (s)", "bc"] == MISSING
 
 
-def test_diverged_runs_are_flagged(synthetic):
+def test_diverged_and_failed_runs_are_named_and_not_counted(synthetic):
     df = synthetic.assign(status="complete")
     df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "diverged"
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
-    assert table.loc["Ant-v4", "gail"] == "1000.0 ± 100.0 (1 diverged)"
+    # seeds 0 and 1 end at 900 and 1100: only seed 0 counts, the diverged one is named
+    assert table.loc["Ant-v4", "gail"] == "900.0 ± 0.0 (1 diverged, not counted)"
+    df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 0), "status"] = "failed"
+    table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
+    assert table.loc["Ant-v4", "gail"] == "— (1 diverged, 1 failed, not counted)"
+    from irlbench.tables import iqm_aggregate
+
+    assert "gail" not in set(iqm_aggregate(df, ["gail", "piro"], ["Ant-v4"], reps=50)["algo"])
 
 
 def test_paper_rows_interleaved(synthetic, tmp_path):

@@ -13,8 +13,31 @@ import torch
 FIELDS = ("obs", "act", "next_obs", "env_reward", "terminated")
 
 
+def available_memory_bytes() -> int | None:
+    """MemAvailable of this machine (Linux), or None where it cannot be read."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError):
+        pass
+    return None
+
+
+def check_buffer_fits(obs_dim: int, act_dim: int, capacity: int) -> None:
+    """A one-line UserError, before allocating, when a buffer would not fit in this machine's free memory."""
+    need = int(capacity) * (2 * obs_dim + act_dim + 2) * 4
+    free = available_memory_bytes()
+    if free is not None and need > 0.8 * free:
+        from irlbench.errors import UserError
+
+        raise UserError(f"sac.buffer_size={int(capacity):,} needs ~{need / 2**30:.1f} GiB for this task "
+                        f"(obs dim {obs_dim}, action dim {act_dim}); {free / 2**30:.1f} GiB are free")
+
+
 class ReplayBuffer:
     def __init__(self, obs_dim: int, act_dim: int, capacity: int):
+        check_buffer_fits(obs_dim, act_dim, capacity)
         self.capacity = int(capacity)
         self.obs_dim, self.act_dim = obs_dim, act_dim
         # Preallocated once: a 1M-step Hopper buffer is ~100 MB of float32.

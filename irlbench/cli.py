@@ -117,6 +117,13 @@ def cmd_transfer(args) -> int:
 
     from irlbench.runs import read_run_config
 
+    from irlbench.sweep import check_suite_name
+
+    for flag, value in (("--steps", args.steps), ("--episodes", args.episodes)):
+        if value is not None and value <= 0:
+            raise UserError(f"{flag} must be a positive integer, got {value}")
+    if args.suite is not None:
+        check_suite_name(args.suite, nested=True)
     source = Path(args.source)
     if not (source / "config.yaml").exists():
         raise UserError(f"--from {source}: not a run folder (no config.yaml); expected e.g. results/runs/piro/<task>/seed0")
@@ -266,12 +273,11 @@ def cmd_plot(args) -> int:
     from irlbench.plots import plot_curves
     from irlbench.tables import load_results
 
-    if args.kind == "grid":
-        return _plot_grid(args)
-
     from irlbench.sweep import TABLES_DIR, check_suite_name, load_suite, suite_names
 
     check_suite_name(args.suite, nested=True)
+    if args.kind == "grid":
+        return _plot_grid(args)
     suite_name, groups = args.suite, {}
     is_suite = (TABLES_DIR / f"{args.suite}.yaml").exists()
     if is_suite:

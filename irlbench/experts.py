@@ -57,13 +57,16 @@ def load_policy(folder: Path):
     folder = Path(folder)
     if not (folder / POLICY_FILE).exists():
         raise UserError(f"no expert policy in {folder}; train one with `irlbench expert --env <task>`")
-    arch = json.loads((folder / POLICY_META_FILE).read_text())
-    maze_task = arch.pop("maze_walker_task", None)
-    policy = GaussianPolicy(**{**arch, "hidden_sizes": tuple(arch["hidden_sizes"])})
     try:
+        arch = json.loads((folder / POLICY_META_FILE).read_text())
+        maze_task = arch.pop("maze_walker_task", None)
+        policy = GaussianPolicy(**{**arch, "hidden_sizes": tuple(arch["hidden_sizes"])})
+    except Exception as exc:
+        raise UserError(f"{folder / POLICY_META_FILE}: not an expert policy's architecture ({one_line(exc)[:120]})") from None
+    try:  # weights_only: a file holding pickled objects is refused, never unpickled
         policy.load_state_dict(torch.load(folder / POLICY_FILE, weights_only=True))
     except Exception as exc:
-        raise UserError(f"{folder / POLICY_FILE}: cannot load expert weights ({exc})") from None
+        raise UserError(f"{folder / POLICY_FILE}: cannot load expert weights ({one_line(exc)[:120]})") from None
     if maze_task is not None:
         return _maze_walker(maze_task, policy.eval())
     return policy.eval()

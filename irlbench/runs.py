@@ -92,13 +92,14 @@ def read_eval_rows(path: Path) -> list[dict]:
     one-line UserError naming it."""
     try:
         rows = read_rows(path)
+        header = next(csv.reader(io.StringIO(path.read_text())), None) if path.exists() else None
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise UserError(f"{path}: unreadable result rows ({exc}); remove the run folder to run it again") from None
+    if header is not None and header != EVAL_FIELDS:
+        raise UserError(f"{path}: not an irlbench evals.csv (header {','.join(header)[:60]!r}); "
+                        "remove the run folder to run it again")
     if not rows:
         return rows
-    if list(rows[0].keys()) != EVAL_FIELDS:
-        raise UserError(f"{path}: not an irlbench evals.csv (header {', '.join(map(str, rows[0].keys()))[:80]!r}); "
-                        "remove the run folder to run it again")
     for i, row in enumerate(rows):
         try:
             for key in ("seed", "iteration", "env_steps", "updates"):

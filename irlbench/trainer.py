@@ -92,6 +92,9 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
                              "eval_episodes": task.eval_episodes, "n_expert_trajs": task.n_expert_trajs},
                             _block(merged, "run"))
     if steps is not None:
+        given = (overrides or {}).get("run", {}) if isinstance((overrides or {}).get("run"), dict) else {}
+        if "total_steps" in given and given["total_steps"] != steps:
+            raise UserError(f"--steps {steps} and run.total_steps={given['total_steps']} disagree; give one of them")
         run_values["total_steps"] = steps
     if merged.get("lfo") and not registry.get_algorithm_entry(algo).lfo:
         # one check for all: methods without the option and those that inherit it (AIRL, the moment-matching

@@ -10,9 +10,9 @@ from typing import Callable
 
 import numpy as np
 import torch
-import yaml
 
-from irlbench.errors import UserError
+from irlbench.errors import UserError, one_line
+from irlbench.runs import read_run_config
 
 
 @dataclass
@@ -39,13 +39,17 @@ def load_run(folder: str | Path, best: bool = False) -> LoadedRun:
                         "evaluation's state; use the final one (leave out --checkpoint best) or rerun with it")
     if not ckpt.exists():
         raise UserError(f"{folder}: the run has no checkpoint.pt yet (run it first: `irlbench run ...`)")
-    stored = yaml.safe_load(cfg_path.read_text())
+    stored = read_run_config(cfg_path)
     cfg = resolve_config(stored["algo"], stored["task"], stored["seed"],
                          {**stored["algorithm"], "sac": stored["sac"], "run": stored["run"]})
     trainer = Trainer(cfg, folder, progress=False)
     algo = trainer._build()
-    state = torch.load(ckpt, weights_only=True)
-    algo.load_state_dict(state["algorithm"])
+    try:  # weights_only: a checkpoint holding pickled objects is refused, never unpickled
+        state = torch.load(ckpt, weights_only=True)
+        algo.load_state_dict(state["algorithm"])
+    except Exception as exc:
+        raise UserError(f"{ckpt}: unreadable or foreign checkpoint ({one_line(exc)[:120]}); rerun the source run "
+                        "to rewrite it") from None
     return LoadedRun(stored["algo"], stored["task"], stored["seed"], algo, algo.ctx.obs_dim, algo.ctx.act_dim)
 
 

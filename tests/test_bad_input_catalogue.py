@@ -134,3 +134,375 @@ def test_divergence_stops_with_a_message_and_keeps_the_checkpoint(tmp_path, monk
     status = json.loads((folder / "status.json").read_text())
     assert status["status"] == "diverged" and status["progress"] == 200
     assert torch.load(folder / "checkpoint.pt", weights_only=True)["counters"]["progress"] == 200
+
+
+# -- values that reach torch or numpy: every algorithm's own fields, by the rule its name falls under --------
+def _field_cases() -> list[tuple[str, list[str], str]]:
+    """Bad values for each registered online/offline algorithm's fields, derived from its Config: a rate
+    that is NaN, infinite, zero or negative; a size or count of zero; a negative layer width; an unknown
+    activation. Each must fail where the config is resolved, before anything is written."""
+    import dataclasses
+
+    from irlbench import registry
+    from irlbench.config import _is_positive_count, _is_rate
+
+    cases = []
+    for algo in registry.algorithm_names(include_tabular=False):
+        fields = {f.name: f for f in dataclasses.fields(registry.load_algorithm_class(algo).Config)}
+        base = ["run", "--algo", algo, "--env", "Pendulum-v1", "--steps", "10"]
+        rates = [n for n in fields if _is_rate(n)][:2]
+        counts = [n for n in fields if _is_positive_count(n)][:2]
+        widths = [n for n in fields if n.endswith("hidden_sizes")][:1]
+        activations = [n for n in fields if n.endswith("activation")][:1]
+        for name in rates:
+            cases.append((f"{algo}-{name}-nan", base + ["--set", f"{name}=.nan"], f"{algo}.{name} must be a finite number"))
+            cases.append((f"{algo}-{name}-negative", base + ["--set", f"{name}=-1e-3"], f"{algo}.{name} must be > 0"))
+        if rates:
+            cases.append((f"{algo}-{rates[0]}-inf", base + ["--set", f"{rates[0]}=.inf"], "must be a finite number"))
+            cases.append((f"{algo}-{rates[0]}-zero", base + ["--set", f"{rates[0]}=0"], f"{algo}.{rates[0]} must be > 0"))
+        for name in counts:
+            cases.append((f"{algo}-{name}-zero", base + ["--set", f"{name}=0"], f"{algo}.{name} must be > 0"))
+        for name in widths:
+            cases.append((f"{algo}-{name}-negative", base + ["--set", f"{name}=[-5]"], "must be a positive layer width"))
+            cases.append((f"{algo}-{name}-zero", base + ["--set", f"{name}=[0, 64]"], "must be a positive layer width"))
+        for name in activations:
+            cases.append((f"{algo}-{name}-typo", base + ["--set", f"{name}=relux"], "(did you mean 'relu'?)"))
+    return cases
+
+
+GAIL = ["run", "--algo", "gail", "--env", "Pendulum-v1", "--steps", "10"]
+SHARED_BLOCK_CASES = [
+    ("sac-scalar", GAIL + ["--set", "sac=3"], "sac must be a mapping of sac settings"),
+    ("run-scalar", RUN + ["--set", "run=3"], "run must be a mapping of run settings"),
+    ("sac-lr-nan", GAIL + ["--set", "sac.lr=nan"], "sac.lr must be a finite number"),
+    ("sac-lr-negative", GAIL + ["--set", "sac.lr=-1e-3"], "sac.lr must be > 0"),
+    ("sac-lr-inf", GAIL + ["--set", "sac.lr=.inf"], "sac.lr must be a finite number"),
+    ("sac-hidden-negative", GAIL + ["--set", "sac.hidden_sizes=[-8]"], "sac.hidden_sizes[0] must be a positive"),
+    ("sac-hidden-huge", GAIL + ["--set", "sac.hidden_sizes=[10000000]"], "is above the limit"),
+    ("sac-buffer-huge", GAIL + ["--set", "sac.buffer_size=1e13"], "sac.buffer_size = 10,000,000,000,000 is above"),
+    ("sac-batch-huge", GAIL + ["--set", "sac.batch_size=1e12"], "sac.batch_size = 1,000,000,000,000 is above"),
+    ("sac-batch-zero", GAIL + ["--set", "sac.batch_size=0"], "sac.batch_size must be > 0"),
+    ("sac-activation", GAIL + ["--set", "sac.activation=relux"], "sac.activation must be one of"),
+    ("sac-gamma", GAIL + ["--set", "sac.gamma=2"], "sac.gamma and sac.tau must lie in (0, 1]"),
+    ("sac-tau-zero", GAIL + ["--set", "sac.tau=0"], "sac.gamma and sac.tau must lie in (0, 1]"),
+    ("sac-alpha-negative", GAIL + ["--set", "sac.alpha=-0.1"], "sac.alpha must be >= 0"),
+    ("sac-alpha-lr-nan", GAIL + ["--set", "sac.alpha_lr=nan"], "sac.alpha_lr must be a finite number"),
+    ("sac-actor-lr-zero", GAIL + ["--set", "sac.actor_lr=0"], "sac.actor_lr must be > 0"),
+    ("sac-update-every-zero", GAIL + ["--set", "sac.update_every=0"], "sac.update_every must be > 0"),
+    ("sac-gradient-steps-zero", GAIL + ["--set", "sac.gradient_steps=0"], "sac.gradient_steps must be > 0"),
+    ("sac-learning-starts-negative", GAIL + ["--set", "sac.learning_starts=-1"], "sac.learning_starts must be >= 0"),
+    ("sac-precision", GAIL + ["--set", "sac.precision=fp8"], "sac.precision 'fp8' is not one of"),
+    ("sac-n-critics-zero", GAIL + ["--set", "sac.n_critics=0"], "sac.n_critics must be > 0"),
+    ("run-eval-episodes-zero", RUN + ["--set", "run.eval_episodes=0"], "run.eval_episodes must be > 0"),
+    ("run-trajs-zero", RUN + ["--set", "run.n_expert_trajs=0"], "run.n_expert_trajs must be > 0"),
+    ("run-checkpoint-zero", RUN + ["--set", "run.checkpoint_every=0"], "run.checkpoint_every must be > 0"),
+    ("run-divergence-bound", RUN + ["--set", "run.divergence_bound=-1"], "run.divergence_bound must be > 0"),
+    ("run-divergence-nan", RUN + ["--set", "run.divergence_bound=nan"], "run.divergence_bound must be a finite"),
+    ("run-total-steps-text", RUN[:-2] + ["--set", "run.total_steps=many"], "run.total_steps must be an integer"),
+    ("steps-disagree", RUN + ["--set", "run.total_steps=20"], "--steps 10 and run.total_steps=20 disagree"),
+    ("run-demos-number", RUN + ["--set", "run.demos=3"], "run.demos must be a string"),
+    ("seed-negative", RUN + ["--seed", "-1"], "--seed must be an integer in [0, 4294967295], got -1"),
+    ("seed-huge", RUN + ["--seed", "99999999999"], "--seed must be an integer in [0, 4294967295]"),
+    ("tabular-on-continuous", ["run", "--algo", "maxent_irl", "--env", "Pendulum-v1"], "maxent_irl is a tabular method"),
+    ("tabular-trro-on-hopper", ["run", "--algo", "trro", "--env", "Hopper-v4"], "trro is a tabular method"),
+    ("bc-lr-zero", RUN + ["--set", "lr=0"], "bc.lr must be > 0"),
+    ("bc-hidden-zero", RUN + ["--set", "hidden_sizes=[0, 64]"], "bc.hidden_sizes[0] must be a positive layer width"),
+    ("bc-l2-weight-negative", RUN + ["--set", "l2_weight=-1"], "bc.l2_weight must be >= 0"),
+    ("ml-irl-policy-steps-zero", ["run", "--algo", "ml_irl", "--env", "Pendulum-v1", "--set", "policy_steps=0"], "ml_irl.policy_steps must be > 0"),
+    ("piro-agent-trajs-zero", ["run", "--algo", "piro", "--env", "Pendulum-v1", "--set", "agent_trajs=0"], "piro.agent_trajs must be > 0"),
+    ("piro-reward-clamp-negative", ["run", "--algo", "piro", "--env", "Pendulum-v1", "--set", "reward_clamp=-1"], "piro.reward_clamp must be >= 0"),
+    ("filter-reset-prob", ["run", "--algo", "filter", "--env", "Pendulum-v1", "--set", "reset_prob=1.5"], "filter.reset_prob must lie in [0, 1]"),
+    ("dagger-beta-decay", ["run", "--algo", "dagger", "--env", "Pendulum-v1", "--set", "beta_decay=-0.5"], "dagger.beta_decay must lie in [0, 1]"),
+    ("run-suite-outside", RUN + ["--suite", "../../outside"], "suite name '../../outside' must be"),
+    ("run-suite-absolute", RUN + ["--suite", "/tmp/x"], "suite name '/tmp/x' must be"),
+    ("demos-minari-empty", RUN + ["--set", "run.demos=minari:"], "minari: needs a dataset id"),
+    ("demos-minari-unknown-says-how", RUN + ["--set", "run.demos=minari:nobody/nothing-v0"], "minari download nobody/nothing-v0"),
+]
+
+
+def demos_dir(t):
+    (t / "folder").mkdir()
+    return t / "folder"
+
+
+def meta_not_object(t):
+    path = demo_file(t, "m")
+    with np.load(path) as z:
+        arrays = dict(z)
+    arrays["meta_json"] = np.array("[1, 2]")
+    np.savez(path, **arrays)
+    return path
+
+
+DEMO_CASES = [
+    ("demos-a-directory", lambda t: RUN + ["--set", f"run.demos={demos_dir(t)}"], "is a directory, not a file"),
+    ("demos-meta-not-object", lambda t: RUN + ["--set", f"run.demos={meta_not_object(t)}"], "meta_json) must be a JSON object"),
+]
+
+
+@pytest.mark.parametrize("name,argv,fragment", _field_cases() + SHARED_BLOCK_CASES, ids=lambda v: v if isinstance(v, str) and " " not in v else None)
+def test_bad_values_are_caught_where_the_config_resolves(name, argv, fragment, tmp_path, capsys):
+    results = tmp_path / "results"
+    code = main(list(argv) + ["--results", str(results)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("irlbench: error: ") and fragment in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not results.exists()
+
+
+@pytest.mark.parametrize("name,argv,fragment", DEMO_CASES, ids=[c[0] for c in DEMO_CASES])
+def test_bad_demo_sources(name, argv, fragment, tmp_path, capsys):
+    test_catalogue(name, argv, fragment, tmp_path, capsys)
+
+
+# -- other commands: nothing trains, nothing is written -----------------------------------------------------
+def _suite_file(t, text):
+    (t / "tables").mkdir(exist_ok=True)
+    (t / "tables" / "mine.yaml").write_text(text)
+    return ["sweep", "--suite", "mine", "--dry-run"]
+
+
+SUITE_OK = "algos: [bc, gail]\ntasks: [Pendulum-v1]\nseeds: [0]\n"
+COMMAND_CASES = [
+    ("expert-n-demos-negative", lambda t: ["expert", "--env", "Pendulum-v1", "--n-demos", "-1", "--out", str(t / "o")], "--n-demos must be a positive integer, got -1"),
+    ("expert-n-demos-zero", lambda t: ["expert", "--env", "Pendulum-v1", "--n-demos", "0", "--out", str(t / "o")], "--n-demos must be a positive integer, got 0"),
+    ("expert-steps-zero", lambda t: ["expert", "--env", "Pendulum-v1", "--steps", "0", "--out", str(t / "o")], "--steps must be a positive integer"),
+    ("expert-seed-negative", lambda t: ["expert", "--env", "Pendulum-v1", "--seed", "-3", "--out", str(t / "o")], "--seed must be an integer in"),
+    ("bench-speed-steps-zero", lambda t: ["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "0"], "--steps must be a positive integer, got 0"),
+    ("bench-steps-negative", lambda t: ["bench", "--steps", "-5"], "--steps must be a positive integer"),
+    ("bench-unknown-task", lambda t: ["bench", "--speed", "--tasks", "Pendulm-v1"], "unknown task 'Pendulm-v1' (did you mean 'Pendulum-v1'?)"),
+    ("transfer-from-nothing", lambda t: ["transfer", "--from", str(t / "nope"), "--env", "PendulumHeavy-v1", "--results", str(t / "results")], "not a run folder"),
+    ("transfer-episodes-zero", lambda t: ["transfer", "--from", str(t), "--env", "PendulumHeavy-v1", "--episodes", "0"], "--episodes must be a positive integer"),
+    ("transfer-steps-zero", lambda t: ["transfer", "--from", str(t), "--env", "PendulumHeavy-v1", "--steps", "0"], "--steps must be a positive integer"),
+    ("transfer-suite-outside", lambda t: ["transfer", "--from", str(t), "--env", "PendulumHeavy-v1", "--suite", "../up"], "suite name '../up' must be"),
+    ("sweep-suite-outside", lambda t: ["sweep", "--suite", "../../outside"], "suite name '../../outside' must be"),
+    ("sweep-suite-typo", lambda t: ["sweep", "--suite", "tabel1"], "unknown suite 'tabel1' (did you mean 'table1'?)"),
+    ("sweep-zero-seeds", lambda t: ["sweep", "--suite", "demo", "--seeds", "0", "--dry-run"], "--seeds must be a positive integer"),
+    ("sweep-unknown-scale", lambda t: ["sweep", "--suite", "table1", "--scale", "huge", "--dry-run"], "has no scale 'huge'"),
+    ("suite-override-bad-value", lambda t: _suite_file(t, SUITE_OK + "overrides: {bc: {lr: -3}}\n"), "suite[mine].overrides.bc: bc.lr must be > 0"),
+    ("suite-override-unknown-key", lambda t: _suite_file(t, SUITE_OK + "overrides: {bc: {learning_rate: 3}}\n"), "unknown config key bc.learning_rate"),
+    ("suite-override-unknown-algo", lambda t: _suite_file(t, SUITE_OK + "overrides: {gial: {lr: 3}}\n"), "'gial' is not an algorithm of the suite"),
+    ("suite-override-not-mapping", lambda t: _suite_file(t, SUITE_OK + "overrides: {bc: 3}\n"), "overrides.bc must be a mapping"),
+    ("suite-overrides-list", lambda t: _suite_file(t, SUITE_OK + "overrides: [1]\n"), "overrides must map an algorithm to its settings"),
+    ("suite-steps-zero", lambda t: _suite_file(t, SUITE_OK + "steps: {bc: 0}\n"), "suite[mine].steps.bc must be a positive integer budget"),
+    ("suite-steps-text", lambda t: _suite_file(t, SUITE_OK + "steps: {default: lots}\n"), "steps.default must be a positive integer budget"),
+    ("suite-steps-unknown-algo", lambda t: _suite_file(t, SUITE_OK + "steps: {gail2: 10}\n"), "'gail2' is not an algorithm of the suite"),
+    ("suite-unused-scale-typo", lambda t: _suite_file(t, SUITE_OK + "scales: {smoke: {taks: [Pendulum-v1]}}\n"), "unknown config key suite[mine].scales.smoke.taks"),
+    ("suite-unused-scale-steps", lambda t: _suite_file(t, SUITE_OK + "scales: {smoke: {steps: {bc: -1}}}\n"), "scales.smoke.steps.bc must be a positive integer"),
+    ("suite-unused-scale-task", lambda t: _suite_file(t, SUITE_OK + "scales: {smoke: {tasks: [Hoper-v4]}}\n"), "unknown task 'Hoper-v4'"),
+    ("suite-unknown-algo", lambda t: _suite_file(t, "algos: [bc, gial]\ntasks: [Pendulum-v1]\n"), "unknown algorithm 'gial'"),
+    ("suite-unknown-task", lambda t: _suite_file(t, "algos: [bc]\ntasks: [Pendulum-v9]\n"), "unknown task 'Pendulum-v9'"),
+    ("suite-algos-word", lambda t: _suite_file(t, "algos: everything\ntasks: [Pendulum-v1]\n"), "algos must be a list of algorithms or 'all'"),
+    ("suite-unknown-key", lambda t: _suite_file(t, SUITE_OK + "budget: 3\n"), "unknown config key suite[mine].budget"),
+    ("suite-python-tag", lambda t: _suite_file(t, "algos: !!python/object/apply:os.system ['true']\ntasks: [Pendulum-v1]\n"), "YAML syntax error"),
+    ("plot-unknown-suite", lambda t: ["plot", "curves", "--suite", "nosuch", "--results", str(t / "results")], "'nosuch' is neither a suite"),
+    ("plot-suite-outside", lambda t: ["plot", "curves", "--suite", "../x", "--results", str(t / "results")], "suite name '../x' must be"),
+    ("plot-grid-nothing", lambda t: ["plot", "grid", "--suite", "nosuch", "--results", str(t / "results")], "no recovered rewards"),
+    ("table-unknown-suite", lambda t: ["table", "nosuch"], "unknown suite 'nosuch'"),
+    ("table-no-results", lambda t: ["table", "demo", "--results", str(t / "results"), "--out", str(t / "out")], "no results under"),
+    ("pin-unknown-algo", lambda t: ["pin", "--update", "--only", "gial"], "pin --only: unknown algorithm(s) gial"),
+]
+
+
+@pytest.mark.parametrize("name,argv,fragment", COMMAND_CASES, ids=[c[0] for c in COMMAND_CASES])
+def test_other_commands(name, argv, fragment, tmp_path, monkeypatch, capsys):
+    import irlbench.sweep as sweep
+    from irlbench.runs import REPO_ROOT
+
+    if name.startswith("suite-"):
+        monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    tracked = {p: p.read_bytes() for p in (REPO_ROOT / "tables").glob("*.yaml")}
+    args = argv(tmp_path)
+    before = {p for p in tmp_path.rglob("*")}
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("irlbench: error: ") and fragment in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert {p for p in tmp_path.rglob("*")} == before  # nothing written
+    assert all(p.read_bytes() == b for p, b in tracked.items())  # no tracked file touched
+
+
+# -- damaged files in a finished run folder ---------------------------------------------------------------
+@pytest.fixture(scope="module")
+def finished_bc(tmp_path_factory):
+    """R: a finished bc run folder."""
+    results = tmp_path_factory.mktemp("finished") / "results"
+    assert main(["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "10", "--set", "run.eval_episodes=1",
+                 "--results", str(results), "--no-progress"]) == 0
+    return results
+
+
+def _damage(name, data):
+    def apply(folder):
+        (folder / name).write_bytes(data) if isinstance(data, bytes) else (folder / name).write_text(data)
+    return apply
+
+
+def _empty_evals(folder):
+    rows = (folder / "evals.csv").read_text().splitlines()
+    (folder / "evals.csv").write_text(rows[0] + "\n")
+
+
+def _pickle_checkpoint(folder):
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(folder / "PWNED"), "w"))
+
+    import torch
+
+    torch.save({"algorithm": Payload()}, folder / "checkpoint.pt")
+
+
+FOLDER_CASES = [
+    ("status-truncated", _damage("status.json", '{"status": "compl'), "run", "status.json: damaged status file"),
+    ("status-not-object", _damage("status.json", "[1, 2]"), "run", "status.json: not a run status"),
+    ("status-no-status", _damage("status.json", '{"progress": 3}'), "run", "status.json: not a run status"),
+    ("status-binary", _damage("status.json", b"\xff\xfe\x00junk"), "run", "status.json: damaged status file"),
+    ("config-broken-yaml", _damage("config.yaml", "algo: bc\n  task: [Pendulum\n"), "run", "config.yaml: damaged run config"),
+    ("config-not-mapping", _damage("config.yaml", "- 1\n- 2\n"), "run", "config.yaml: not an irlbench run config"),
+    ("config-python-tag", _damage("config.yaml", "algo: !!python/object/apply:os.system ['true']\n"), "run", "config.yaml: damaged run config"),
+    ("evals-empty-but-complete", _empty_evals, "run", "marked complete but has no evaluation rows"),
+    ("status-truncated-in-table", _damage("status.json", '{"sta'), "table", "status.json: damaged status file"),
+    ("evals-garbage-in-table", _damage("evals.csv", "a,b\n1,2\n"), "table", "evals.csv: not an irlbench evals.csv"),
+    ("evals-bad-number-in-table", None, "table", "evals.csv: row 1 is damaged"),
+    ("evals-garbage-in-plot", _damage("evals.csv", "\x00\x01garbage\n"), "plot", "evals.csv: not an irlbench evals.csv"),
+    ("checkpoint-truncated-transfer", _damage("checkpoint.pt", b"PK\x03\x04trunc"), "transfer", "checkpoint.pt: unreadable or foreign checkpoint"),
+    ("checkpoint-pickle-transfer", _pickle_checkpoint, "transfer", "checkpoint.pt: unreadable or foreign checkpoint"),
+    ("config-broken-transfer", _damage("config.yaml", "algo: [\n"), "transfer", "config.yaml: damaged run config"),
+    ("checkpoint-truncated-resume", None, "resume", "checkpoint.pt: unreadable checkpoint"),
+]
+
+
+def _bad_number(folder):
+    lines = (folder / "evals.csv").read_text().splitlines()
+    cells = lines[1].split(",")
+    cells[7] = "lots"  # return_mean
+    (folder / "evals.csv").write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
+
+
+@pytest.mark.parametrize("name,damage,command,fragment", FOLDER_CASES, ids=[c[0] for c in FOLDER_CASES])
+def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    import irlbench.sweep as sweep
+
+    results = tmp_path / "results"
+    shutil.copytree(finished_bc, results)
+    folder = results / "runs" / "bc" / "Pendulum-v1" / "seed0"
+    if name == "evals-bad-number-in-table":
+        damage = _bad_number
+    if command == "resume":  # an unfinished run with a truncated checkpoint
+        (folder / "status.json").write_text('{"status": "running"}')
+        damage = _damage("checkpoint.pt", b"PK\x03\x04trunc")
+    damage(folder)
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    snapshot = {p: p.read_bytes() for p in folder.iterdir() if p.is_file() and p.name != ".lock"}
+    argv = {"run": RUN + ["--set", "run.eval_episodes=1", "--results", str(results)],
+            "resume": RUN + ["--set", "run.eval_episodes=1", "--results", str(results)],
+            "table": ["table", "runs", "--results", str(results), "--out", str(tmp_path / "t")],
+            "plot": ["plot", "curves", "--suite", "runs", "--results", str(results), "--out", str(tmp_path / "c")],
+            "transfer": ["transfer", "--from", str(folder), "--env", "PendulumHeavy-v1", "--steps", "10",
+                         "--results", str(tmp_path / "elsewhere")]}[command]
+    code = main(argv + ["--no-progress"] if command in ("run", "resume", "transfer") else argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("irlbench: error: ") and fragment in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not (folder / "PWNED").exists()
+    after = {p: p.read_bytes() for p in folder.iterdir() if p.is_file() and p.name != ".lock"}
+    if command != "resume":  # a resume that fails may record why in status.json; nothing else changes
+        assert after == snapshot
+    else:
+        assert {p: b for p, b in after.items() if p.name != "status.json"} == \
+               {p: b for p, b in snapshot.items() if p.name != "status.json"}
+    assert not (tmp_path / "elsewhere").exists() and not (tmp_path / "t.md").exists()
+
+
+def test_a_held_run_is_in_use_not_damaged(finished_bc, tmp_path, capsys):
+    import shutil
+
+    from irlbench.runs import locked
+
+    results = tmp_path / "results"
+    shutil.copytree(finished_bc, results)
+    with locked(results / "runs" / "bc" / "Pendulum-v1" / "seed0"):
+        code = main(RUN + ["--set", "run.eval_episodes=1", "--results", str(results), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "is in use by another process" in err and err.count("\n") == 1
+
+
+def test_finite_divergence_is_flagged_with_its_reason(tmp_path, capsys):
+    import json
+
+    results = tmp_path / "results"
+    code = main(RUN[:-1] + ["40", "--set", "updates_per_iteration=10", "--set", "run.divergence_bound=1e-6",
+                            "--set", "run.eval_episodes=1", "--results", str(results), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "above the bound 1e-06 (run.divergence_bound) for 3 iterations in a row" in err, err
+    status = json.loads((results / "runs" / "bc" / "Pendulum-v1" / "seed0" / "status.json").read_text())
+    assert status["status"] == "diverged" and "run.divergence_bound" in status["reason"] and status["progress"] == 20
+    # a bound that is not crossed lets the run finish
+    code = main(RUN[:-1] + ["40", "--set", "updates_per_iteration=10", "--set", "run.eval_episodes=1",
+                            "--results", str(tmp_path / "ok"), "--no-progress"])
+    assert code == 0
+
+
+def test_bench_speed_never_rewrites_the_tracked_estimate_unless_asked(tmp_path, monkeypatch, capsys):
+    import irlbench.runs as runs
+    import irlbench.sweep as sweep
+
+    tables = tmp_path / "tables"
+    tables.mkdir()
+    (tables / "measured_speed.yaml").write_text("env_steps_per_s: {Pendulum-v1: 100.0}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tables)
+    monkeypatch.setattr(runs, "REPO_ROOT", tmp_path)
+    assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "20"]) == 0
+    assert (tables / "measured_speed.yaml").read_text() == "env_steps_per_s: {Pendulum-v1: 100.0}\n"
+    assert "Pendulum-v1" in (tmp_path / "results" / "bench" / "measured_speed.yaml").read_text()
+
+
+def test_the_estimate_survives_a_zero_or_junk_speed(tmp_path, monkeypatch):
+    import irlbench.sweep as sweep
+
+    (tmp_path / "measured_speed.yaml").write_text("env_steps_per_s: {Pendulum-v1: 0.0, InvertedPendulum-v4: fast}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    runs = [sweep.RunSpec("gail", "Pendulum-v1", 0, 1000, {}), sweep.RunSpec("gail", "InvertedPendulum-v4", 0, 1000, {})]
+    cost = sweep.estimate(runs)
+    assert cost["hours"] == 0.0 and cost["tasks_without_speed"] == ["InvertedPendulum-v4", "Pendulum-v1"]
+
+
+def test_plot_into_an_unwritable_place(finished_bc, tmp_path, monkeypatch, capsys):
+    import irlbench.sweep as sweep
+
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    code = main(["plot", "curves", "--suite", "runs", "--results", str(finished_bc), "--out", "/proc/nope/x"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot write to /proc/nope" in err and err.count("\n") == 1, err
+
+
+def test_table_caption_without_a_highlight_names_no_gain(finished_bc, tmp_path, monkeypatch, capsys):
+    import irlbench.sweep as sweep
+
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    assert main(["table", "runs", "--results", str(finished_bc), "--out", str(tmp_path / "t")]) == 0
+    caption = (tmp_path / "t.md").read_text().splitlines()[0]
+    assert "Gain" not in caption and "None" not in caption
+
+
+def test_the_native_build_name_follows_the_source(tmp_path, monkeypatch):
+    """Checkouts of different versions share one build cache without rebuilding over each other."""
+    from irlbench import native
+
+    name = native.build_name()
+    other = tmp_path / "sac_native.cpp"
+    other.write_bytes(native.SOURCE.read_bytes() + b"\n// another version\n")
+    monkeypatch.setattr(native, "SOURCE", other)
+    assert native.build_name() != name and native.build_name().startswith("irlbench_sac_native_")

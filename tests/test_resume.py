@@ -1,5 +1,6 @@
 """Kill-and-resume: an interrupted online run resumes to exactly the rows of an uninterrupted one."""
 
+import json
 import os
 import signal
 import subprocess
@@ -19,10 +20,22 @@ def strip_wall(rows):
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
 
 
+def log_iterations(folder, name="metrics.jsonl"):
+    """The iteration of each line of a run's metrics/recovery log: a resume must repeat none."""
+    path = folder / name
+    return [json.loads(line)["iteration"] for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def assert_same_logs(folder, reference_folder):
+    for name in ("metrics.jsonl", "recovery.jsonl"):
+        assert log_iterations(folder, name) == log_iterations(reference_folder, name), name
+    assert not list(folder.glob(".*.tmp"))  # no temp file of an atomic write survives
+
+
 @pytest.mark.parametrize("algo,task", [("ml_irl", "Pendulum-v1"), ("gail", "InvertedPendulum-v4")])
 def test_online_run_interrupted_mid_episode_resumes_identically(algo, task, results, monkeypatch):
     over = dict(ONLINE) if algo == "ml_irl" else {"sac": ONLINE["sac"], "run": ONLINE["run"], "chunk": 100}
-    _, reference = run_experiment(algo, task, 0, over, 600, "ref", results, progress=False)
+    ref_folder, reference = run_experiment(algo, task, 0, over, 600, "ref", results, progress=False)
     from irlbench import registry
 
     cls = registry.load_algorithm_class(algo)
@@ -39,8 +52,9 @@ def test_online_run_interrupted_mid_episode_resumes_identically(algo, task, resu
     with pytest.raises(KeyboardInterrupt):
         run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
     monkeypatch.setattr(cls, "train_iteration", original)
-    _, resumed = run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
+    folder, resumed = run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
     assert strip_wall(resumed) == strip_wall(reference)
+    assert_same_logs(folder, ref_folder)
 
 
 def _cli(results, suite):
@@ -65,8 +79,10 @@ def test_sigkill_at_several_points_then_resume(results):
         proc.wait()
         rows = read_rows(folder / "evals.csv")  # every row written so far is whole and readable
         assert len(rows) >= target_rows and all(r["return_mean"] and r["normalised"] for r in rows)
+        (folder / ".checkpoint.pt.killedmidwrite.tmp").write_bytes(b"half a checkpoint")  # as a kill inside a write leaves
     subprocess.run(_cli(results, "kill"), check=True, capture_output=True, timeout=300)
     assert strip_wall(read_rows(folder / "evals.csv")) == strip_wall(reference)
+    assert_same_logs(folder, results / "ref" / "ml_irl" / "Pendulum-v1" / "seed0")
 
 
 @pytest.mark.parametrize("algo,task", [("filter", "Pendulum-v1"), ("mm", "Pendulum-v1"), ("maxent_irl", "GridWorld-v0")])
@@ -79,7 +95,7 @@ def test_moment_matching_and_tabular_resume_identically(algo, task, results, mon
     else:
         over = {"iterations_per_call": 5, "run": {"eval_every": 20, "eval_episodes": 2, "checkpoint_every": 10}}
         steps, crash_at = 40, 4
-    _, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
+    ref_folder, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
     from irlbench import registry
 
     cls = registry.load_algorithm_class(algo)
@@ -95,5 +111,8 @@ def test_moment_matching_and_tabular_resume_identically(algo, task, results, mon
     with pytest.raises(KeyboardInterrupt):
         run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
     monkeypatch.setattr(cls, "train_iteration", original)
-    _, resumed = run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
+    folder, resumed = run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
     assert strip_wall(resumed) == strip_wall(reference)
+    assert_same_logs(folder, ref_folder)
+    if task == "GridWorld-v0":
+        assert log_iterations(folder, "recovery.jsonl")  # the grid's recovery log is checked too

@@ -1,0 +1,146 @@
+"""One failed run never stops a sweep; a killed sweep leaves no Ray processes; resumes leave no repeated
+log lines and no temp files."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from irlbench.cli import main
+from irlbench.runs import locked
+
+SUITE = """\
+algos: [bc, dagger]
+tasks: [Pendulum-v1]
+seeds: [0, 1, 2]
+steps: {bc: 20, dagger: 20}
+overrides:
+  bc: {updates_per_iteration: 10, run: {eval_every: 10, eval_episodes: 1}}
+  # a bound no loss stays under: these runs diverge by the finite-divergence rule
+  dagger: {round_steps: 10, bc_updates: 10, run: {eval_every: 10, eval_episodes: 1, divergence_bound: 1.0e-9,
+           divergence_patience: 1}}
+"""
+
+
+def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, monkeypatch, capsys):
+    import irlbench.sweep as sweep
+    from irlbench.algorithms.bc import BC
+
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "mixed.yaml").write_text(SUITE)
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    original = BC.train_iteration
+
+    def crash_on_seed_2(self, max_steps):
+        if self.ctx.seed == 2:
+            raise RuntimeError("boom in the loss")
+        return original(self, max_steps)
+
+    monkeypatch.setattr(BC, "train_iteration", crash_on_seed_2)
+    results = tmp_path / "results"
+    held = results / "mixed" / "bc" / "Pendulum-v1" / "seed0"
+    with locked(held):  # another process is running bc seed 0
+        code = main(["sweep", "--suite", "mixed", "--results", str(results)])
+    captured = capsys.readouterr()
+    assert code == 2  # failures without --keep-going
+    assert "suite mixed: 1 runs complete, 3 diverged, 1 failed, 1 skipped" in captured.out, captured.out
+    assert "bc Pendulum-v1 seed 2: failed: RuntimeError: boom in the loss" in captured.err
+    assert "bc Pendulum-v1 seed 0: skipped (running elsewhere)" in captured.err
+    run = lambda algo, seed: results / "mixed" / algo / "Pendulum-v1" / f"seed{seed}"
+    assert json.loads((run("bc", 1) / "status.json").read_text())["status"] == "complete"
+    crashed = json.loads((run("bc", 2) / "status.json").read_text())
+    assert crashed["status"] == "failed" and crashed["reason"] == "RuntimeError: boom in the loss"
+    for seed in range(3):
+        status = json.loads((run("dagger", seed) / "status.json").read_text())
+        assert status["status"] == "diverged" and "run.divergence_bound" in status["reason"]
+    # once the lock is free, --wait collects the held run; --keep-going exits 0 despite the failures
+    monkeypatch.setattr(BC, "train_iteration", original)
+    assert main(["sweep", "--suite", "mixed", "--results", str(results), "--keep-going", "--wait"]) == 0
+    assert json.loads((run("bc", 0) / "status.json").read_text())["status"] == "complete"
+    assert json.loads((run("bc", 2) / "status.json").read_text())["status"] == "complete"  # resumed, fixed
+    # the table names the diverged runs and does not count them
+    assert main(["table", "mixed", "--results", str(results), "--out", str(tmp_path / "t")]) == 0
+    table = (tmp_path / "t.md").read_text()
+    assert "3 diverged, not counted" in table
+
+
+DRIVER = textwrap.dedent("""
+    import subprocess, sys, time
+    from irlbench import reaper
+    reaper.start()
+    child = subprocess.Popen([sys.executable, "-c",
+        "import subprocess, sys, time; subprocess.Popen(['sleep', '300']); time.sleep(300)"])
+    time.sleep(1.5)
+    print(child.pid, flush=True)
+    time.sleep(300)
+""")
+
+
+def test_the_reaper_takes_a_killed_drivers_processes_down(tmp_path):
+    from irlbench.reaper import descendants
+
+    driver = subprocess.Popen([sys.executable, "-c", DRIVER], stdout=subprocess.PIPE, text=True)
+    child = int(driver.stdout.readline())
+    tree = descendants(driver.pid)
+    assert child in tree and len(tree) >= 3  # the reaper, the child and its sleeping grandchild
+    time.sleep(1.0)  # the reaper has seen the tree
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+    deadline = time.time() + 10
+    alive = lambda: [p for p in tree if os.path.exists(f"/proc/{p}") and
+                     open(f"/proc/{p}/stat").read().split(") ")[1][0] not in "ZX"]
+    while alive() and time.time() < deadline:
+        time.sleep(0.2)
+    assert not alive(), f"left running: {alive()}"
+
+
+def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
+    pytest.importorskip("ray", reason="the Ray backend is an optional extra")
+    suite = tmp_path / "tables"
+    suite.mkdir()
+    script = textwrap.dedent(f"""
+        import irlbench.sweep as sweep
+        from pathlib import Path
+        sweep.TABLES_DIR = Path({str(suite)!r})
+        (sweep.TABLES_DIR / "slow.yaml").write_text("algos: [sac]\\ntasks: [Pendulum-v1]\\nseeds: [0]\\nsteps: {{sac: 100000}}\\n")
+        s = sweep.load_suite("slow")
+        sweep.run_suite(s, Path({str(tmp_path / 'results')!r}), workers=1, backend="ray")
+    """)
+    driver = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    from irlbench.reaper import descendants
+
+    deadline, tree = time.time() + 120, {}
+    while time.time() < deadline:  # wait until the Ray worker runs the SAC run
+        tree = {**tree, **descendants(driver.pid)}
+        names = [open(f"/proc/{p}/cmdline").read() for p in descendants(driver.pid) if os.path.exists(f"/proc/{p}")]
+        if any("raylet" in n for n in names) and (tmp_path / "results" / "slow").exists():
+            break
+        time.sleep(0.5)
+    else:
+        driver.kill()
+        pytest.fail("the Ray sweep did not start in 120 s")
+    time.sleep(2.0)
+    tree = {**tree, **descendants(driver.pid)}
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+    deadline = time.time() + 20
+
+    def alive():
+        out = []
+        for p, start in tree.items():
+            try:
+                fields = open(f"/proc/{p}/stat").read().rsplit(") ", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] not in "ZX" and fields[19] == start:
+                out.append(p)
+        return out
+
+    while alive() and time.time() < deadline:
+        time.sleep(0.5)
+    assert not alive(), f"Ray processes left running: {alive()}"

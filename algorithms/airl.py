@@ -4,6 +4,17 @@
     D = exp(f) / (exp(f) + pi(a|s))   i.e. logit = f - log pi(a|s), with the current policy's log-probs
 The policy (SAC, which adds the entropy term itself) maximises f; the reward a user gets from
 `reward(...)` is g, the part meant to transfer. The terminal potential is fixed to 0.
+
+Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
+- SAC instead of PPO as the policy optimiser (the shared backend; see irlbench/adversarial.py).
+- Absorbing states on by default (`absorbing: true`): f takes both signs, so on a terminating task
+  ending an episode early can pay; DAC's absorbing states make what termination is worth a learned
+  quantity instead of an implicit 0. Measured (seed 0, InvertedPendulum-v4, 20k steps): final return 3.0
+  without, 1000 with. `--set absorbing=false` is the reference's form.
+- log pi(a_E|s) of expert actions at the action bound (demos of clipped PPO means hold many exact +-1
+  components) is the policy's mass in the last 1e-3 of the range over that width
+  (GaussianPolicy.log_prob), not the density at +-(1 - 1e-6), which was ~-100 per saturated dimension
+  and saturated the discriminator's logit on most expert rows.
 """
 
 from __future__ import annotations
@@ -21,6 +32,7 @@ class AIRLConfig(AdversarialConfig):
     reward_hidden_sizes: tuple[int, ...] = (32,)       # g(s, a) (imitation's BasicShapedRewardNet)
     potential_hidden_sizes: tuple[int, ...] = (32, 32)  # h(s)
     g_state_only: bool = False                          # g(s): the disentangled form of the paper
+    absorbing: bool = True                              # absorbing states (see the module docstring)
 
 
 class AIRL(AdversarialIRL):

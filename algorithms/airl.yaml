@@ -6,4 +6,3 @@ default:
   disc_every: 1000
   disc_steps: 16                   # imitation's tuned AIRL: 16 discriminator updates per round
   agent_window: 10000
-  absorbing: false

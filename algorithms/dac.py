@@ -4,6 +4,15 @@ Off-policy discriminator on the whole replay buffer, updated every env step, gra
 (weight 10) on expert/agent interpolates, absorbing states for early terminations, policy reward
 = the discriminator logit (DAC's default 'airl' reward). Expert transitions are not subsampled
 (the reference subsamples every 20th; its absorbing-state weight 1/rate is then 1 here).
+
+Absorbing states as the reference (google-research dac, ddpg_td3.py): the Bellman target into s_abs is
+r + gamma Q_target(s_abs, 0), the zero action it is trained at and no entropy term, and s_abs rows are
+kept out of the actor and entropy-weight losses (irlbench/sac.py, `absorbing`). Until this was fixed
+the target sampled a' ~ pi(s_abs) and added -alpha log pi there, which made terminating worth an
+extrapolated Q plus about alpha H / (1 - gamma). That masking runs in SAC's autograd update, so DAC does
+not use the hand-derived / C++ one (slower per update; same maths, tested against each other).
+
+Other deviations: SAC instead of TD3 (the shared backend).
 """
 
 from irlbench.adversarial import AdversarialIRL

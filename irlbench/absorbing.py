@@ -11,11 +11,17 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import torch
 
 
 def with_indicator(obs: np.ndarray) -> np.ndarray:
     obs = np.asarray(obs, dtype=np.float32)
     return np.concatenate([obs, np.zeros(obs.shape[:-1] + (1,), np.float32)], -1)
+
+
+def is_absorbing(obs: torch.Tensor) -> torch.Tensor:
+    """Rows that are the absorbing state (indicator entry, the last, set)."""
+    return obs[..., -1] > 0.5
 
 
 def absorbing_state(dim: int) -> np.ndarray:

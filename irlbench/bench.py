@@ -1,7 +1,8 @@
 """Measurements of this machine, written where the sweep's cost estimate reads them.
 
 `irlbench bench --speed`: env steps/s of the SAC backend on each task at the task's shared SAC
-settings (one update per env step, one torch thread), into tables/measured_speed.yaml.
+settings (one update per env step, one torch thread), into results/bench/measured_speed.yaml, or with
+`--update-estimates` into tables/measured_speed.yaml (tracked: the sweep's cost estimate reads it).
 """
 
 from __future__ import annotations

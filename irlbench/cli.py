@@ -193,7 +193,7 @@ def cmd_sweep(args) -> int:
                  f"~{cost['hours']:.1f} h of one core at this machine's measured speed "
                  f"(~{cost['hours'] / workers:.1f} h with {workers} workers)")
     if cost["tasks_without_speed"]:
-        cost_line += f"; no measured speed for {', '.join(cost['tasks_without_speed'])} (run `irlbench bench --speed`)"
+        cost_line += f"; no measured speed for {', '.join(cost['tasks_without_speed'])} (run `irlbench bench --speed --update-estimates`)"
     lacking = missing_demos(runs)
     if args.dry_run:
         for spec in runs:

@@ -193,10 +193,10 @@ def positive(where: str, **values: float) -> None:
 # Counts where 0 is meaningful (learning_starts, reward_clamp = no clamp, ...) match no rule.
 POSITIVE_COUNTS = {"agent_trajs", "epochs", "max_epochs", "chunk", "iterations_per_call", "updates_per_iteration",
                    "patience", "snippet_length", "pref_levels", "pref_episodes_per_level", "n_interpolations",
-                   "n_features", "bottleneck", "policy_backups", "disc_every", "agent_window", "max_reward_updates",
+                   "n_features", "bottleneck", "policy_backups", "disc_every", "max_reward_updates",
                    "beta_rounds", "expert_resample", "buffer_size", "n_critics", "update_every", "eval_episodes",
                    "n_expert_trajs", "total_steps", "eval_every", "checkpoint_every"}
-NON_NEGATIVE = {"reward_clamp", "disc_clamp", "reward_bound", "grad_penalty", "gp_weight", "ent_weight", "l2_weight",
+NON_NEGATIVE = {"agent_window", "reward_clamp", "disc_clamp", "reward_bound", "grad_penalty", "gp_weight", "ent_weight", "l2_weight",
                 "pref_weight", "chi_alpha", "mu_init", "mu_min", "mu_max", "epsilon", "alpha", "learning_starts",
                 "prior_variance", "refine_scale", "target_distance", "bound_scale", "scale_factor"}
 FRACTIONS = {"holdout_fraction", "reset_prob", "beta_decay"}  # (sac.tau and gamma: SACConfig checks them)

@@ -11,6 +11,9 @@ from torch.nn import functional as F
 ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 _LOG_2PI = math.log(2 * math.pi)
+# GaussianPolicy.log_prob: the last fraction of the (normalised) action range read as "at the bound"
+ACTION_EDGE = 1e-3
+_U_EDGE = math.atanh(1 - ACTION_EDGE)
 
 
 def mlp(sizes: list[int], activation: str = "relu", out_activation: bool = False) -> nn.Sequential:
@@ -90,17 +93,23 @@ class GaussianPolicy(nn.Module):
         return action, log_prob
 
     def log_prob(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Log-density of given env-unit actions (squashed: inverted through tanh, edges clipped)."""
+        """Log-density of given env-unit actions. Squashed: inverted through tanh; an action in the last
+        `ACTION_EDGE` of the range (a demo action clipped to the bound, as PPO experts' are) gets the
+        policy's mass in that edge bin divided by the bin's width, i.e. the density averaged over the bin.
+        It stays finite and tells how likely the policy is to act at the bound, where the density at
+        +-(1 - 1e-6) (the earlier clamp) was about -100 per saturated dimension for any policy."""
         mean, log_std = self.distribution_params(obs)
-        if self.arch["squash"]:
-            y = ((action - self._bias) / self._scale).clamp(-1 + 1e-6, 1 - 1e-6)
-            u = torch.atanh(y)
-        else:
-            u = action
-        lp = (-0.5 * ((u - mean) / log_std.exp()) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
-        if self.arch["squash"]:
-            lp = lp - (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1) - torch.log(self._scale).sum()
-        return lp
+        if not self.arch["squash"]:
+            return (-0.5 * ((action - mean) / log_std.exp()) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
+        y = (action - self._bias) / self._scale
+        u = torch.atanh(y.clamp(-1 + ACTION_EDGE, 1 - ACTION_EDGE))
+        interior = (-0.5 * ((u - mean) / log_std.exp()) ** 2 - log_std - 0.5 * _LOG_2PI
+                    - 2 * (math.log(2) - u - F.softplus(-2 * u)))
+        side = torch.where(y >= 0, 1.0, -1.0)
+        edge_mass = torch.special.log_ndtr((side * mean - _U_EDGE) / log_std.exp())  # P(side * u >= u_edge)
+        at_edge = y.abs() >= 1 - ACTION_EDGE
+        per_dim = torch.where(at_edge, edge_mass - math.log(ACTION_EDGE), interior)
+        return per_dim.sum(-1) - torch.log(self._scale).sum()
 
     def entropy_estimate(self, obs: torch.Tensor) -> torch.Tensor:
         """Entropy of the pre-squash Gaussian (exact for squash=False)."""

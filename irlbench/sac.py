@@ -20,6 +20,7 @@ import torch
 from torch import nn
 
 from irlbench import sac_update
+from irlbench.absorbing import is_absorbing
 from irlbench.buffers import ReplayBuffer
 from irlbench.config import positive
 from irlbench.flat import FlatAdam, FlatParameters
@@ -85,9 +86,15 @@ class SACConfig:
 class SAC(nn.Module):
     """Actor, twin critics with targets, entropy weight, their optimisers and the replay buffer."""
 
-    def __init__(self, obs_dim: int, act_dim: int, action_low, action_high, cfg: SACConfig, seed: int = 0):
+    def __init__(self, obs_dim: int, act_dim: int, action_low, action_high, cfg: SACConfig, seed: int = 0,
+                 absorbing: bool = False):
         super().__init__()
         self.cfg = cfg
+        # DAC's absorbing states (irlbench/absorbing.py: the last observation entry flags s_abs): the target
+        # at s_abs takes the zero action with no entropy term, and s_abs rows stay out of the actor and alpha
+        # losses, as the reference (google-research dac, ddpg_td3.py). That masking lives in the autograd
+        # update only, so absorbing agents run it instead of the hand-derived / C++ one.
+        self.absorbing = absorbing
         self.act_dim = act_dim
         torch.manual_seed(seed)
         self.actor = GaussianPolicy(obs_dim, act_dim, cfg.hidden_sizes, cfg.activation, squash=True,
@@ -107,8 +114,9 @@ class SAC(nn.Module):
         self.actor_opt = FlatAdam(self.actor_flat, lr=cfg.actor_lr or cfg.lr, param_order=list(self.actor.parameters()))
         self.critic_opt = FlatAdam(self.critic_flat, lr=cfg.lr)
         self.alpha_opt = FlatAdam(FlatParameters([self.log_alpha]), lr=cfg.alpha_lr or cfg.lr)
-        self._manual = (sac_update.ManualSACUpdate(self, cfg.precision) if cfg.manual_gradients and sac_update.supports(
-            self.actor, self.critic, cfg.activation, cfg.critic_layer_norm) else None)
+        self._manual = (sac_update.ManualSACUpdate(self, cfg.precision) if cfg.manual_gradients and not absorbing
+                        and sac_update.supports(self.actor, self.critic, cfg.activation, cfg.critic_layer_norm)
+                        else None)
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)
         self.generator = torch.Generator().manual_seed(seed)
         self.n_updates = 0
@@ -127,12 +135,20 @@ class SAC(nn.Module):
         return action.numpy()
 
     def critic_loss(self, batch: dict[str, torch.Tensor], reward: torch.Tensor) -> torch.Tensor:
-        with torch.no_grad():
-            next_act, next_logp = self.actor(batch["next_obs"])
-            q_next = self.critic_target(batch["next_obs"], next_act).min(0).values
-            target = reward + self.cfg.gamma * (1 - batch["terminated"]) * (q_next - self.alpha * next_logp)
+        target = self.td_target(batch, reward)
         q = self.critic(batch["obs"], batch["act"])
         return ((q - target.unsqueeze(0)) ** 2).mean(1).sum()  # sum over critics of each MSE
+
+    def td_target(self, batch: dict[str, torch.Tensor], reward: torch.Tensor) -> torch.Tensor:
+        """r + gamma (1 - terminated) (min Q_target(s', a') - alpha log pi(a'|s')), a' ~ pi(s')."""
+        with torch.no_grad():
+            next_act, next_logp = self.actor(batch["next_obs"])
+            if self.absorbing:  # at s_abs: Q(s_abs, 0), the action it is trained at, and no entropy bonus
+                at_abs = is_absorbing(batch["next_obs"])
+                next_act = torch.where(at_abs.unsqueeze(-1), torch.zeros_like(next_act), next_act)
+                next_logp = torch.where(at_abs, torch.zeros_like(next_logp), next_logp)
+            q_next = self.critic_target(batch["next_obs"], next_act).min(0).values
+            return reward + self.cfg.gamma * (1 - batch["terminated"]) * (q_next - self.alpha * next_logp)
 
     def actor_loss(self, obs: torch.Tensor, log_prior: LogPrior | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """alpha log pi(a|s) - min Q(s, a); with log_prior, alpha (log pi - log prior)(a|s): KL-regularised
@@ -140,6 +156,10 @@ class SAC(nn.Module):
         act, logp = self.actor(obs)
         q = self.critic(obs, act).min(0).values
         reg = logp if log_prior is None else logp - log_prior(obs, act)
+        if self.absorbing:  # no policy at s_abs: its rows leave the actor (and alpha) losses
+            keep = ~is_absorbing(obs)
+            weight = keep.float()
+            return (weight * (self.alpha * reg - q)).sum() / weight.sum().clamp_min(1.0), logp[keep]
         return (self.alpha * reg - q).mean(), logp
 
     def actor_step(self, obs: torch.Tensor, log_prior: LogPrior | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -174,7 +194,7 @@ class SAC(nn.Module):
 
         pi_loss, logp = self.actor_step(batch["obs"])
 
-        if self.cfg.learn_alpha:
+        if self.cfg.learn_alpha and logp.numel():
             alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
             self.alpha_opt.zero_grad(set_to_none=True)
             alpha_loss.backward()
@@ -285,5 +305,6 @@ class EnvStepper:
 def online_agent(ctx, obs_dim: int | None = None, env=None, absorbing: bool = False) -> tuple[SAC, EnvStepper]:
     """The SAC agent and env stepper every online method starts from (seeded from the context)."""
     torch.manual_seed(ctx.seed)
-    agent = SAC(obs_dim or ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed)
+    agent = SAC(obs_dim or ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed,
+                absorbing=absorbing)
     return agent, EnvStepper(env if env is not None else ctx.env, agent, ctx.seed, absorbing=absorbing)

@@ -64,8 +64,18 @@ def test_stepper_absorbing_bookkeeping_on_a_terminating_task(tmp_path):
     assert torch.all(buf.next_obs[:n][is_abs][:, -1] == 1) and torch.all(buf.act[:n][is_abs] == 0)
 
 
-def test_airl_logit_is_shaped_reward_minus_log_pi(tmp_path):
-    algo = build("airl", tmp_path)
+@pytest.mark.parametrize("absorbing", [False, True])
+def test_airl_logit_is_shaped_reward_minus_log_pi(tmp_path, absorbing):
+    algo = build("airl", tmp_path, absorbing=absorbing)
+    if absorbing:  # the policy and discriminator see the indicator entry; users' reward() takes raw obs
+        b = {"obs": torch.randn(5, 4), "act": torch.rand(5, 1) * 2 - 1, "next_obs": torch.randn(5, 4),
+             "terminated": torch.zeros(5)}
+        b["obs"][:, -1] = b["next_obs"][:, -1] = 0.0
+        g = algo.g(torch.cat([b["obs"], b["act"]], -1)).squeeze(-1)
+        f = g + 0.99 * algo.h(b["next_obs"]).squeeze(-1) - algo.h(b["obs"]).squeeze(-1)
+        assert torch.allclose(algo.logits(b), f - algo.sac.actor.log_prob(b["obs"], b["act"]), atol=1e-5)
+        assert torch.allclose(algo.reward(b["obs"][:, :3], b["act"], b["next_obs"][:, :3]), g, atol=1e-6)
+        return
     b = {"obs": torch.randn(5, 3), "act": torch.rand(5, 1) * 2 - 1, "next_obs": torch.randn(5, 3),
          "terminated": torch.tensor([0.0, 0.0, 1.0, 0.0, 0.0])}
     g = algo.g(torch.cat([b["obs"], b["act"]], -1)).squeeze(-1)
@@ -96,3 +106,85 @@ def test_smoke_run_and_reward(algo, results, tmp_path):
     a = build(algo, tmp_path)
     obs = torch.randn(4, 3)
     assert a.reward(obs, torch.zeros(4, 1), obs).shape == (4,)
+
+
+def _absorbing_agent():
+    from irlbench.sac import SAC, SACConfig
+
+    cfg = SACConfig(hidden_sizes=(16, 16), batch_size=4, learning_starts=0)
+    return SAC(3, 2, -np.ones(2), np.ones(2), cfg, seed=0, absorbing=True)
+
+
+def _batch_with_absorbing_rows():
+    from irlbench.absorbing import absorbing_state, with_indicator
+
+    real = with_indicator(np.array([[0.1, -0.2], [0.3, 0.4]], np.float32))
+    s_abs = absorbing_state(3)
+    obs = np.concatenate([real, [s_abs]])
+    next_obs = np.stack([real[1], s_abs, s_abs])  # row 1: a termination into s_abs; row 2: s_abs loops
+    act = np.array([[0.5, -0.5], [0.2, 0.9], [0.0, 0.0]], np.float32)
+    t = lambda x: torch.as_tensor(np.asarray(x, np.float32))
+    return {"obs": t(obs), "act": t(act), "next_obs": t(next_obs), "terminated": torch.zeros(3)}
+
+
+def test_dac_target_at_the_absorbing_state_takes_the_zero_action_and_no_entropy():
+    """DAC (ddpg_td3.py): the target of a transition into s_abs is r + gamma Q_target(s_abs, 0), with no
+    sampled action and no -alpha log pi term (Q(s_abs, .) is only ever trained at a = 0)."""
+    agent = _absorbing_agent()
+    batch, reward = _batch_with_absorbing_rows(), torch.tensor([1.0, 2.0, 3.0])
+    target = agent.td_target(batch, reward)
+    with torch.no_grad():
+        q_abs = agent.critic_target(batch["next_obs"][1:], torch.zeros(2, 2)).min(0).values
+    assert torch.allclose(target[1:], reward[1:] + agent.cfg.gamma * q_abs)
+    # a real next state keeps the soft target: it differs from the zero-action value
+    with torch.no_grad():
+        q_zero = agent.critic_target(batch["next_obs"][:1], torch.zeros(1, 2)).min(0).values
+    assert not torch.allclose(target[:1], reward[:1] + agent.cfg.gamma * q_zero)
+
+
+def test_dac_actor_loss_ignores_absorbing_rows():
+    agent = _absorbing_agent()
+    batch = _batch_with_absorbing_rows()
+    obs = batch["obs"].clone().requires_grad_(True)
+    loss, logp = agent.actor_loss(obs)
+    loss.backward()
+    assert obs.grad[2].abs().sum() == 0 and obs.grad[:2].abs().sum() > 0  # s_abs never shapes the policy
+    assert logp.shape == (2,)  # nor the entropy weight
+
+
+def test_absorbing_agents_run_the_autograd_update():
+    agent = _absorbing_agent()
+    assert agent._manual is None
+    out = agent.update({**_batch_with_absorbing_rows(), "env_reward": torch.ones(3)})
+    assert np.isfinite(float(out["critic_loss"])) and np.isfinite(float(out["actor_loss"]))
+
+
+def test_airl_log_pi_of_actions_at_the_bound_is_finite_and_honest():
+    """Demo actions clipped to +-1 (PPO experts): log pi there was the density at +-(1 - 1e-6), some -50 to
+    -100 per saturated dimension for any policy; now it is the policy's mass in the edge bin over the bin's
+    width (checked against sampled actions), and unchanged in the interior."""
+    import math
+
+    from irlbench.networks import ACTION_EDGE, GaussianPolicy
+
+    policy = GaussianPolicy(2, 1, (8,), squash=True, action_low=np.array([-2.0]), action_high=np.array([2.0]))
+    with torch.no_grad():
+        policy.mean_head.weight.zero_()
+        policy.mean_head.bias.fill_(math.atanh(0.9995))  # a policy that acts at the bound often
+        policy.log_std_head.weight.zero_()
+        policy.log_std_head.bias.fill_(math.log(0.3))
+    obs = torch.zeros(1, 2)
+    lp = lambda y: float(policy.log_prob(obs, torch.tensor([[2.0 * y]])))
+    at_bound = lp(1.0)
+    assert at_bound > -10, at_bound
+    torch.manual_seed(0)
+    with torch.no_grad():
+        actions, _ = policy(obs.expand(200_000, 2), with_log_prob=False)
+    mass = float((actions / 2.0 >= 1 - ACTION_EDGE).float().mean())
+    assert abs(math.exp(at_bound) * 2.0 * ACTION_EDGE - mass) < 0.01, (math.exp(at_bound) * 2.0 * ACTION_EDGE, mass)
+    assert lp(-1.0) < at_bound - 50  # the far bound stays (honestly) unlikely
+    # interior: the tanh-Gaussian density, as before
+    u = math.atanh(0.5)
+    expected = (-0.5 * ((u - math.atanh(0.9995)) / 0.3) ** 2 - math.log(0.3) - 0.5 * math.log(2 * math.pi)
+                - math.log(1 - 0.5 ** 2) - math.log(2.0))
+    assert abs(lp(0.5) - expected) < 1e-3

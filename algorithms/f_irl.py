@@ -8,8 +8,15 @@ Per outer iteration, after the shared policy phase and agent-sample collection:
        t1_i = -sum_t h_f(l(s_t)),  t2_i = sum_t r_theta(s_t)
        loss = (mean_i t1_i t2_i - mean_i t1_i * mean_i t2_i) / T
      with h_fkl(l) = exp(l), h_rkl(l) = l, h_js(l) = softplus(l).
-Trajectories run the full horizon: after a termination the last state repeats (the reference's
-fixed-horizon absorbing padding), so dying early shows up in the state marginal.
+Fixed-horizon episodes by default (`fixed_horizon: true`, envs/fixed_horizon.py), as the reference's
+`*FH-v0` envs: after a termination the terminal state repeats, with its learned reward, until the
+horizon, in the SAC training env and in the agent samples (expert demos that end early count their
+terminal state likewise), so dying early shows up in the state marginal and is worth what the learned
+reward says. The covariance loss leaves a constant reward offset free; in a terminating env that
+offset alone decided whether falling paid. `--set fixed_horizon=false` runs the raw env.
+
+Deviations from the reference (twni2016/f-IRL): SAC from the shared backend; the discriminator is a
+plain MLP (the reference's ResNetAIRLDisc has a linear first layer and residual tanh blocks).
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ H_FUNCTIONS = {"fkl": torch.exp, "rkl": lambda l: l, "js": F.softplus}
 @dataclass(frozen=True)
 class FIRLConfig(IRLConfig):
     reward_input: str = "s"            # f-IRL's reward is state-only
+    fixed_horizon: bool = True         # the reference trains in fixed-horizon *FH-v0 envs (envs/fixed_horizon.py)
     divergence: str = "fkl"            # fkl | rkl | js
     disc_hidden_sizes: tuple[int, ...] = (128, 128)
     disc_activation: str = "tanh"

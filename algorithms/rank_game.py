@@ -12,6 +12,12 @@ Two Stackelberg solutions share everything but the reward player's data and stop
        stopping on a held-out split;
   RAL (reward as leader): reward updated slowly on all agent data gathered so far.
 State-only rewards (learning from observation) are the reference setting (`reward_input: s`).
+Fixed-horizon episodes by default (`fixed_horizon: true`, envs/fixed_horizon.py), as the reference's
+`*FH-v0` envs: agent states are regressed towards -R, so in a terminating env ending early was the way
+to collect fewer of them; now the terminal state repeats to the horizon with its learned reward.
+
+Deviations from the reference (hari-sikchi/rank-game): SAC from the shared backend; patience and the
+sigmoid shaping's span as noted at their fields; RAL's update cap `max_reward_updates`.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from irlbench.irl import IRLConfig, SampleBasedIRL, Trajectories, collect_trajec
 @dataclass(frozen=True)
 class RankConfig(IRLConfig):
     reward_input: str = "s"            # state-only (LfO), as the released rank-game script
+    fixed_horizon: bool = True         # the reference trains in fixed-horizon *FH-v0 envs (envs/fixed_horizon.py)
     reward_lr: float = 1e-3
     reward_weight_decay: float = 1e-2  # hard-coded 0.01 in the reference optimiser
     reward_clamp: float = 10.0         # = reward_bound R

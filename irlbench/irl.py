@@ -21,6 +21,7 @@ from torch import nn
 
 from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.envs import make_env
+from irlbench.envs.fixed_horizon import FixedHorizon
 from irlbench.networks import mlp
 from irlbench.sac import SAC, online_agent
 from irlbench.timing import PhaseTimes
@@ -41,6 +42,8 @@ class IRLConfig:
     policy_steps: int = 5000           # SAC env steps per outer iteration (reference: 5 x T)
     agent_trajs: int = 10              # fresh agent episodes collected per iteration for the reward step
     collect_ignore_done: bool = False  # reference: keep stepping to T after termination
+    fixed_horizon: bool = False        # train and collect in fixed-horizon episodes (envs/fixed_horizon.py):
+                                       # f-IRL's and rank-game's references; ML-IRL/PIRO ran the raw env
     agent_pair_offbyone: bool = False  # reference ML-IRL/PIRO quirk: agent pairs (s_{t+1}, a_t)
     lfo: bool = False                  # learning from observation: demos without actions, state-only reward
 
@@ -117,8 +120,9 @@ def collect_trajectories(env, agent: SAC, n: int, horizon: int, ignore_done: boo
     return Trajectories(torch.from_numpy(O), torch.from_numpy(A), torch.from_numpy(N2), torch.from_numpy(M), R)
 
 
-def expert_trajectories(ctx: Context) -> Trajectories:
-    """The expert demos as padded trajectories (same layout as agent samples)."""
+def expert_trajectories(ctx: Context, fixed_horizon: bool = False) -> Trajectories:
+    """The expert demos as padded trajectories (same layout as agent samples); with `fixed_horizon` an
+    episode that terminated early counts its terminal state on to the horizon, as agent samples do."""
     d = ctx.demos
     # padded to the horizon with the last state (fixed-horizon convention), like agent samples
     L = max(int(d.episode_lengths.max()), ctx.task.horizon)
@@ -133,6 +137,8 @@ def expert_trajectories(ctx: Context) -> Trajectories:
         sl = slice(start, start + length)
         O[i, :length], A[i, :length], N2[i, :length], M[i, :length] = trans["obs"][sl], trans["act"][sl], trans["next_obs"][sl], 1
         O[i, length:] = N2[i, length:] = trans["next_obs"][start + length - 1]
+        if fixed_horizon and d.terminations[start + length - 1]:
+            M[i, length:ctx.task.horizon] = 1.0
         start += length
     return Trajectories(torch.from_numpy(O), torch.from_numpy(A), torch.from_numpy(N2), torch.from_numpy(M),
                         d.episode_returns())
@@ -145,13 +151,15 @@ class SampleBasedIRL(Algorithm):
 
     def __init__(self, cfg: IRLConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        self.sac, self.stepper = online_agent(ctx)
+        horizon = ctx.task.horizon
+        fixed = (lambda env: FixedHorizon(env, horizon)) if cfg.fixed_horizon else (lambda env: env)
+        self.sac, self.stepper = online_agent(ctx, env=fixed(ctx.env))
         self.reward_net = RewardNet(ctx.obs_dim, ctx.act_dim, cfg)
         self.reward_opt = torch.optim.Adam(self.reward_net.parameters(), lr=cfg.reward_lr,
                                            betas=(cfg.reward_beta1, 0.999), weight_decay=cfg.reward_weight_decay)
-        self.expert = expert_trajectories(ctx)
+        self.expert = expert_trajectories(ctx, fixed_horizon=cfg.fixed_horizon)
         self.expert_flat = self.expert.flat()
-        self.collect_env = make_env(ctx.task)  # its own env: collection never disturbs the SAC episode
+        self.collect_env = fixed(make_env(ctx.task))  # its own env: collection never disturbs the SAC episode
         self.steps_in_iteration = 0
         self.outer_iterations = 0
 

@@ -183,3 +183,59 @@ def test_phase_times_accumulate_and_reset():
         pass
     out = t.pop()
     assert out["time_work_s"] >= 0.02 and set(out) == {"time_work_s", "time_other_s"} and t.pop() == {}
+
+
+def test_fixed_horizon_wrapper_repeats_the_terminal_state_to_the_horizon():
+    import numpy as np
+
+    from irlbench.envs import get_task, make_env
+    from irlbench.envs.fixed_horizon import FixedHorizon
+
+    env = FixedHorizon(make_env(get_task("Hopper-v4")), horizon=300)
+    obs, _ = env.reset(seed=0)
+    env.action_space.seed(0)
+    t, terminal, flags = 0, None, []
+    while True:
+        obs, reward, terminated, truncated, info = env.step(np.ones(3))  # full torque: the hopper falls
+        t += 1
+        flags.append(terminated)
+        if info.get("absorbing"):
+            terminal = obs if terminal is None else terminal
+            assert reward == 0.0 and np.array_equal(obs, terminal)
+        if truncated:
+            break
+    assert t == 300 and not any(flags) and terminal is not None
+
+
+def test_f_irl_and_rank_game_train_in_fixed_horizon_episodes(tmp_path):
+    from irlbench.envs.fixed_horizon import FixedHorizon
+    from irlbench.trainer import Trainer, resolve_config
+
+    def build(algo, **over):
+        return Trainer(resolve_config(algo, "Hopper-v4", 0, over), tmp_path / algo, progress=False)._build()
+
+    for algo in ("f_irl", "rank_pal", "rank_ral"):
+        a = build(algo)
+        assert isinstance(a.stepper.env, FixedHorizon) and isinstance(a.collect_env, FixedHorizon), algo
+    for algo, over in (("ml_irl", {}), ("piro", {}), ("f_irl", {"fixed_horizon": False})):
+        a = build(algo, **over)
+        assert not isinstance(a.stepper.env, FixedHorizon), algo
+
+
+def test_expert_trajectories_count_an_early_terminal_state_to_the_horizon_in_fixed_horizon_mode():
+    import dataclasses
+
+    import numpy as np
+
+    from irlbench.envs import get_task
+    from irlbench.irl import expert_trajectories
+    from tests.conftest import make_demos
+
+    demos = make_demos(n_eps=2, T=5)
+    demos.terminations[4] = True  # the first episode falls at its last step
+    ctx = type("Ctx", (), {"demos": demos, "task": dataclasses.replace(get_task("Pendulum-v1"), horizon=8),
+                           "obs_dim": 3, "act_dim": 1})()
+    raw, fixed = expert_trajectories(ctx), expert_trajectories(ctx, fixed_horizon=True)
+    assert raw.mask[0].tolist() == [1] * 5 + [0] * 3 and fixed.mask[0].tolist() == [1] * 8
+    assert fixed.mask[1].tolist() == [1] * 5 + [0] * 3  # a time-limit end is no termination
+    assert np.array_equal(fixed.obs[0, 7].numpy(), demos.observations[5])  # the terminal state repeats

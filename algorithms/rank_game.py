@@ -16,8 +16,10 @@ Fixed-horizon episodes by default (`fixed_horizon: true`, envs/fixed_horizon.py)
 `*FH-v0` envs: agent states are regressed towards -R, so in a terminating env ending early was the way
 to collect fewer of them; now the terminal state repeats to the horizon with its learned reward.
 
-Deviations from the reference (hari-sikchi/rank-game): SAC from the shared backend; patience and the
-sigmoid shaping's span as noted at their fields; RAL's update cap `max_reward_updates`.
+Deviations from the reference (hari-sikchi/rank-game): SAC from the shared backend; PAL's patience is 10
+epochs (the reference's CLI default gives 1: tables/table1.yaml sets that); RAL caps its reward updates
+at `max_reward_updates` 2000 per iteration (the reference makes one full pass over all past data:
+`max_reward_updates: null`, as table1 sets).
 """
 
 from __future__ import annotations
@@ -52,7 +54,8 @@ class RankConfig(IRLConfig):
     holdout_shuffle: bool = True       # reference: false (holdout = first rows, mostly lam = 0)
     int_targets: bool = False          # reference PAL quirk: targets truncated with int()
     epochs: int = 1                    # RAL: passes over the aggregated data per iteration
-    max_reward_updates: int = 2000     # cap on reward gradient steps per iteration
+    max_reward_updates: int | None = 2000  # cap on reward gradient steps per iteration (None: no cap; the
+                                           # reference RAL makes one full pass over all past data)
     pref_weight: float = 0.3           # pref: weight of the offline-ranking loss
     pref_levels: int = 5               # pref: ranked offline levels (from noise-injected expert rollouts)
     pref_episodes_per_level: int = 2
@@ -66,12 +69,13 @@ class RankConfig(IRLConfig):
 
 
 def shaping_targets(shaping: str, bound: float, n: int) -> np.ndarray:
-    """Targets k(lam) for lam = linspace(0, 1, n), mapping lam=0 -> -R and lam=1 -> +R."""
+    """Targets k(lam) for lam = linspace(0, 1, n), mapping lam=0 -> -R and lam=1 -> +R (sigmoid: -R/2..+R/2,
+    the reference's sigma(.) * 10 - 5 for R = 10)."""
     lam = np.linspace(0.0, 1.0, n)
     if shaping == "linear":
         return -bound + 2 * bound * lam
     if shaping == "sigmoid":
-        return 2 * bound / (1 + np.exp(-(-6 + 12 * lam))) - bound
+        return bound / (1 + np.exp(-(-6 + 12 * lam))) - bound / 2
     if shaping.startswith("exp-"):
         text = shaping[4:]
         try:
@@ -194,7 +198,7 @@ class RankPAL(RankGame):
                 batch = perm[start:start + cfg.batch_size]
                 loss = self.regression_step(x[batch], y[batch])
                 updates += 1
-                if updates >= cfg.max_reward_updates:
+                if cfg.max_reward_updates is not None and updates >= cfg.max_reward_updates:
                     break
             with torch.no_grad():
                 hold_loss = float(((self.reward_net.body(x[hold]).squeeze(-1) - y[hold]) ** 2).mean())
@@ -202,7 +206,7 @@ class RankPAL(RankGame):
                 best, since = hold_loss, 0
             else:
                 since += 1
-            if since > cfg.patience or updates >= cfg.max_reward_updates:
+            if since > cfg.patience or (cfg.max_reward_updates is not None and updates >= cfg.max_reward_updates):
                 break
         return {"reward_loss": loss, "holdout_loss": hold_loss, "reward_epochs": epochs, "reward_updates": updates}
 
@@ -219,7 +223,9 @@ class RankRAL(RankGame):
         self.past.append(self.inputs(agent))
         data = torch.cat(self.past)
         n_rows = data.shape[0] * data.shape[1] * len(self.lams)
-        updates = min(cfg.max_reward_updates, max(1, cfg.epochs * n_rows // cfg.batch_size))
+        updates = max(1, cfg.epochs * n_rows // cfg.batch_size)
+        if cfg.max_reward_updates is not None:
+            updates = min(cfg.max_reward_updates, updates)
         for _ in range(updates):
             x, y = self.mixup(data, cfg.batch_size)
             loss = self.regression_step(x, y)

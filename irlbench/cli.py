@@ -246,8 +246,10 @@ def cmd_table(args) -> int:
                         f"{' --scale ' + args.scale if args.scale else ''}` first")
     algos, tasks = suite.algo_names(), list(suite.tasks)
     paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
-    table = build_table(df, algos, tasks, _expert_returns(tasks), suite.highlight, paper, suite.paper_columns)
-    gain = f" Gain = {suite.highlight} minus the best other method." if suite.highlight in algos else ""
+    table = build_table(df, algos, tasks, _expert_returns(tasks), suite.highlight, paper, suite.paper_columns,
+                        suite.gain_excludes)
+    excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
+    gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
     caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
                f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged or failed "
                f"runs are named in their cell and not counted (nor in the IQM). Expert = mean return "

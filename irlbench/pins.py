@@ -37,7 +37,7 @@ def pinned_runs() -> list[dict]:
         else:
             task = "InvertedPendulum-v4" if entry.needs_sim_state else "Pendulum-v1"
             over = {"sac": FAST_SAC, "run": {"eval_every": 1000, "eval_episodes": 3}}
-            if name in ("ml_irl", "piro", "f_irl", "rank_pal", "rank_ral", "mm", "filter", "hype"):
+            if name in ("ml_irl", "piro", "piro_released", "f_irl", "rank_pal", "rank_ral", "mm", "filter", "hype"):
                 over.update(policy_steps=500, agent_trajs=1)
             if name == "f_irl":
                 over["disc_steps"] = 20

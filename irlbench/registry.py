@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from irlbench.errors import UserError, did_you_mean
 
@@ -16,6 +16,8 @@ class AlgorithmEntry:
     tabular: bool = False  # runs only on tasks with an exact tabular MDP (the grid world)
     needs_sim_state: bool = False  # needs MuJoCo states (qpos, qvel) in the demos
     lfo: bool = False  # can learn from observation (`--set lfo=true`: demos without actions)
+    yaml_of: str | None = None  # a variant: this algorithm's YAML (its per-task blocks) under `preset`
+    preset: dict = field(default_factory=dict)  # the variant's own settings, over that YAML's default block
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -64,6 +66,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
                        "Tabular ML-IRL: reward step between partial soft policy iterations (grid world)", tabular=True),
         AlgorithmEntry("piro", "irlbench.algorithms.piro:PIRO",
                        "Proximal Inverse Reward Optimization: ML-IRL step + adaptive proximal penalty mu||r - r_old||", lfo=True),
+        # the code behind the paper's PIRO numbers (PolynomialTime/PIRO trainPIRO.py): penalty identically
+        # zero, 1 reward step, and the reference's three quirks
+        AlgorithmEntry("piro_released", "irlbench.algorithms.piro:PIRO",
+                       "PIRO as released (the paper's numbers): penalty identically 0, 1 reward step, reference quirks",
+                       lfo=True, yaml_of="piro",
+                       preset={"variant": "as_released", "reward_steps": 1, "reward_first_linear": True,
+                               "agent_pair_offbyone": True, "collect_ignore_done": True}),
     ]
 }
 

@@ -16,7 +16,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from irlbench.config import build_dataclass, load_yaml
+from irlbench.config import build_dataclass, deep_merge, load_yaml
 from irlbench.errors import UserError, did_you_mean, one_line
 from irlbench.runs import REPO_ROOT
 
@@ -29,6 +29,7 @@ class ScaleSpec:
     tasks: tuple[str, ...] | None = None  # replaces the suite's tasks
     seeds: tuple[int, ...] | None = None
     steps: dict = field(default_factory=dict)  # algo (or "default") -> budget in the algorithm's unit
+    overrides: dict = field(default_factory=dict)  # algo (or "default") -> settings, over the suite's
 
 
 @dataclass(frozen=True)
@@ -38,12 +39,13 @@ class SuiteSpec:
     tasks: tuple[str, ...]
     seeds: tuple[int, ...] = (0, 1, 2)
     steps: dict = field(default_factory=dict)      # algo (or "default") -> budget override
-    overrides: dict = field(default_factory=dict)  # algo -> {key: value}, as --set would give
+    overrides: dict = field(default_factory=dict)  # algo (or "default": every algo) -> {key: value}, as --set
     description: str = ""
     groups: dict = field(default_factory=dict)     # figure name -> tasks
     paper: str | None = None                       # CSV of the paper's numbers (tables/)
     paper_columns: dict = field(default_factory=dict)  # algo -> paper column
     highlight: str | None = None                   # the Gain column's algorithm
+    gain_excludes: tuple[str, ...] = ()            # columns the Gain does not compare with (the highlight's variants)
     scales: dict = field(default_factory=dict)     # scale name -> ScaleSpec fields
 
     def algo_names(self) -> list[str]:
@@ -57,8 +59,14 @@ class SuiteSpec:
         if scale not in self.scales:
             raise UserError(f"suite {self.name} has no scale {scale!r}; accepted: {', '.join(self.scales) or 'none'}")
         sc = build_dataclass(ScaleSpec, self.scales[scale] or {}, where=f"suite[{self.name}].scales.{scale}")
+        overrides = {a: deep_merge(self.overrides.get(a, {}), sc.overrides.get(a, {}))
+                     for a in {*self.overrides, *sc.overrides}}
         return replace(self, tasks=sc.tasks or self.tasks, seeds=sc.seeds or self.seeds,
-                       steps={**self.steps, **sc.steps})
+                       steps={**self.steps, **sc.steps}, overrides=overrides)
+
+    def overrides_for(self, algo: str) -> dict:
+        """The settings a run of `algo` gets: the suite's `default` overrides, then the algorithm's own."""
+        return deep_merge(self.overrides.get("default", {}), self.overrides.get(algo, {}))
 
 
 @dataclass(frozen=True)
@@ -130,25 +138,34 @@ def validate_suite(suite: SuiteSpec) -> None:
     for task in suite.tasks:
         get_task(task)
     _check_steps(suite.steps, f"{where}.steps", algos)
-    if not isinstance(suite.overrides, dict):
-        raise UserError(f"{where}.overrides must map an algorithm to its settings, got {suite.overrides!r}")
+    _check_overrides(suite.overrides, f"{where}.overrides", algos)
     scales = [build_dataclass(ScaleSpec, spec or {}, where=f"{where}.scales.{name}") for name, spec in suite.scales.items()]
     for name, sc in zip(suite.scales, scales):
         _check_steps(sc.steps, f"{where}.scales.{name}.steps", algos)
+        _check_overrides(sc.overrides, f"{where}.scales.{name}.overrides", algos)
         for task in sc.tasks or ():
             get_task(task)
     tasks = list(dict.fromkeys([*suite.tasks, *(t for sc in scales for t in sc.tasks or ())]))
-    for algo, values in suite.overrides.items():
-        if algo not in algos:
-            raise UserError(f"{where}.overrides: {algo!r} is not an algorithm of the suite{did_you_mean(str(algo), algos)}")
+    for view, label in [(suite, where), *((suite.at_scale(n), f"{where}.scales.{n}") for n in suite.scales)]:
+        for algo in algos:
+            values = view.overrides_for(algo)
+            compatible = [t for t in tasks if _tabular_fits(algo, t)]
+            try:  # resolved exactly as the runs will resolve it: unknown keys and bad values fail now
+                if values and compatible:
+                    resolve_config(algo, compatible[0], 0, values)
+            except UserError as exc:
+                raise UserError(f"{label}.overrides.{algo}: {exc}") from None
+
+
+def _check_overrides(overrides: Any, where: str, algos: list[str]) -> None:
+    if not isinstance(overrides, dict):
+        raise UserError(f"{where} must map an algorithm to its settings, got {overrides!r}")
+    for algo, values in overrides.items():
+        if algo != "default" and algo not in algos:
+            raise UserError(f"{where}: {algo!r} is not an algorithm of the suite{did_you_mean(str(algo), algos)}; "
+                            f"accepted: default, {', '.join(algos)}")
         if not isinstance(values, dict):
-            raise UserError(f"{where}.overrides.{algo} must be a mapping of {algo} settings, got {values!r}")
-        compatible = [t for t in tasks if _tabular_fits(algo, t)]
-        try:  # resolved exactly as the runs will resolve it: unknown keys and bad values fail now
-            if compatible:
-                resolve_config(algo, compatible[0], 0, values)
-        except UserError as exc:
-            raise UserError(f"{where}.overrides.{algo}: {exc}") from None
+            raise UserError(f"{where}.{algo} must be a mapping of {algo} settings, got {values!r}")
 
 
 def _tabular_fits(algo: str, task: str) -> bool:
@@ -167,7 +184,7 @@ def expand(suite: SuiteSpec) -> list[RunSpec]:
         get_algorithm_entry(algo)
     for task in suite.tasks:
         get_task(task)
-    return [RunSpec(a, t, s, suite.steps.get(a, suite.steps.get("default")), suite.overrides.get(a, {}))
+    return [RunSpec(a, t, s, suite.steps.get(a, suite.steps.get("default")), suite.overrides_for(a))
             for t in suite.tasks for a in algos for s in suite.seeds if _compatible(a, t)]
 
 

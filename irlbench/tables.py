@@ -79,7 +79,7 @@ def runtime_per_iteration(final: pd.DataFrame, steps_per_iteration: int = 5000) 
 
 def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: dict[str, float],
                 highlight: str | None = None, paper: pd.DataFrame | None = None,
-                paper_columns: dict | None = None) -> pd.DataFrame:
+                paper_columns: dict | None = None, gain_excludes: tuple[str, ...] = ()) -> pd.DataFrame:
     """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain."""
     final = final_rows(df) if not df.empty else df
     unfinished = {}  # (task, algo) -> "1 diverged, 2 failed": such runs have no final score and are not counted
@@ -104,7 +104,7 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
             if r is not None:
                 means[algo] = r.mean
         if "Gain" in columns:
-            others = [m for a, m in means.items() if a != highlight]
+            others = [m for a, m in means.items() if a != highlight and a not in gain_excludes]
             row["Gain"] = f"{means[highlight] - max(others):+.1f}" if highlight in means and others else MISSING
         rows.append(row)
         index.append(task)

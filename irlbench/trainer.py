@@ -66,11 +66,16 @@ class ResolvedConfig:
 
 
 def algorithm_yaml(name: str) -> dict:
-    path = resources.files("irlbench.algorithms") / f"{name}.yaml"
+    """algorithms/<name>.yaml; a registry variant (`yaml_of`) reads its parent's, its preset over the default block."""
+    entry = registry.get_algorithm_entry(name)
+    source = entry.yaml_of or name
+    path = resources.files("irlbench.algorithms") / f"{source}.yaml"
     data = load_yaml(Path(str(path))) if path.is_file() else {}
     unknown = [k for k in data if k != "default" and k not in task_names()]
     if unknown:
-        raise UserError(f"{name}.yaml: block {unknown[0]!r} is neither 'default' nor a task; tasks: {', '.join(task_names())}")
+        raise UserError(f"{source}.yaml: block {unknown[0]!r} is neither 'default' nor a task; tasks: {', '.join(task_names())}")
+    if entry.preset:
+        data = {**data, "default": deep_merge(data.get("default", {}), entry.preset)}
     return data
 
 

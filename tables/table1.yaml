@@ -1,6 +1,13 @@
 # PIRO Table 1 (NeurIPS 2025): algorithms x tasks x seeds. `algos: all` = every registered
 # algorithm that runs on continuous-control tasks (new algorithms appear automatically).
-description: "Table 1: final deterministic return on the true reward, mean ± std over seeds"
+description: "Table 1: final deterministic return on the true reward, mean ± std over seeds. Data: 1 expert
+  trajectory per task (as the PIRO authors re-ran every baseline; the robotics scales hand 10); budget: the
+  task spec's (1M env steps on MuJoCo) unless a scale says otherwise; baselines at the settings of the PIRO
+  authors' runs (IQ-Learn actor lr 3e-5; MM/FILTER/HyPE lr 3e-4, an f-step every 1000 steps on 1 sampled
+  trajectory, batch 100; BC [64, 64], lr 1e-4; rank-game as its reference's CLI). piro is PIRO as intended
+  (5 reward steps on expert and agent pairs, 1 agent trajectory, the adaptive penalty); piro_released is the
+  code behind the paper's PIRO numbers (penalty identically 0, 1 reward step on agent pairs, the reference's
+  quirks); ml_irl takes 1 reward step on 10 agent trajectories"
 algos: all
 tasks: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4]
 groups: {mujoco: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4],
@@ -8,8 +15,21 @@ groups: {mujoco: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4],
          cheap: [Pendulum-v1, InvertedPendulum-v4]}
 seeds: [0, 1, 2, 3, 4]
 paper: paper_table1.csv        # the paper's numbers, set beside ours
-paper_columns: {bc: BC, gail: GAIL, airl: AIRL, dac: DAC, iq_learn: IQ-Learn, ml_irl: ML-IRL, f_irl: f-IRL, piro: PIRO}
+paper_columns: {bc: BC, gail: GAIL, airl: AIRL, dac: DAC, iq_learn: IQ-Learn, ml_irl: ML-IRL, f_irl: f-IRL, piro: PIRO,
+                piro_released: PIRO, mm: MM, filter: FILTER, hype: HyPE, csil: CSIL, p2il: P2IL}
+# The settings the paper's baselines ran with (../shared/reference/algorithms.md, "PIRO authors' baseline
+# harness"); other suites keep irlbench's defaults.
+overrides:
+  default: {run: {n_expert_trajs: 1}}          # every method: 1 expert trajectory
+  iq_learn: {sac: {actor_lr: 3.0e-5}}          # official run_mujoco.sh
+  mm: &hype_overrides {f_lr: 3.0e-4, policy_steps: 1000, agent_trajs: 1, f_batch_size: 100}  # baselines/HyPE overrides
+  filter: *hype_overrides
+  hype: *hype_overrides
+  bc: {hidden_sizes: [64, 64], lr: 1.0e-4, l2_weight: 5.0e-4, batch_size: 100}  # baselines/BC (wd 1e-3 = l2 5e-4: no 1/2 in our L2)
+  rank_pal: {patience: 1}                      # the reference CLI's --irl_epochs default
+  rank_ral: {max_reward_updates: null}         # one full pass over all past data per iteration
 highlight: piro                # the Gain column: this algorithm minus the best other one
+gain_excludes: [piro_released] # ... other than PIRO's own released form
 scales:
   full: {}                     # task-spec budgets (1M env steps), algorithm YAML budgets for offline methods
   small:                       # ~3 h with 2 workers here (irlbench sweep --suite table1 --scale small --dry-run)
@@ -17,8 +37,11 @@ scales:
     seeds: [0, 1]
   robotics:                    # the table's lower half: AntMaze and pen at the task-spec budgets
     tasks: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1]
+    # all 10 demos: the first AntMaze Medium/Large demos stall (README, expert table); the paper hands 1
+    overrides: {default: {run: {n_expert_trajs: 10}}}
   robotics-small:
     tasks: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1]
+    overrides: {default: {run: {n_expert_trajs: 10}}}
     steps: {default: 30000, bc: 10000}
     seeds: [0, 1]
   smoke:

@@ -141,3 +141,48 @@ def test_ray_backend_with_a_local_instance(tmp_path, monkeypatch):
     outcome = sweep.run_suite(suite, tmp_path / "res", workers=2, backend="ray")
     assert sorted(status for _, status in outcome) == ["ok", "ok"]
     assert len(read_rows(tmp_path / "res" / "two" / "gail" / "Pendulum-v1" / "seed0" / "evals.csv")) == 3
+
+
+def test_table1_runs_the_baselines_as_the_paper_did():
+    """The table1 suite hands 1 demo and the PIRO authors' baseline settings; other suites keep defaults."""
+    from irlbench.sweep import expand, load_suite
+    from irlbench.trainer import resolve_config
+
+    runs = {(r.algo, r.task): r for r in expand(load_suite("table1")) if r.seed == 0}
+    cfg = lambda algo, task="Hopper-v4": resolve_config(algo, task, 0, runs[(algo, task)].overrides)
+    assert all(cfg(a).run.n_expert_trajs == 1 for a in ("bc", "gail", "piro", "iq_learn", "hype"))
+    assert cfg("iq_learn").sac.actor_lr == 3e-5
+    for algo in ("mm", "filter", "hype"):
+        c = cfg(algo).algorithm
+        assert (c.f_lr, c.policy_steps, c.agent_trajs, c.f_batch_size) == (3e-4, 1000, 1, 100)
+    bc = cfg("bc").algorithm
+    assert (bc.hidden_sizes, bc.lr, bc.batch_size) == ((64, 64), 1e-4, 100)
+    assert cfg("rank_pal").algorithm.patience == 1 and cfg("rank_ral").algorithm.max_reward_updates is None
+    released = cfg("piro_released").algorithm
+    assert (released.variant, released.reward_steps, released.reward_first_linear, released.agent_pair_offbyone,
+            released.collect_ignore_done) == ("as_released", 1, True, True, True)
+    assert cfg("piro").algorithm.variant == "as_intended"
+    # a variant reads its parent's per-task blocks
+    assert resolve_config("piro_released", "Ant-v4", 0).algorithm.reward_hidden_sizes == (128, 128)
+    robotics = {(r.algo, r.task): r for r in expand(load_suite("table1", "robotics")) if r.seed == 0}
+    assert resolve_config("gail", "AntMaze_MediumDense-v4", 0,
+                          robotics[("gail", "AntMaze_MediumDense-v4")].overrides).run.n_expert_trajs == 10
+    demo = {r.algo: r for r in expand(load_suite("demo"))}
+    assert all("n_expert_trajs" not in (r.overrides.get("run") or {}) for r in demo.values())
+
+
+def test_paper_columns_and_a_gain_over_baselines_only(synthetic):
+    from irlbench.sweep import TABLES_DIR, load_suite
+    from irlbench.tables import load_paper
+
+    suite = load_suite("table1")
+    for algo in ("mm", "filter", "hype", "csil", "p2il", "piro_released"):
+        assert algo in suite.paper_columns
+    paper = load_paper(TABLES_DIR / suite.paper)
+    df = synthetic.assign(status="complete")
+    released = df[df["algo"] == "piro"].assign(algo="piro_released", return_mean=lambda d: d["return_mean"] + 10_000)
+    table = build_table(pd.concat([df, released]), ["gail", "piro", "piro_released"], ["Ant-v4"], {}, "piro",
+                        paper, suite.paper_columns, suite.gain_excludes)
+    assert table.loc["Ant-v4 (paper)", "piro_released"] == "5967.2 (paper)"
+    plain = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
+    assert table.loc["Ant-v4", "Gain"] == plain.loc["Ant-v4", "Gain"]  # the released form is not a rival

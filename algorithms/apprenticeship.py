@@ -4,6 +4,8 @@ Features are one-hot cells, so feature expectations are discounted state visitat
   w_i = mu_E - mubar_{i-1};  pi_i = optimal (hard) policy for r = w_i;  mu_i = mu(pi_i)
   mubar_i = mubar_{i-1} + <mu_i - mubar_{i-1}, mu_E - mubar_{i-1}> / ||mu_i - mubar_{i-1}||^2 (mu_i - mubar_{i-1})
 The recovered reward is the last w; the policy is pi_i (the one for that reward).
+
+Deviations: no official code exists; the last pi_i is returned, not the paper's mixture of policies.
 """
 
 from __future__ import annotations

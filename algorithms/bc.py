@@ -2,6 +2,11 @@
 
 loss = -E[log pi(a|s)] - ent_weight * H(pi(.|s)) + l2_weight * ||theta||^2 over expert (s, a).
 Offline: the budget counts gradient updates and the environment is touched only to evaluate.
+
+Deviations from the reference (imitation's bc.py): L2 over weights only and without a 1/2 factor
+(l2_weight w is Adam weight decay 2w); a plain (unsquashed) Gaussian whose actions are clipped to the
+bounds; the defaults (256x256, lr 1e-3, batch 256) are imitation-like, the PIRO authors' BC runs used
+[64, 64], lr 1e-4, weight decay 1e-3, batch 100 (what tables/table1.yaml sets).
 """
 
 from __future__ import annotations

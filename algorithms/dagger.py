@@ -5,6 +5,9 @@ executing the expert's action with probability beta_i and the learner's otherwis
 label every visited state with the expert's deterministic action; aggregate with all earlier data
 (starting from the demos); then `bc_updates` steps of BC's loss on the aggregate. The expert is
 the task's committed expert policy (envs/experts/<task>/policy.pt).
+
+Deviations from the reference (imitation's dagger.py): the aggregate starts with the demos; no rule
+of at least 3 episodes per round; the learner is irlbench's BC.
 """
 
 from __future__ import annotations

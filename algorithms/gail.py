@@ -4,6 +4,10 @@ Policy reward `reward_type` (YAML): gail = -log(1 - D) (default; imitation's and
 authors' choice, so results are comparable with theirs; positive, so on terminating tasks it
 favours long episodes: switch `absorbing: true` to remove that bias), log_d = log D
 (negative: favours ending early), logit = log D - log(1 - D) (the sum of both).
+
+Deviations from the reference (imitation's gail.py): SAC instead of PPO as the policy optimiser (the
+shared backend); the discriminator is a 256x256 tanh MLP without imitation's RunningNorm input
+normalisation (imitation: BasicRewardNet 32x32 with RunningNorm).
 """
 
 from irlbench.adversarial import AdversarialIRL

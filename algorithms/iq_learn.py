@@ -11,6 +11,11 @@ policy samples (replay buffer) and expert samples; the actor takes SAC's usual s
           + 1 / (4 alpha_chi) E_{E u pi}[r_hat^2]       ('regularize', alpha_chi = 0.5)
 The recovered reward r(s, a) = Q(s, a) - gamma E V(s') is exposed like any other method's reward.
 Temperature fixed (learn_temp false, as the authors advise).
+
+Deviations from the reference (Div99/IQ-Learn iq.py, run_mujoco.sh): the actor learning rate is
+sac.lr (3e-4) by default where the official MuJoCo runs use 3e-5 (tables/table1.yaml sets 3e-5);
+uniform-random warm-up for sac.learning_starts steps (reference: none); the log-std is clamped to
+[-20, 2] (reference: tanh-rescaled to [-5, 2]).
 """
 
 from __future__ import annotations

@@ -3,6 +3,9 @@
 Each iteration: pi = soft-optimal policy for r_theta (exact soft value iteration), then gradient
 ascent on the expert log-likelihood, whose exact gradient for a state-reward table is
 mu_E - mu_pi (discounted state visitations of the expert and of pi from the same start).
+
+Deviations from the reference: none known (the exact discounted MCE gradient, as imitation's mce_irl
+with a discount); not the z-scored variant of some tabular codes.
 """
 
 from __future__ import annotations

@@ -2,6 +2,12 @@
 
 Reward step: loss(theta) = T * (E_agent[r_theta(x)] - E_expert[r_theta(x)]), x = (s, a) or s,
 one Adam step per outer iteration, after a few SAC steps on the current reward (irlbench.irl).
+
+Deviations from the reference (Cloud0723/ML-IRL irl_samples.py), all options documented in irlbench/irl.py
+and off by default: the reward net's first layer has an activation (reference: linear), agent pairs are
+(s_t, a_t) (reference: (s_{t+1}, a_t)), collection stops at termination (reference: steps on to T). The
+budget is the task spec's 1M env steps everywhere; the reference's n_itrs give 3-5M on HalfCheetah,
+Ant, Humanoid and Walker2d.
 """
 
 from __future__ import annotations

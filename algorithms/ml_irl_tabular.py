@@ -3,6 +3,8 @@
 Unlike MaxEnt IRL, the policy is not solved to optimality between reward steps: `policy_backups`
 soft Bellman backups, warm-started from the previous Q, play the role of the deep version's
 few SAC steps. Reward step: theta += lr (mu_E - mu_pi).
+
+Deviations: no reference code exists; this is our tabular reading of the deep algorithm.
 """
 
 from __future__ import annotations

@@ -8,6 +8,8 @@ gradient is mu_E - mu_old for a reward table.
                 the squared L2 distance the argmax is closed-form, theta_old + (mu_E - mu_old) / (2C)),
                 C the slides' constant, which guarantees monotone improvement of the likelihood;
   step: adaptive  PIRO's form: n gradient steps on l_old(theta) - mu ||r_theta - r_old||_2, mu adapted.
+
+Deviations: no code for TRRO exists; the constant C and the choice of eps (squared L2) are our reading.
 """
 
 from __future__ import annotations

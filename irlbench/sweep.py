@@ -111,15 +111,25 @@ def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) 
     return suite
 
 
-def _check_steps(steps: Any, where: str, algos: list[str]) -> None:
-    if not isinstance(steps, dict):
-        raise UserError(f"{where} must map an algorithm (or 'default') to a budget, got {steps!r}")
-    for key, value in steps.items():
+def _check_per_algo(mapping: Any, where: str, algos: list[str], what: str, valid, expected: str) -> None:
+    """A suite's algo (or 'default') -> value mapping: known keys, each value `valid`."""
+    if not isinstance(mapping, dict):
+        raise UserError(f"{where} must map an algorithm (or 'default') to {what}, got {mapping!r}")
+    for key, value in mapping.items():
         if key != "default" and key not in algos:
             raise UserError(f"{where}: {key!r} is not an algorithm of the suite{did_you_mean(str(key), algos)}; "
                             f"accepted: default, {', '.join(algos)}")
-        if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-            raise UserError(f"{where}.{key} must be a positive integer budget, got {value!r}")
+        if not valid(value):
+            raise UserError(f"{where}.{key} must be {expected}, got {value!r}")
+
+
+def _check_steps(steps: Any, where: str, algos: list[str]) -> None:
+    _check_per_algo(steps, where, algos, "a budget",
+                    lambda v: isinstance(v, int) and not isinstance(v, bool) and v > 0, "a positive integer budget")
+
+
+def _check_overrides(overrides: Any, where: str, algos: list[str]) -> None:
+    _check_per_algo(overrides, where, algos, "its settings", lambda v: isinstance(v, dict), "a mapping of settings")
 
 
 def validate_suite(suite: SuiteSpec) -> None:
@@ -155,17 +165,6 @@ def validate_suite(suite: SuiteSpec) -> None:
                     resolve_config(algo, compatible[0], 0, values)
             except UserError as exc:
                 raise UserError(f"{label}.overrides.{algo}: {exc}") from None
-
-
-def _check_overrides(overrides: Any, where: str, algos: list[str]) -> None:
-    if not isinstance(overrides, dict):
-        raise UserError(f"{where} must map an algorithm to its settings, got {overrides!r}")
-    for algo, values in overrides.items():
-        if algo != "default" and algo not in algos:
-            raise UserError(f"{where}: {algo!r} is not an algorithm of the suite{did_you_mean(str(algo), algos)}; "
-                            f"accepted: default, {', '.join(algos)}")
-        if not isinstance(values, dict):
-            raise UserError(f"{where}.{algo} must be a mapping of {algo} settings, got {values!r}")
 
 
 def _tabular_fits(algo: str, task: str) -> bool:

@@ -15,6 +15,7 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
   components) is the policy's mass in the last 1e-3 of the range over that width
   (GaussianPolicy.log_prob), not the density at +-(1 - 1e-6), which was ~-100 per saturated dimension
   and saturated the discriminator's logit on most expert rows.
+- With absorbing states, log pi is 0 at s_abs (its zero action is not the policy's): D = sigmoid(f) there.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from dataclasses import dataclass
 
 import torch
 
+from irlbench.absorbing import is_absorbing
 from irlbench.adversarial import AdversarialConfig, AdversarialIRL
 from irlbench.networks import mlp
 
@@ -61,6 +63,10 @@ class AIRL(AdversarialIRL):
     def logits(self, b: dict) -> torch.Tensor:
         with torch.no_grad():
             log_pi = self.sac.actor.log_prob(b["obs"], b["act"])
+            if self.cfg.absorbing:
+                # the zero action at s_abs is no choice of the policy: there D = sigmoid(f), so what ending an
+                # episode is worth must show in f, not in an untrained log pi at s_abs
+                log_pi = torch.where(is_absorbing(b["obs"]), torch.zeros_like(log_pi), log_pi)
         return self.shaped(b) - log_pi
 
     def policy_reward(self, b: dict) -> torch.Tensor:

@@ -75,6 +75,12 @@ def test_airl_logit_is_shaped_reward_minus_log_pi(tmp_path, absorbing):
         f = g + 0.99 * algo.h(b["next_obs"]).squeeze(-1) - algo.h(b["obs"]).squeeze(-1)
         assert torch.allclose(algo.logits(b), f - algo.sac.actor.log_prob(b["obs"], b["act"]), atol=1e-5)
         assert torch.allclose(algo.reward(b["obs"][:, :3], b["act"], b["next_obs"][:, :3]), g, atol=1e-6)
+        # at the absorbing state the action is not the policy's: no log pi term there
+        from irlbench.absorbing import absorbing_state
+
+        s_abs = torch.as_tensor(absorbing_state(4)).expand(2, 4)
+        ab = {"obs": s_abs, "act": torch.zeros(2, 1), "next_obs": s_abs, "terminated": torch.zeros(2)}
+        assert torch.allclose(algo.logits(ab), algo.shaped(ab), atol=1e-6)
         return
     b = {"obs": torch.randn(5, 3), "act": torch.rand(5, 1) * 2 - 1, "next_obs": torch.randn(5, 3),
          "terminated": torch.tensor([0.0, 0.0, 1.0, 0.0, 0.0])}

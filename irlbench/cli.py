@@ -190,8 +190,8 @@ def cmd_sweep(args) -> int:
     cost = estimate(runs)
     workers = max(1, args.workers)
     cost_line = (f"{cost['runs']} runs ({cost['offline_runs']} offline), {cost['env_steps']:,} env steps, "
-                 f"~{cost['hours']:.1f} h of one core at this machine's measured speed "
-                 f"(~{cost['hours'] / workers:.1f} h with {workers} workers)")
+                 f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
+                 f"(~{_duration(cost['hours'] / workers)} with {workers} workers)")
     if cost["tasks_without_speed"]:
         cost_line += f"; no measured speed for {', '.join(cost['tasks_without_speed'])} (run `irlbench bench --speed --update-estimates`)"
     lacking = missing_demos(runs)
@@ -214,6 +214,11 @@ def cmd_sweep(args) -> int:
     print(f"suite {suite.name}: {counts['ok']} runs complete, {counts['diverged']} diverged, {counts['failed']} failed, "
           f"{counts['skipped']} skipped (running elsewhere; --wait waits for them)")
     return 2 if (counts["failed"] or counts["diverged"]) and not args.keep_going else 0
+
+
+def _duration(hours: float) -> str:
+    """'3.2 h' or, under an hour, '12 min' (a 0.0 h estimate tells nothing)."""
+    return f"{hours:.1f} h" if hours >= 1 else f"{max(1, round(hours * 60))} min"
 
 
 def _expert_returns(tasks) -> dict:

@@ -9,8 +9,9 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
 - SAC instead of PPO as the policy optimiser (the shared backend; see irlbench/adversarial.py).
 - Absorbing states on by default (`absorbing: true`): f takes both signs, so on a terminating task
   ending an episode early can pay; DAC's absorbing states make what termination is worth a learned
-  quantity instead of an implicit 0. Measured (seed 0, InvertedPendulum-v4, 20k steps): final return 3.0
-  without, 1000 with. `--set absorbing=false` is the reference's form.
+  quantity instead of an implicit 0. Measured (InvertedPendulum-v4, 20k steps, seeds 0/1/2, final
+  return): 1000 / 1000 / 1000 with the fixes here; the code before them ended seed 0 at 3.0.
+  `--set absorbing=false` is the reference's form.
 - log pi(a_E|s) of expert actions at the action bound (demos of clipped PPO means hold many exact +-1
   components) is the policy's mass in the last 1e-3 of the range over that width
   (GaussianPolicy.log_prob), not the density at +-(1 - 1e-6), which was ~-100 per saturated dimension

@@ -1,0 +1,23 @@
+"""AIRL and DAC on a terminating task (issue 20): with absorbing states done as the DAC reference does,
+both learn InvertedPendulum-v4 at the task's budget on 3 of 3 seeds and hold it to the end. The final
+evaluation is checked, never the best one.
+
+Measured here (irlbench run --algo A --env InvertedPendulum-v4 --seed k --steps 20000, 10 demos, final
+return over 10 deterministic episodes; expert 1000): after the fixes AIRL 1000 / 1000 / 1000 and DAC
+1000 / 1000 / 1000 at 20k. Before (code at 431f4b5): AIRL 3.0 (seed 0, the issue's run); the closing note
+of 2026-12-16 has the other seeds.
+"""
+
+import pytest
+
+from irlbench.trainer import run_experiment
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("algo", ["airl", "dac"])
+def test_learns_inverted_pendulum_and_holds_it(algo, seed, results):
+    _, rows = run_experiment(algo, "InvertedPendulum-v4", seed, {}, 20000, "learn", results, progress=False)
+    final = float(rows[-1]["normalised"])
+    assert int(rows[-1]["env_steps"]) == 20000
+    assert final >= 0.9, f"{algo} seed {seed}: final normalised {final:.3f} < 0.9 at 20000 env steps"

@@ -10,7 +10,7 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
 - Absorbing states on by default (`absorbing: true`): f takes both signs, so on a terminating task
   ending an episode early can pay; DAC's absorbing states make what termination is worth a learned
   quantity instead of an implicit 0. Measured (InvertedPendulum-v4, 20k steps, seeds 0/1/2, final
-  return): 1000 / 1000 / 1000 with the fixes here; the code before them ended seed 0 at 3.0.
+  return): 1000 / 1000 / 1000 with the fixes here; the code before them ended at 3.0 / 3.0 / 4.0.
   `--set absorbing=false` is the reference's form.
 - log pi(a_E|s) of expert actions at the action bound (demos of clipped PPO means hold many exact +-1
   components) is the policy's mass in the last 1e-3 of the range over that width

@@ -33,9 +33,8 @@ from irlbench.algorithm import Algorithm, Context, RunConfig
 from irlbench.config import build_dataclass, deep_merge, load_yaml, to_plain
 from irlbench.data import load_demos
 from irlbench.envs import TaskSpec, get_task, make_env, task_names
-from irlbench.errors import UserError
+from irlbench.errors import UserError, one_line
 from irlbench.evaluate import evaluate, normalised_score
-from irlbench.errors import one_line
 from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, cut_jsonl, locked, read_eval_rows, read_run_config,
                            read_status, remove_stale_temp_files, run_dir, run_metadata, truncate_rows, write_json,
                            write_text)
@@ -97,11 +96,11 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
                              "eval_episodes": task.eval_episodes, "n_expert_trajs": task.n_expert_trajs},
                             _block(merged, "run"))
     if steps is not None:
-        given = (overrides or {}).get("run", {}) if isinstance((overrides or {}).get("run"), dict) else {}
-        if "total_steps" in given and given["total_steps"] != steps:
-            raise UserError(f"--steps {steps} and run.total_steps={given['total_steps']} disagree; give one of them")
+        given = run_values.get("total_steps") if "total_steps" in ((overrides or {}).get("run") or {}) else steps
+        if given != steps:
+            raise UserError(f"--steps {steps} and run.total_steps={given} disagree; give one of them")
         run_values["total_steps"] = steps
-    if merged.get("lfo") and not registry.get_algorithm_entry(algo).lfo:
+    if merged.get("lfo") and not entry.lfo:
         # one check for all: methods without the option and those that inherit it (AIRL, the moment-matching
         # family) but whose losses read the expert's actions
         raise UserError(f"{algo} cannot learn from observation (its loss reads expert actions); methods that can: "

@@ -404,14 +404,23 @@ def cmd_pin(args) -> int:
     _single_thread()
     from irlbench import pins
 
+    if args.workers < 1:
+        raise UserError(f"--workers must be a positive integer, got {args.workers}")
+    if args.spread:
+        data = pins.spread(workers=args.workers, only=args.only)
+        worst = max(data["rounding"].items(), key=lambda kv: kv[1])
+        print(f"rounding spread: largest {worst[1]:.4f} ({worst[0]}); tolerance {pins.TOLERANCE}; "
+              f"written {pins.PINS_FILE.with_name('spread.json')}")
+        return 0
     if not args.update:
         data = pins.load()
-        print(f"pinned at {data['commit']} (tolerance {data['tolerance_normalised']} normalised):")
+        print(f"pinned (floor {data['floor_normalised']}, tolerance {data['tolerance_normalised']} normalised):")
         for s in data["scores"]:
-            print(f"  {s['algo']:<16} {s['task']:<14} {s['steps']:>5} steps  normalised {s['normalised']:.4f}")
+            print(f"  {pins.pin_id(s):<20} {s['task']:<20} {s['steps']:>6} steps  normalised {s['normalised']:.4f}"
+                  f"  {s['commit'][:10]}")
         return 0
-    data = pins.update(only=args.only)
-    print(f"written {pins.PINS_FILE}" + (f" ({', '.join(args.only)} re-pinned)" if args.only else f" at commit {data['commit']}"))
+    pins.update(only=args.only, workers=args.workers)
+    print(f"written {pins.PINS_FILE}" + (f" ({', '.join(args.only)} re-pinned)" if args.only else ""))
     return 0
 
 
@@ -479,7 +488,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("pin", help="show the pinned small-scale scores, or re-run and rewrite them (--update)")
     s.add_argument("--update", action="store_true")
-    s.add_argument("--only", nargs="+", metavar="ALGO", help="with --update: re-pin only these algorithms")
+    s.add_argument("--only", nargs="+", metavar="ALGO", help="with --update or --spread: only these algorithms")
+    s.add_argument("--spread", action="store_true",
+                   help="re-run the pins with SAC's autograd update (other rounding) -> results/pinned/spread.json")
+    s.add_argument("--workers", type=int, default=1, help="processes running pins side by side (default 1)")
     s.set_defaults(func=cmd_pin)
 
     s = sub.add_parser("bench", help="irlbench SAC beside SB3's on Hopper-v4 (steps/s, ratio, matmul floor, memory)")

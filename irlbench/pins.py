@@ -1,90 +1,192 @@
-"""Pinned small-scale scores: every registered algorithm on a cheap task, small budget, fixed seed.
+"""Pinned scores at learning budgets: every registered algorithm on a cheap task, two seeds, each its own pin.
 
-`irlbench pin --update` runs the set and writes results/pinned/scores.json with the commit and
-package versions; tests/test_pinned.py re-runs it and fails when a score moves outside the
-stated tolerance. On the same machine and software the rerun is bit-identical; the tolerance
-(on the expert-normalised score) only absorbs floating-point differences between CPUs, which
-RL amplifies. A moved score means behaviour changed: find out why before re-pinning.
+A pin is worth something only where its method has learned: a method whose loss lost a term still
+matches a pin taken before it learned anything. So every pin sits at a budget where its method
+reaches at least FLOOR (expert-normalised) on a cheap task on every pinned seed, and the test checks
+both the floor and the pinned value. `irlbench pin --update` is the only writer of
+results/pinned/scores.json: it runs the set and records, per pin, the commit, seed and package
+versions. The budgets below were measured (curves in the comments, eval every 1000 steps, seeds 0/1,
+3 episodes) at the commit that set them; a new algorithm needs its own entry (tests check the set
+covers the registry).
+
+Tolerance. On the same machine and software a rerun is bit-identical; the tolerance absorbs
+floating-point differences between CPUs and libraries, which RL amplifies. It was set from the
+spread measured by `irlbench pin --spread` (each pin re-run with SAC's autograd update instead of its
+C++ kernel: the same maths, different rounding) and is kept well under the gap between FLOOR and an
+unlearned score, so a broken method fails (tests/mutations.py shows it for one mutation per family).
 """
 
 from __future__ import annotations
 
 import json
 import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
-from irlbench.registry import ALGORITHMS
+from irlbench.errors import UserError
 from irlbench.runs import REPO_ROOT, git_commit, package_versions, write_json
 
 PINS_FILE = REPO_ROOT / "results" / "pinned" / "scores.json"
-TOLERANCE = 0.05  # absolute, on the normalised score
-SEED = 0
-FAST_SAC = {"hidden_sizes": [32, 32], "batch_size": 32, "learning_starts": 200}
+SEEDS = (0, 1)
+FLOOR = 0.8         # every pin's method has learned: normalised >= FLOOR at the pinned budget, every seed
+TOLERANCE = 0.05    # absolute, on the normalised score; see the module docstring and results/pinned/spread.json
+
+EVAL_EPISODES = 3
+EVAL_EVERY = {"GridWorld-v0": 20}  # the pin is the last evaluation; the ones before it are kept as its curve
+PEND, IP, GRID = "Pendulum-v1", "InvertedPendulum-v4", "GridWorld-v0"
+
+# algo: (task, env steps or tabular iterations, overrides over algorithms/<algo>.yaml and the task's settings).
+# Measured normalised curve (seed 0 / seed 1) in the comment; the budget is where both seeds are >= FLOOR.
+BUDGETS: dict[str, tuple[str, int, dict]] = {
+    # tabular (exact solvers; the seed only moves the evaluation's start states)
+    "maxent_irl": (GRID, 180, {}),        # 0.74 to 160, 0.98 from 180
+    "ml_irl_tabular": (GRID, 180, {}),    # as MaxEnt: 0.98 from 180
+    "trro": (GRID, 40, {}),               # 0.98 from 40
+    "apprenticeship": (GRID, 80, {}),     # projection method: 0.76 0.29 0.44 0.98 at 20..80, oscillates after
+    # behavioural cloning and DAgger (budget: BC gradient updates; DAgger env steps)
+    "bc": (PEND, 2000, {}),
+    "dagger": (PEND, 2000, {}),
+    # SAC on the true reward, adversarial, Q-based
+    "sac": (PEND, 6000, {}),              # seeds 0-4 swung up by 6000 (tests/test_sac_learns.py); 0.93 at 4000
+    "gail": (PEND, 4000, {}),             # s0 -0.10 0.94 at 3000/4000; s1 0.93 0.94
+    "dac": (PEND, 4000, {}),              # s0 0.85 0.93 at 3000/4000; s1 0.80 0.94
+    "airl": (IP, 20000, {}),              # not Pendulum-v1, which it does not learn (issue 20); IP at 10k: 0.09
+    "iq_learn": (PEND, 6000, {}),         # s0 0.94 from 4000; s1 0.17 0.90 0.94 at 4000..6000
+    "p2il": (PEND, 10000, {}),
+    "csil": (PEND, 2000, {}),
+    # sample-based IRL, rank game, moment matching
+    "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
+    "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
+    "piro": (PEND, 12000, {}),            # s0 0.90 at 9000, s1 0.61 at 9000
+    "piro_released": (PEND, 12000, {}),   # s0 0.59 0.89 at 8000/9000; s1 0.93 at 6000-8000, 0.56 at 9000
+    "rank_pal": (PEND, 3000, {}),         # s0 0.14 0.90 -0.39 at 2000..4000; s1 -0.11 0.94 0.86: oscillates (see note)
+    "rank_ral": (PEND, 9000, {}),         # s0 0.92 at 6000, s1 0.50 at 6000
+    "mm": (PEND, 11000, {}),              # s0 0.93 from 9000; s1 0.90 from 8000
+    "hype": (PEND, 9000, {}),             # s0 0.82 0.93 at 8000/9000; s1 0.94 from 7000
+    "filter": (PEND, 12000, {}),          # 0.947 at 12000 (issue 9's notes; Pendulum state resets)
+}
+
+# Pins too slow for the default test run at today's method speed (issue 25): run by `make test-all`.
+# Every family keeps at least one pin in the default run, so a broken loss fails `make test`.
+SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "piro_released", "rank_ral"}
 
 
 def pinned_runs() -> list[dict]:
-    """The pinned set, derived from the registry so a new algorithm is pinned automatically."""
+    """The pinned set: one spec per (algorithm, seed), in registry order."""
+    from irlbench.registry import ALGORITHMS
+
+    missing = sorted(set(ALGORITHMS) - set(BUDGETS))
+    if missing:
+        raise UserError(f"no pin budget for {', '.join(missing)}: add it to irlbench/pins.py BUDGETS "
+                        f"(a budget where the method reaches {FLOOR} normalised on seeds {list(SEEDS)})")
     runs = []
-    for name, entry in sorted(ALGORITHMS.items()):
-        if entry.tabular:
-            runs.append({"algo": name, "task": "GridWorld-v0", "steps": 60, "overrides": {"run": {"eval_every": 60}}})
-        elif name == "bc":
-            runs.append({"algo": name, "task": "Pendulum-v1", "steps": 500,
-                         "overrides": {"updates_per_iteration": 250, "run": {"eval_every": 500, "eval_episodes": 3}}})
-        elif name == "dagger":
-            runs.append({"algo": name, "task": "Pendulum-v1", "steps": 500,
-                         "overrides": {"round_steps": 250, "bc_updates": 100, "run": {"eval_every": 500, "eval_episodes": 3}}})
-        else:
-            task = "InvertedPendulum-v4" if entry.needs_sim_state else "Pendulum-v1"
-            over = {"sac": FAST_SAC, "run": {"eval_every": 1000, "eval_episodes": 3}}
-            if name in ("ml_irl", "piro", "piro_released", "f_irl", "rank_pal", "rank_ral", "mm", "filter", "hype"):
-                over.update(policy_steps=500, agent_trajs=1)
-            if name == "f_irl":
-                over["disc_steps"] = 20
-            if name in ("mm", "filter", "hype"):
-                over["f_batch_size"] = 256
-            if name == "csil":
-                over.update(bc_steps=200, critic_pretrain_steps=50)
-            runs.append({"algo": name, "task": task, "steps": 1000, "overrides": over})
+    for algo in sorted(ALGORITHMS):
+        task, steps, extra = BUDGETS[algo]
+        every = min(steps, EVAL_EVERY.get(task, 1000))
+        overrides = {**extra, "run": {"eval_episodes": EVAL_EPISODES, "eval_every": every, **extra.get("run", {})}}
+        runs += [{"algo": algo, "seed": seed, "task": task, "steps": steps, "overrides": overrides} for seed in SEEDS]
     return runs
 
 
-def run_pinned(spec: dict, results_root: Path) -> dict:
+def pin_id(spec: dict) -> str:
+    return f"{spec['algo']}-s{spec['seed']}"
+
+
+def run_pinned(spec: dict, results_root: Path, autograd: bool = False) -> dict:
+    """Run one pin; `autograd` swaps SAC's C++ update for its autograd form (rounding differs, maths not)."""
     from irlbench.trainer import run_experiment
 
-    _, rows = run_experiment(spec["algo"], spec["task"], SEED, spec["overrides"], spec["steps"], "pinned",
+    overrides = spec["overrides"]
+    if autograd:
+        overrides = {**overrides, "sac": {**overrides.get("sac", {}), "manual_gradients": False}}
+    _, rows = run_experiment(spec["algo"], spec["task"], spec["seed"], overrides, spec["steps"], "pinned",
                              results_root, progress=False)
     last = rows[-1]
-    return {**spec, "seed": SEED, "return_mean": float(last["return_mean"]), "normalised": float(last["normalised"])}
+    return {**spec, "return_mean": float(last["return_mean"]), "normalised": float(last["normalised"]),
+            "curve": [round(float(r["normalised"]), 3) for r in rows]}
 
 
-def update(progress: bool = True, only: list[str] | None = None) -> dict:
-    """Re-run the pinned set (or only the named algorithms, keeping the other pins) and rewrite the file.
-    Every score records the commit that produced it; the file's `commit` is that of the last full re-pin."""
-    specs = pinned_runs()
-    if only:
-        unknown = sorted(set(only) - {s["algo"] for s in specs})
-        if unknown:
-            from irlbench.errors import UserError
-            raise UserError(f"pin --only: unknown algorithm(s) {', '.join(unknown)}; pinned: "
-                            f"{', '.join(s['algo'] for s in specs)}")
-        specs = [s for s in specs if s["algo"] in only]
-    commit = git_commit()
+def _run_in_worker(args: tuple[dict, bool]) -> dict:
+    import torch
+
+    torch.set_num_threads(1)
+    spec, autograd = args
     with tempfile.TemporaryDirectory() as tmp:
-        fresh = {}
-        for spec in specs:
-            fresh[spec["algo"]] = {**run_pinned(spec, Path(tmp)), "commit": commit}
-            if progress:
-                print(f"{spec['algo']:<16} {spec['task']:<14} normalised {fresh[spec['algo']]['normalised']:.4f}", flush=True)
-    if only:
-        data = load()
-        kept = {s["algo"]: s for s in data["scores"]}
-        kept.update(fresh)  # re-pinned ones replaced, new algorithms added
-        data["scores"] = [kept[name] for name in sorted(kept)]
-    else:
-        data = {"commit": commit, "versions": package_versions(), "tolerance_normalised": TOLERANCE,
-                "seed": SEED, "scores": list(fresh.values())}
+        return run_pinned(spec, Path(tmp), autograd)
+
+
+def run_all(specs: list[dict], workers: int = 1, autograd: bool = False, progress: bool = True) -> list[dict]:
+    """Run specs (in `workers` processes); results in the order of specs."""
+    jobs = [(spec, autograd) for spec in specs]
+    if workers <= 1:
+        results = []
+        for job in jobs:
+            results.append(_run_in_worker(job))
+            _report(results[-1], progress)
+        return results
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        results = []
+        for got in pool.map(_run_in_worker, jobs):
+            results.append(got)
+            _report(got, progress)
+        return results
+
+
+def _report(got: dict, progress: bool) -> None:
+    if progress:
+        print(f"{pin_id(got):<20} {got['task']:<20} {got['steps']:>6} steps  normalised {got['normalised']:.4f}  "
+              f"curve {' '.join(f'{v:.2f}' for v in got['curve'])}", flush=True)
+
+
+def _select(only: list[str] | None) -> list[dict]:
+    specs = pinned_runs()
+    if not only:
+        return specs
+    unknown = sorted(set(only) - {s["algo"] for s in specs})
+    if unknown:
+        raise UserError(f"pin --only: unknown algorithm(s) {', '.join(unknown)}; pinned: "
+                        f"{', '.join(sorted({s['algo'] for s in specs}))}")
+    return [s for s in specs if s["algo"] in only]
+
+
+def update(progress: bool = True, only: list[str] | None = None, workers: int = 1) -> dict:
+    """Re-run the pinned set (or only the named algorithms, keeping the other pins) and rewrite the file.
+    Refuses to write a pin below FLOOR: a budget where the method has not learned is no regression pin."""
+    specs = _select(only)
+    commit, versions = git_commit(ignore=("results/pinned",)), package_versions()
+    fresh = {pin_id(g): {**g, "commit": commit, "versions": versions} for g in run_all(specs, workers, progress=progress)}
+    low = {k: v for k, v in fresh.items() if v["normalised"] < FLOOR}
+    current = {pin_id(s): s for s in pinned_runs()}
+    # --only keeps the other pins that still match their spec; a full re-pin keeps none
+    previous = load()["scores"] if only and PINS_FILE.exists() else []
+    kept = {pin_id(s): s for s in previous if {k: s.get(k) for k in current.get(pin_id(s), {})} == current.get(pin_id(s))}
+    kept.update({k: v for k, v in fresh.items() if k not in low})
+    order = list(current)
+    data = {"versions": versions, "tolerance_normalised": TOLERANCE, "floor_normalised": FLOOR, "seeds": list(SEEDS),
+            "scores": [kept[k] for k in order if k in kept]}
     write_json(PINS_FILE, data)
+    if low:
+        below = "; ".join(f"{k} {v['normalised']:.3f}" for k, v in low.items())
+        raise UserError(f"not pinned, below the floor {FLOOR}: {below}; raise the budget in irlbench/pins.py "
+                        f"BUDGETS (the other pins were written)")
+    return data
+
+
+def spread(workers: int = 1, only: list[str] | None = None, progress: bool = True) -> dict:
+    """Rounding spread: each pin re-run with SAC's autograd update (the C++ kernel's maths, other rounding);
+    |difference| per pin, beside the seed-to-seed spread of the pinned values. Written to spread.json."""
+    specs = _select(only)
+    pinned = {pin_id(s): s for s in load()["scores"]}
+    again = run_all(specs, workers, autograd=True, progress=progress)
+    rounding = {pin_id(g): abs(g["normalised"] - pinned[pin_id(g)]["normalised"]) for g in again
+                if pin_id(g) in pinned}
+    by_algo: dict[str, list[float]] = {}
+    for s in pinned.values():
+        by_algo.setdefault(s["algo"], []).append(s["normalised"])
+    seed_spread = {a: max(v) - min(v) for a, v in by_algo.items()}
+    data = {"commit": git_commit(), "rounding": rounding, "seed_to_seed": seed_spread}
+    write_json(PINS_FILE.with_name("spread.json"), data)
     return data
 
 

@@ -199,12 +199,14 @@ def locked(folder: Path, wait: bool = False) -> Iterator[None]:
         fh.close()
 
 
-def git_commit() -> str:
+def git_commit(ignore: tuple[str, ...] = ()) -> str:
+    """HEAD, with -dirty when tracked files differ from it (paths under `ignore` aside)."""
     try:
         out = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--verify", "-q", "HEAD"],
                              capture_output=True, text=True, timeout=5)
         commit = out.stdout.strip() if out.returncode == 0 else "unknown"
-        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                *(f":(exclude){p}" for p in ignore)],
                                capture_output=True, text=True, timeout=5).stdout.strip()
         return commit + ("-dirty" if dirty and commit != "unknown" else "")
     except (OSError, subprocess.SubprocessError):

@@ -1,7 +1,8 @@
-"""Regression: re-run the pinned small-scale set and compare with results/pinned/scores.json.
+"""Regression at learning budgets: re-run every pin (algorithm x seed) and compare with results/pinned/scores.json.
 
-The pins were written by `irlbench pin --update` at the commit recorded in the file. Tolerance:
-pins.TOLERANCE on the normalised score (bit-identical on the same machine and software).
+Each pin sits at a budget where its method has learned (normalised >= pins.FLOOR on every pinned seed), so
+the test checks two things: the method still learns (the floor) and it learns the same way (the pinned
+value within pins.TOLERANCE). `irlbench pin --update` wrote the file; see irlbench/pins.py for the budgets.
 """
 
 import pytest
@@ -10,18 +11,35 @@ from irlbench import pins
 from irlbench.registry import ALGORITHMS
 
 PINNED = pins.load()
+SPECS = pins.pinned_runs()
+BY_ID = {pins.pin_id(s): s for s in PINNED["scores"]}
 
 
-def test_every_registered_algorithm_is_pinned():
+def test_every_registered_algorithm_is_pinned_on_every_seed_above_the_floor():
     assert {s["algo"] for s in PINNED["scores"]} == set(ALGORITHMS)
-    assert PINNED["tolerance_normalised"] == pins.TOLERANCE
+    assert sorted(BY_ID) == sorted(pins.pin_id(s) for s in SPECS), "re-pin with `irlbench pin --update`"
+    assert PINNED["tolerance_normalised"] == pins.TOLERANCE and PINNED["floor_normalised"] == pins.FLOOR
+    low = {k: round(s["normalised"], 3) for k, s in BY_ID.items() if s["normalised"] < pins.FLOOR}
+    assert not low, f"pins below the floor {pins.FLOOR}: {low}"
+    for s in PINNED["scores"]:
+        assert s["commit"] and s["versions"]["torch"], f"{pins.pin_id(s)} records no commit or versions"
+        assert not s["commit"].endswith("-dirty"), f"{pins.pin_id(s)} was pinned from uncommitted code"
 
 
-@pytest.mark.parametrize("pinned", PINNED["scores"], ids=[s["algo"] for s in PINNED["scores"]])
-def test_pinned_score_reproduces(pinned, results):
-    spec = {k: pinned[k] for k in ("algo", "task", "steps", "overrides")}
-    assert spec in pins.pinned_runs(), "the pinned set changed: re-pin with `irlbench pin --update` and say why"
+def test_the_tolerance_leaves_room_under_the_floor():
+    # a pin at >= FLOOR that moves by the tolerance is still far above an unlearned score (<= 0.5)
+    assert pins.TOLERANCE <= 0.1 and pins.FLOOR - pins.TOLERANCE > 0.5
+
+
+@pytest.mark.parametrize("spec", [pytest.param(s, marks=[pytest.mark.slow] if s["algo"] in pins.SLOW else [])
+                                  for s in SPECS], ids=[pins.pin_id(s) for s in SPECS])
+def test_pinned_score_reproduces(spec, results):
+    pinned = BY_ID.get(pins.pin_id(spec))
+    assert pinned is not None, f"{pins.pin_id(spec)} is not pinned: `irlbench pin --update --only {spec['algo']}`"
+    assert {k: pinned[k] for k in spec} == spec, "the pinned set changed: re-pin with `irlbench pin --update` and say why"
     got = pins.run_pinned(spec, results)
+    where = f"{pins.pin_id(spec)} on {spec['task']} after {spec['steps']} steps"
+    assert got["normalised"] >= pins.FLOOR - PINNED["tolerance_normalised"], (
+        f"{where}: normalised {got['normalised']:.4f}, below the floor {pins.FLOOR}: the method no longer learns")
     assert abs(got["normalised"] - pinned["normalised"]) <= PINNED["tolerance_normalised"], (
-        f"{spec['algo']} on {spec['task']}: normalised {got['normalised']:.4f}, pinned {pinned['normalised']:.4f} "
-        f"at {pinned.get('commit', PINNED['commit'])}")
+        f"{where}: normalised {got['normalised']:.4f}, pinned {pinned['normalised']:.4f} at {pinned['commit'][:10]}")

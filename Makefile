@@ -8,7 +8,7 @@ WORKERS ?= 2
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: setup demo test test-all table1 bench clean
+.PHONY: setup demo test test-all mutations table1 bench clean
 
 setup: $(STAMP)
 
@@ -41,13 +41,18 @@ table1: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/irlbench bench
 
-# The default test run (what CI runs): unit, smoke and fast learning tests.
+# The default test run (what CI runs): unit, smoke, and the pins at learning budgets, in TEST_WORKERS processes.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" -n $(TEST_WORKERS)
 
-# Everything, slow learning tests included.
+# Everything, slow learning tests and slow pins included.
 test-all: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
+
+# Break one loss term per family in a scratch worktree and check that `make test` fails (results/mutations.md).
+mutations: $(STAMP)
+	$(BIN)/python tests/mutations.py --workers $(TEST_WORKERS)
 
 clean:
 	rm -rf results/runs results/demo tables/demo.md tables/demo_curves.*

@@ -54,7 +54,7 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "airl": (IP, 20000, {}),              # not Pendulum-v1, which it does not learn (issue 20); IP at 10k: 0.09
     "iq_learn": (PEND, 6000, {}),         # s0 0.94 from 4000; s1 0.17 0.90 0.94 at 4000..6000
     "p2il": (PEND, 10000, {}),
-    "csil": (PEND, 2000, {}),
+    "csil": (PEND, 5000, {}),             # BC pre-training reaches 0.94; online updates start at 2000 (learning_starts)
     # sample-based IRL, rank game, moment matching
     "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)

@@ -89,13 +89,6 @@ def test_smoke_runs(algo, task, results):
     assert len(rows) == 3
 
 
-def test_dagger_learns_pendulum(results):
-    # measured: 0.948 normalised after 2000 env steps (4 rounds), seed 0
-    _, rows = run_experiment("dagger", "Pendulum-v1", 0, {"run": {"eval_every": 2000, "eval_episodes": 5}}, 2000,
-                             "learn", results, progress=False)
-    assert float(rows[-1]["normalised"]) >= 0.8
-
-
 def test_p2il_loss_by_hand():
     from irlbench.algorithms.p2il import p2il_loss
 

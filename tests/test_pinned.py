@@ -43,3 +43,27 @@ def test_pinned_score_reproduces(spec, results):
         f"{where}: normalised {got['normalised']:.4f}, below the floor {pins.FLOOR}: the method no longer learns")
     assert abs(got["normalised"] - pinned["normalised"]) <= PINNED["tolerance_normalised"], (
         f"{where}: normalised {got['normalised']:.4f}, pinned {pinned['normalised']:.4f} at {pinned['commit'][:10]}")
+
+
+def _fake_runs(scores):
+    """run_all stand-in: each spec scores scores[algo] (no training)."""
+    def run_all(specs, workers=1, autograd=False, progress=True):
+        return [{**s, "return_mean": 0.0, "normalised": scores[s["algo"]], "curve": [scores[s["algo"]]]} for s in specs]
+    return run_all
+
+
+def test_update_writes_only_learned_pins_and_keeps_the_others(tmp_path, monkeypatch):
+    from irlbench.errors import UserError
+
+    monkeypatch.setattr(pins, "PINS_FILE", tmp_path / "scores.json")
+    monkeypatch.setattr(pins, "run_all", _fake_runs({a: 0.9 for a in ALGORITHMS}))
+    pins.update(progress=False)
+    assert len(pins.load()["scores"]) == len(SPECS)
+    monkeypatch.setattr(pins, "run_all", _fake_runs({**{a: 0.9 for a in ALGORITHMS}, "gail": 0.3, "bc": 0.95}))
+    with pytest.raises(UserError, match=r"below the floor 0\.8: gail-s0 0\.300; gail-s1 0\.300"):
+        pins.update(progress=False, only=["gail", "bc"])
+    written = {pins.pin_id(s): s["normalised"] for s in pins.load()["scores"]}
+    # the failed re-pin leaves gail's earlier pins as they were (so the test keeps failing until it learns again)
+    assert written["gail-s0"] == 0.9 and written["bc-s1"] == 0.95 and written["sac-s0"] == 0.9
+    with pytest.raises(UserError, match="pin --only: unknown algorithm"):
+        pins.update(progress=False, only=["gial"])

@@ -8,17 +8,7 @@ from irlbench.evaluate import evaluate
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 
-def test_sac_learns_pendulum_with_true_reward():
-    # Random policy scores about -1250 on Pendulum-v1; a learned swing-up scores above -400. Measured with the
-    # hand-derived update, seeds 0-4: -192/-197/-194/-197/-197 at 6000 steps; at 5000 some seeds have not
-    # swung up yet (-859/-197/-440/-350/-577; the autograd update: -196/-198/-197/-194/-1051).
-    task = get_task("Pendulum-v1")
-    env, eval_env = make_env(task), make_env(task)
-    cfg = SACConfig(hidden_sizes=(64, 64), lr=1e-3, batch_size=64, learning_starts=500, buffer_size=20_000)
-    agent = SAC(3, 1, env.action_space.low, env.action_space.high, cfg, seed=0)
-    EnvStepper(env, agent, seed=0).step(6000)
-    result = evaluate(lambda o, d: agent.act(o, d), eval_env, 5)
-    assert result.return_mean > -400, result.returns
+# SAC learning Pendulum-v1 with its true reward on two seeds: the sac pins (tests/test_pinned.py).
 
 
 @pytest.mark.slow

@@ -54,7 +54,8 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "airl": (IP, 20000, {}),              # not Pendulum-v1, which it does not learn (issue 20); IP at 10k: 0.09
     "iq_learn": (PEND, 6000, {}),         # s0 0.94 from 4000; s1 0.17 0.90 0.94 at 4000..6000
     "p2il": (PEND, 10000, {}),
-    "csil": (PEND, 5000, {}),             # BC pre-training reaches 0.94; online updates start at 2000 (learning_starts)
+    # BC pre-training (10000 steps, ~5 min) reaches 0.94 alone; online updates from 1000 env steps on
+    "csil": (PEND, 3000, {"sac": {"learning_starts": 1000}}),
     # sample-based IRL, rank game, moment matching
     "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
@@ -69,7 +70,7 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
 
 # Pins too slow for the default test run at today's method speed (issue 25): run by `make test-all`.
 # Every family keeps at least one pin in the default run, so a broken loss fails `make test`.
-SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "piro_released", "rank_ral"}
+SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "piro_released", "rank_ral", "csil"}
 
 
 def pinned_runs() -> list[dict]:

@@ -60,9 +60,11 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
     "piro": (PEND, 12000, {}),            # s0 0.90 at 9000, s1 0.61 at 9000
-    "piro_released": (PEND, 12000, {}),   # s0 0.59 0.89 at 8000/9000; s1 0.93 at 6000-8000, 0.56 at 9000
+    # s0 0.59 0.89 0.88 0.90 0.90 at 8000..12000; s1 0.93 at 6000-8000, then 0.56 0.57 0.57 0.62 to 12000
+    "piro_released": (PEND, 16000, {}),
     "rank_pal": (PEND, 3000, {}),         # s0 0.14 0.90 -0.39 at 2000..4000; s1 -0.11 0.94 0.86: oscillates (see note)
-    "rank_ral": (PEND, 9000, {}),         # s0 0.92 at 6000, s1 0.50 at 6000
+    # s0 0.92 0.94 0.94 0.70 at 6000..9000; s1 0.50 0.70 0.70 0.56: no common budget to 9000
+    "rank_ral": (PEND, 15000, {}),
     "mm": (PEND, 11000, {}),              # s0 0.93 from 9000; s1 0.90 from 8000
     "hype": (PEND, 9000, {}),             # s0 0.82 0.93 at 8000/9000; s1 0.94 from 7000
     "filter": (PEND, 12000, {}),          # 0.947 at 12000 (issue 9's notes; Pendulum state resets)

@@ -60,10 +60,10 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
     "piro": (PEND, 12000, {}),            # s0 0.90 at 9000, s1 0.61 at 9000
-    # s0 0.59 0.89 0.88 0.90 0.90 at 8000..12000; s1 0.93 at 6000-8000, then 0.56 0.57 0.57 0.62 to 12000
-    "piro_released": (PEND, 16000, {}),
+    # Pendulum-v1: s0 0.89-0.94 from 9000 to 16000; s1 0.93 at 6000-8000, then 0.56-0.66 from 9000 to 16000
+    "piro_released": (IP, 10000, {}),
     "rank_pal": (PEND, 3000, {}),         # s0 0.14 0.90 -0.39 at 2000..4000; s1 -0.11 0.94 0.86: oscillates (see note)
-    # s0 0.92 0.94 0.94 0.70 at 6000..9000; s1 0.50 0.70 0.70 0.56: no common budget to 9000
+    # s0 0.92 0.94 0.94 0.70 at 6000..9000, 0.94 from 10000; s1 0.50 0.70 0.70 0.56, 0.94 from 10000 to 15000
     "rank_ral": (PEND, 15000, {}),
     "mm": (PEND, 11000, {}),              # s0 0.93 from 9000; s1 0.90 from 8000
     "hype": (PEND, 9000, {}),             # s0 0.82 0.93 at 8000/9000; s1 0.94 from 7000

@@ -60,8 +60,6 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
     "piro": (PEND, 12000, {}),            # s0 0.90 at 9000, s1 0.61 at 9000
-    # Pendulum-v1: s0 0.89-0.94 from 9000 to 16000; s1 0.93 at 6000-8000, then 0.56-0.66 from 9000 to 16000
-    "piro_released": (IP, 10000, {}),
     "rank_pal": (PEND, 3000, {}),         # s0 0.14 0.90 -0.39 at 2000..4000; s1 -0.11 0.94 0.86: oscillates (see note)
     # s0 0.92 0.94 0.94 0.70 at 6000..9000, 0.94 from 10000; s1 0.50 0.70 0.70 0.56, 0.94 from 10000 to 15000
     "rank_ral": (PEND, 15000, {}),
@@ -70,21 +68,29 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "filter": (PEND, 12000, {}),          # 0.947 at 12000 (issue 9's notes; Pendulum state resets)
 }
 
+# Registered methods without a pin, and why. Their code must be covered by another method's pin.
+UNPINNED = {
+    # PIRO as released = piro with a preset (penalty 0, 1 reward step): its losses are piro's, pinned above.
+    "piro_released": "reaches >= 0.8 on seeds 0 and 1 at no common budget on a cheap task. Pendulum-v1: seed 0 "
+                     "0.89-0.94 from 9000 to 16000 steps, seed 1 0.93 at 6000-8000 then 0.56-0.66 to 16000; "
+                     "InvertedPendulum-v4 at 10000: seed 0 0.00 throughout, seed 1 1.00 from 9000",
+}
+
 # Pins too slow for the default test run at today's method speed (issue 25): run by `make test-all`.
 # Every family keeps at least one pin in the default run, so a broken loss fails `make test`.
-SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "piro_released", "rank_ral", "csil"}
+SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "rank_ral", "csil"}
 
 
 def pinned_runs() -> list[dict]:
     """The pinned set: one spec per (algorithm, seed), in registry order."""
     from irlbench.registry import ALGORITHMS
 
-    missing = sorted(set(ALGORITHMS) - set(BUDGETS))
+    missing = sorted(set(ALGORITHMS) - set(BUDGETS) - set(UNPINNED))
     if missing:
         raise UserError(f"no pin budget for {', '.join(missing)}: add it to irlbench/pins.py BUDGETS "
                         f"(a budget where the method reaches {FLOOR} normalised on seeds {list(SEEDS)})")
     runs = []
-    for algo in sorted(ALGORITHMS):
+    for algo in sorted(set(ALGORITHMS) - set(UNPINNED)):
         task, steps, extra = BUDGETS[algo]
         every = min(steps, EVAL_EVERY.get(task, 1000))
         overrides = {**extra, "run": {"eval_episodes": EVAL_EPISODES, "eval_every": every, **extra.get("run", {})}}

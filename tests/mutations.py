@@ -3,8 +3,9 @@
     python tests/mutations.py [--only FAMILY ...] [--workers 2]      (or `make mutations`)
 
 Each mutation is applied to a scratch git worktree of HEAD (the working tree is never touched), then
-the default tests (`pytest -m "not slow"`, stopping at the first failure) run against it. A mutation
-that no test catches is a hole in the regression set; the script exits 1 if there is one. The result
+the default tests (`pytest -m "not slow"`, stopping at the first failure) run against it; the failing test
+must pass again with the mutation undone, or the row reads INVALID. A mutation that no test catches is a hole
+in the regression set; the script exits 1 unless every mutation is caught. The result
 table is printed and written to results/pinned/mutations.md.
 """
 
@@ -14,6 +15,7 @@ import argparse
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -75,15 +77,41 @@ def scratch_tree(tmp: Path) -> Path:
     return tree
 
 
-def run_tests(tree: Path, workers: int) -> tuple[bool, str, float]:
+def pytest(tree: Path, args: list[str]) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    cmd = [sys.executable, "-m", "pytest", "-q", "-m", "not slow", "-x", "-p", "no:cacheprovider", "tests"]
-    if workers > 1:
-        cmd[4:4] = ["-n", str(workers)]
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *args], cwd=tree, env=env,
+                          capture_output=True, text=True)
+
+
+def first_failure(tree: Path, workers: int) -> str | None:
+    """The default tests on the tree, stopping at the first failure: its test id, or None if all pass."""
+    out = pytest(tree, ["-m", "not slow", "-x", *(["-n", str(workers)] if workers > 1 else []), "tests"])
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", out.stdout, re.M)
+    if out.returncode == 0:
+        return None
+    return failed[0] if failed else f"pytest exit {out.returncode}: {out.stdout.strip().splitlines()[-1]}"
+
+
+def check(mutation: Mutation, workers: int) -> tuple[str, str, float]:
+    """Apply the mutation in a scratch tree and run the default tests. 'caught' only if the first failing test
+    passes again once the mutation is undone (so a test that fails anyway does not count)."""
     start = time.time()
-    out = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
-    failed = re.findall(r"^FAILED (\S+)", out.stdout, re.M) + re.findall(r"^ERROR (\S+)", out.stdout, re.M)
-    return out.returncode != 0, (failed[0] if failed else out.stdout.strip().splitlines()[-1]), time.time() - start
+    tmp = Path(tempfile.mkdtemp(prefix="irlbench-mutation-"))
+    try:
+        tree = scratch_tree(tmp)
+        original = (tree / mutation.path).read_text()
+        apply(mutation, tree)
+        failing = first_failure(tree, workers)
+        if failing is None:
+            return "NOT CAUGHT", "-", time.time() - start
+        (tree / mutation.path).write_text(original)
+        if pytest(tree, [failing.split(" - ")[0]]).returncode != 0:
+            return "INVALID", f"{failing} fails without the mutation too", time.time() - start
+        return "caught", failing, time.time() - start
+    finally:
+        subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tmp / "tree")],
+                       capture_output=True)
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def main() -> int:
@@ -92,27 +120,23 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     chosen = [m for m in MUTATIONS if not args.only or m.family in args.only]
+    # a stop (Ctrl-C, kill) still removes the scratch worktree: SIGTERM becomes an exception that runs `finally`
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    subprocess.run(["git", "-C", str(REPO), "worktree", "prune"], capture_output=True)
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     rows = []
     for mutation in chosen:
-        tmp = Path(tempfile.mkdtemp(prefix="irlbench-mutation-"))
-        try:
-            tree = scratch_tree(tmp)
-            apply(mutation, tree)
-            caught, first, seconds = run_tests(tree, args.workers)
-        finally:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tmp / "tree")],
-                           capture_output=True)
-            shutil.rmtree(tmp, ignore_errors=True)
-        rows.append((mutation, caught, first, seconds))
-        print(f"{mutation.family:<18} {'caught' if caught else 'NOT CAUGHT':<11} {seconds:6.0f} s  {first}", flush=True)
-    lines = ["| family | mutation | caught | first failing test | seconds |", "|---|---|---|---|---|"]
-    lines += [f"| {m.family} | {m.what} (`{m.path}`) | {'yes' if c else '**no**'} | `{f}` | {s:.0f} |"
-              for m, c, f, s in rows]
+        verdict, first, seconds = check(mutation, args.workers)
+        rows.append((mutation, verdict, first, seconds))
+        print(f"{mutation.family:<18} {verdict:<11} {seconds:6.0f} s  {first}", flush=True)
+    lines = [f"Mutations of HEAD {commit} (tests/mutations.py, default tests, -x, {args.workers} workers)", "",
+             "| family | mutation | verdict | first failing test | seconds |", "|---|---|---|---|---|"]
+    lines += [f"| {m.family} | {m.what} (`{m.path}`) | {v} | `{f}` | {s:.0f} |" for m, v, f, s in rows]
     out = REPO / "results" / "pinned" / "mutations.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     print(f"written {out}")
-    return 0 if all(c for _, c, _, _ in rows) else 1
+    return 0 if all(v == "caught" for _, v, _, _ in rows) else 1
 
 
 if __name__ == "__main__":

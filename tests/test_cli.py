@@ -112,7 +112,7 @@ def test_pin_and_bench_verbs(tmp_path, monkeypatch, capsys):
     import irlbench.sweep as sweep
 
     assert main(["pin"]) == 0
-    assert "pinned at" in capsys.readouterr().out
+    assert "pinned (floor 0.8" in capsys.readouterr().out
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "50", "--update-estimates"]) == 0
     assert "Pendulum-v1" in (tmp_path / "measured_speed.yaml").read_text()

@@ -16,7 +16,9 @@ BY_ID = {pins.pin_id(s): s for s in PINNED["scores"]}
 
 
 def test_every_registered_algorithm_is_pinned_on_every_seed_above_the_floor():
-    assert {s["algo"] for s in PINNED["scores"]} == set(ALGORITHMS)
+    assert {s["algo"] for s in PINNED["scores"]} == set(ALGORITHMS) - set(pins.UNPINNED)
+    for algo in pins.UNPINNED:  # an unpinned method runs another method's losses (a registry variant)
+        assert ALGORITHMS[algo].yaml_of in pins.BUDGETS, f"{algo} is unpinned and its losses are pinned nowhere"
     assert sorted(BY_ID) == sorted(pins.pin_id(s) for s in SPECS), "re-pin with `irlbench pin --update`"
     assert PINNED["tolerance_normalised"] == pins.TOLERANCE and PINNED["floor_normalised"] == pins.FLOOR
     low = {k: round(s["normalised"], 3) for k, s in BY_ID.items() if s["normalised"] < pins.FLOOR}

@@ -85,7 +85,9 @@ def pytest(tree: Path, args: list[str]) -> subprocess.CompletedProcess:
 
 def first_failure(tree: Path, workers: int) -> str | None:
     """The default tests on the tree, stopping at the first failure: its test id, or None if all pass."""
-    out = pytest(tree, ["-m", "not slow", "-x", *(["-n", str(workers)] if workers > 1 else []), "tests"])
+    # the harness's own test checks that the mutated text is present: it would "catch" every mutation
+    out = pytest(tree, ["-m", "not slow", "-x", *(["-n", str(workers)] if workers > 1 else []),
+                        "--ignore=tests/test_mutation_harness.py", "tests"])
     failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", out.stdout, re.M)
     if out.returncode == 0:
         return None

@@ -116,6 +116,19 @@ def check(mutation: Mutation, workers: int) -> tuple[str, str, float]:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+TABLE = REPO / "results" / "pinned" / "mutations.md"
+
+
+def write_table(rows: list, commit: str, workers: int) -> None:
+    lines = [f"Mutations of HEAD {commit} (tests/mutations.py, default tests, -x, {workers} workers)", "",
+             "| family | mutation | verdict | first failing test | seconds |", "|---|---|---|---|---|"]
+    lines += [f"| {m.family} | {m.what} (`{m.path}`) | {v} | `{f}` | {s:.0f} |" for m, v, f, s in rows]
+    TABLE.parent.mkdir(parents=True, exist_ok=True)
+    tmp = TABLE.with_suffix(".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(TABLE)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", metavar="FAMILY", help="families to run (default: all)")
@@ -131,13 +144,8 @@ def main() -> int:
         verdict, first, seconds = check(mutation, args.workers)
         rows.append((mutation, verdict, first, seconds))
         print(f"{mutation.family:<18} {verdict:<11} {seconds:6.0f} s  {first}", flush=True)
-    lines = [f"Mutations of HEAD {commit} (tests/mutations.py, default tests, -x, {args.workers} workers)", "",
-             "| family | mutation | verdict | first failing test | seconds |", "|---|---|---|---|---|"]
-    lines += [f"| {m.family} | {m.what} (`{m.path}`) | {v} | `{f}` | {s:.0f} |" for m, v, f, s in rows]
-    out = REPO / "results" / "pinned" / "mutations.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    print(f"written {out}")
+        write_table(rows, commit, args.workers)  # after each mutation: a stopped run keeps what it measured
+    print(f"written {TABLE}")
     return 0 if all(v == "caught" for _, v, _, _ in rows) else 1
 
 

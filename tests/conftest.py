@@ -32,3 +32,9 @@ def make_demos(n_eps=3, T=5, obs_dim=3, act_dim=1, task="Pendulum-v1", seed=0):
 @pytest.fixture
 def synthetic_demos():
     return make_demos()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Pins first: they are the long tests (10-90 s each at their learning budgets); scheduled last, as file order
+    put them, one xdist worker ran the final pins alone while the other sat idle."""
+    items.sort(key=lambda item: 0 if "test_pinned_score_reproduces" in item.nodeid else 1)

@@ -10,10 +10,11 @@ versions. The budgets below were measured (curves in the comments, eval every 10
 covers the registry).
 
 Tolerance. On the same machine and software a rerun is bit-identical; the tolerance absorbs
-floating-point differences between CPUs and libraries, which RL amplifies. It was set from the
-spread measured by `irlbench pin --spread` (each pin re-run with SAC's autograd update instead of its
-C++ kernel: the same maths, different rounding) and is kept well under the gap between FLOOR and an
-unlearned score, so a broken method fails (tests/mutations.py shows it for one mutation per family).
+floating-point differences between CPUs and libraries, which RL amplifies. 0.05 is above the largest
+measured seed-to-seed spread of the pinned values (0.038: piro, rank_pal, ml_irl; most methods <= 0.01),
+so a rounding change that only re-rolls a converging run passes, while an unlearned score fails.
+`irlbench pin --spread` (each pin re-run with SAC's autograd update instead of its C++ kernel: the same
+maths, other rounding) measures the rounding spread directly; it has not been run yet (issue 21's note).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from irlbench.runs import REPO_ROOT, git_commit, package_versions, write_json
 PINS_FILE = REPO_ROOT / "results" / "pinned" / "scores.json"
 SEEDS = (0, 1)
 FLOOR = 0.8         # every pin's method has learned: normalised >= FLOOR at the pinned budget, every seed
-TOLERANCE = 0.05    # absolute, on the normalised score; see the module docstring and results/pinned/spread.json
+TOLERANCE = 0.05    # absolute, on the normalised score; see the module docstring
 
 EVAL_EPISODES = 3
 EVAL_EVERY = {"GridWorld-v0": 20}  # the pin is the last evaluation; the ones before it are kept as its curve

@@ -112,6 +112,16 @@ def test_recovered_reward_correlates_with_truth(algo, floor, results):
     assert first["pearson"] == 0.0  # the zero initial reward carries no information
 
 
+@pytest.mark.parametrize("algo", ["maxent_irl", "ml_irl_tabular"])
+def test_likelihood_ascent_raises_the_expert_log_likelihood_every_iteration(tmp_path, algo):
+    # measured: -4.19 -> -3.96 over 10 iterations, each step up; a descent (sign flipped) lowers it at once
+    cfg = resolve_config(algo, "GridWorld-v0", 0, {})
+    learner = Trainer(cfg, tmp_path, progress=False)._build()
+    values = [learner.train_iteration(1).metrics["log_likelihood"] for _ in range(10)]
+    assert all(b > a for a, b in zip(values, values[1:]))
+    assert values[-1] > values[0] + 0.1
+
+
 @pytest.mark.parametrize("scale,iters", [(1.0, 10), (1e-4, 30)])
 def test_trro_with_the_bound_improves_the_likelihood_monotonically(tmp_path, scale, iters):
     # scale 1.0 is the theorem's C (guaranteed, tiny steps); 1e-4 shows the rise at a visible rate

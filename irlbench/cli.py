@@ -408,9 +408,15 @@ def cmd_pin(args) -> int:
         raise UserError(f"--workers must be a positive integer, got {args.workers}")
     if args.spread:
         data = pins.spread(workers=args.workers, only=args.only)
-        worst = max(data["rounding"].items(), key=lambda kv: kv[1])
-        print(f"rounding spread: largest {worst[1]:.4f} ({worst[0]}); tolerance {pins.TOLERANCE}; "
-              f"written {pins.PINS_FILE.with_name('spread.json')}")
+        fragile = {k: e for k, e in data["pins"].items()
+                   if e["difference"] > pins.TOLERANCE or e["rerun"] < pins.FLOOR - pins.TOLERANCE}
+        worst = max(data["pins"].items(), key=lambda kv: kv[1]["difference"], default=("-", {"difference": 0.0}))
+        print(f"rounding spread: largest {worst[1]['difference']:.4f} ({worst[0]}); tolerance {pins.TOLERANCE}; "
+              f"written {pins.SPREAD_FILE}")
+        if fragile:
+            print("outside the tolerance under other rounding (move these budgets to where the method has settled): "
+                  + "; ".join(f"{k} pinned {e['pinned']:.3f} rerun {e['rerun']:.3f}" for k, e in fragile.items()))
+            return 1
         return 0
     if not args.update:
         data = pins.load()

@@ -58,7 +58,9 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     # BC pre-training (10000 steps, ~5 min) reaches 0.94 alone; online updates from 1000 env steps on
     "csil": (PEND, 3000, {"sac": {"learning_starts": 1000}}),
     # sample-based IRL, rank game, moment matching
-    "f_irl": (PEND, 11000, {}),           # s0 0.93 from 8000; s1 0.56 0.94 at 10000/11000
+    # s0 0.93 from 9000, s1 0.94 from 11000; under autograd rounding s0 0.93 0.86 0.56 0.56 0.94 at 10000..14000
+    # and 0.94 to 18000, s1 0.94 from 12000 (11000 was fragile: 0.61 there)
+    "f_irl": (PEND, 16000, {}),
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
     "piro": (PEND, 12000, {}),            # s0 0.90 at 9000, s1 0.61 at 9000
     "rank_pal": (PEND, 3000, {}),         # s0 0.14 0.90 -0.39 at 2000..4000; s1 -0.11 0.94 0.86: oscillates (see note)
@@ -183,21 +185,47 @@ def update(progress: bool = True, only: list[str] | None = None, workers: int = 
     return data
 
 
+SPREAD_FILE = PINS_FILE.with_name("spread.json")
+NO_SAC_UPDATE = {"bc", "dagger"}  # with the tabular methods: they never run SAC, so the rounding switch changes nothing
+
+
+def rounding_sensitive(spec: dict) -> bool:
+    """Whether swapping SAC's C++ update for its autograd form can change this pin at all."""
+    from irlbench.registry import ALGORITHMS
+
+    return not ALGORITHMS[spec["algo"]].tabular and spec["algo"] not in NO_SAC_UPDATE
+
+
 def spread(workers: int = 1, only: list[str] | None = None, progress: bool = True) -> dict:
-    """Rounding spread: each pin re-run with SAC's autograd update (the C++ kernel's maths, other rounding);
-    |difference| per pin, beside the seed-to-seed spread of the pinned values. Written to spread.json."""
-    specs = _select(only)
+    """Rounding spread: each pin that runs SAC re-run with SAC's autograd update (the C++ kernel's maths, other
+    rounding), beside its pinned value; entries of other pins are kept while they match the pin. -> spread.json"""
     pinned = {pin_id(s): s for s in load()["scores"]}
-    again = run_all(specs, workers, autograd=True, progress=progress)
-    rounding = {pin_id(g): abs(g["normalised"] - pinned[pin_id(g)]["normalised"]) for g in again
-                if pin_id(g) in pinned}
+    specs = [s for s in _select(only) if rounding_sensitive(s) and pin_id(s) in pinned]
+    entries = {}
+    if SPREAD_FILE.exists():
+        entries = {k: v for k, v in load_spread()["pins"].items() if k in pinned and _spread_matches(v, pinned[k])}
+    for again in run_all(specs, workers, autograd=True, progress=progress):
+        pin = pinned[pin_id(again)]
+        entries[pin_id(again)] = {"task": again["task"], "steps": again["steps"], "pinned": pin["normalised"],
+                                  "pinned_commit": pin["commit"], "rerun": again["normalised"],
+                                  "difference": abs(again["normalised"] - pin["normalised"]), "curve": again["curve"]}
     by_algo: dict[str, list[float]] = {}
     for s in pinned.values():
         by_algo.setdefault(s["algo"], []).append(s["normalised"])
-    seed_spread = {a: max(v) - min(v) for a, v in by_algo.items()}
-    data = {"commit": git_commit(), "rounding": rounding, "seed_to_seed": seed_spread}
-    write_json(PINS_FILE.with_name("spread.json"), data)
+    data = {"commit": git_commit(ignore=("results/pinned",)), "tolerance_normalised": TOLERANCE,
+            "pins": {k: entries[k] for k in pinned if k in entries},
+            "seed_to_seed": {a: max(v) - min(v) for a, v in by_algo.items()}}
+    write_json(SPREAD_FILE, data)
     return data
+
+
+def _spread_matches(entry: dict, pin: dict) -> bool:
+    """A spread entry still describes the pin: same task, budget and pinned value."""
+    return (entry.get("task"), entry.get("steps"), entry.get("pinned")) == (pin["task"], pin["steps"], pin["normalised"])
+
+
+def load_spread() -> dict:
+    return json.loads(SPREAD_FILE.read_text())
 
 
 def load() -> dict:

@@ -37,4 +37,5 @@ def synthetic_demos():
 def pytest_collection_modifyitems(config, items):
     """Pins first: they are the long tests (10-90 s each at their learning budgets); scheduled last, as file order
     put them, one xdist worker ran the final pins alone while the other sat idle."""
-    items.sort(key=lambda item: 0 if "test_pinned_score_reproduces" in item.nodeid else 1)
+    pins_last = os.environ.get("IRLBENCH_PINS_LAST") == "1"  # tests/mutations.py: the fast tests answer first
+    items.sort(key=lambda item: ("test_pinned_score_reproduces" in item.nodeid) != (not pins_last))

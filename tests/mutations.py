@@ -78,7 +78,8 @@ def scratch_tree(tmp: Path) -> Path:
 
 
 def pytest(tree: Path, args: list[str]) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    # the verdict does not depend on the order; with the pins last, a mutation a unit test catches stops in minutes
+    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg", "IRLBENCH_PINS_LAST": "1"}
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *args], cwd=tree, env=env,
                           capture_output=True, text=True)
 

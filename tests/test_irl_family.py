@@ -239,3 +239,35 @@ def test_expert_trajectories_count_an_early_terminal_state_to_the_horizon_in_fix
     assert raw.mask[0].tolist() == [1] * 5 + [0] * 3 and fixed.mask[0].tolist() == [1] * 8
     assert fixed.mask[1].tolist() == [1] * 5 + [0] * 3  # a time-limit end is no termination
     assert np.array_equal(fixed.obs[0, 7].numpy(), demos.observations[5])  # the terminal state repeats
+
+
+def test_firl_reward_step_raises_the_reward_where_the_discriminator_sees_the_expert(tmp_path):
+    # the whole update (discriminator, its logits, the covariance step), not only the loss formula: after it the
+    # reward of expert states must rise relative to the agent's (a sign error in the density ratio lowers it)
+    algo = build("f_irl", tmp_path, disc_steps=20, reward_steps=5, reward_lr=1e-2)
+    agent = _fake_agent(algo)
+    expert_states = algo.expert.next_obs.reshape(-1, algo.expert.next_obs.shape[-1])
+
+    def gap():
+        with torch.no_grad():
+            r_e = algo.reward_net(expert_states, torch.zeros(len(expert_states), 1)).mean()
+            r_a = algo.reward_net(agent.flat()["next_obs"], agent.flat()["act"]).mean()
+        return (r_e - r_a).item()
+
+    before = gap()
+    algo.update_reward(agent, algo.expert)
+    assert gap() > before + 1.0  # measured: -0.12 -> 2.98; with the density ratio's sign flipped -> -4.44
+
+
+@pytest.mark.parametrize("algo", ["rank_pal", "rank_ral"])
+def test_rank_game_reward_step_ranks_the_expert_above_the_agent(tmp_path, algo):
+    # the regression towards the ranking targets (agent -> -bound, expert -> +bound) through the whole update
+    learner = build(algo, tmp_path, max_epochs=40, patience=40, epochs=40, batch_size=256, reward_lr=1e-2)
+    agent = _fake_agent(learner)
+    learner.update_reward(agent, learner.expert)
+    with torch.no_grad():
+        expert_x = learner.inputs(learner.expert)
+        r_expert = learner.reward_net.body(expert_x.reshape(-1, expert_x.shape[-1]))
+        r_agent = learner.reward_net.body(agent.flat()["next_obs"])
+    # measured: expert 7.5 / 6.9, agent -6.7 / -5.8 (pal / ral); towards the negated targets the order reverses
+    assert r_expert.mean() > r_agent.mean() + 5

@@ -16,3 +16,15 @@ def test_bc_reaches_expert_fraction(task, steps, floor, seed, results):
     final = float(rows[-1]["normalised"])
     assert final >= floor, f"BC on {task}: normalised {final:.3f} < {floor}"
     assert float(rows[0]["normalised"]) < floor  # the untrained policy is not already there
+
+
+def test_bc_updates_lower_the_expert_negative_log_likelihood(tmp_path):
+    # the training direction, in seconds: measured nll 0.80 -> 0.41 over 320 updates on the Pendulum demos
+    # (with the likelihood's sign flipped: 25 -> 8e8)
+    from irlbench.trainer import Trainer, resolve_config
+
+    learner = Trainer(resolve_config("bc", "Pendulum-v1", 0), tmp_path, progress=False)._build()
+    first = learner.train_iteration(20).metrics["nll"]
+    for _ in range(3):
+        last = learner.train_iteration(100).metrics["nll"]
+    assert last < first - 0.2

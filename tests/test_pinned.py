@@ -33,6 +33,22 @@ def test_the_tolerance_leaves_room_under_the_floor():
     assert pins.TOLERANCE <= 0.1 and pins.FLOOR - pins.TOLERANCE > 0.5
 
 
+def test_every_default_pin_holds_under_other_rounding():
+    # pins that a rounding change re-rolls below the floor (a budget just as the method reaches the expert, or an
+    # oscillating method) would fail on another CPU: spread.json re-runs each with SAC's autograd update
+    spread = pins.load_spread()
+    for spec in SPECS:
+        if spec["algo"] in pins.SLOW or not pins.rounding_sensitive(spec):
+            continue
+        entry = spread["pins"].get(pins.pin_id(spec))
+        assert entry is not None and pins._spread_matches(entry, BY_ID[pins.pin_id(spec)]), (
+            f"{pins.pin_id(spec)}: rounding spread not measured for its pin: `irlbench pin --spread --only {spec['algo']}`")
+    for pin, entry in spread["pins"].items():
+        if pin in BY_ID and pins._spread_matches(entry, BY_ID[pin]):
+            assert entry["difference"] <= pins.TOLERANCE and entry["rerun"] >= pins.FLOOR - pins.TOLERANCE, (
+                f"{pin}: pinned {entry['pinned']:.3f}, {entry['rerun']:.3f} under autograd rounding: a fragile budget")
+
+
 @pytest.mark.parametrize("spec", [pytest.param(s, marks=[pytest.mark.slow] if s["algo"] in pins.SLOW else [])
                                   for s in SPECS], ids=[pins.pin_id(s) for s in SPECS])
 def test_pinned_score_reproduces(spec, results):

@@ -63,7 +63,10 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "f_irl": (PEND, 16000, {}),
     "ml_irl": (PEND, 21000, {}),          # s0 0.93 from 18000 (issue 4's notes)
     "piro": (PEND, 12000, {}),            # s0 0.90 at 9000, s1 0.61 at 9000
-    "rank_pal": (PEND, 3000, {}),         # s0 0.14 0.90 -0.39 at 2000..4000; s1 -0.11 0.94 0.86: oscillates (see note)
+    # patience 1, as table1 runs it (the reference CLI's --irl_epochs default): s0 0.86 0.90 0.94 0.94 0.91 0.90 0.94
+    # at 2000..8000, s1 0.94 0.90 0.93 0.94 0.94 from 4000; autograd rounding 0.94 from 5000 (s0) and 6000 (s1).
+    # With the YAML's patience 10 it oscillates (s0 0.90 -0.39 0.94 0.29 0.76 0.05 at 3000..8000): no budget holds
+    "rank_pal": (PEND, 8000, {"patience": 1}),
     # s0 0.92 0.94 0.94 0.70 at 6000..9000, 0.94 from 10000; s1 0.50 0.70 0.70 0.56, 0.94 from 10000 to 15000
     "rank_ral": (PEND, 15000, {}),
     "mm": (PEND, 11000, {}),              # s0 0.93 from 9000; s1 0.90 from 8000

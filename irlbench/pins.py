@@ -206,7 +206,8 @@ def spread(workers: int = 1, only: list[str] | None = None, progress: bool = Tru
     specs = [s for s in _select(only) if rounding_sensitive(s) and pin_id(s) in pinned]
     entries = {}
     if SPREAD_FILE.exists():
-        entries = {k: v for k, v in load_spread()["pins"].items() if k in pinned and _spread_matches(v, pinned[k])}
+        # an older file without per-pin entries is measured afresh
+        entries = {k: v for k, v in load_spread().get("pins", {}).items() if k in pinned and _spread_matches(v, pinned[k])}
     for again in run_all(specs, workers, autograd=True, progress=progress):
         pin = pinned[pin_id(again)]
         entries[pin_id(again)] = {"task": again["task"], "steps": again["steps"], "pinned": pin["normalised"],

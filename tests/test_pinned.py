@@ -36,6 +36,7 @@ def test_the_tolerance_leaves_room_under_the_floor():
 def test_every_default_pin_holds_under_other_rounding():
     # pins that a rounding change re-rolls below the floor (a budget just as the method reaches the expert, or an
     # oscillating method) would fail on another CPU: spread.json re-runs each with SAC's autograd update
+    assert pins.SPREAD_FILE.exists(), "no rounding spread measured: `irlbench pin --spread --workers 2`"
     spread = pins.load_spread()
     for spec in SPECS:
         if spec["algo"] in pins.SLOW or not pins.rounding_sensitive(spec):

@@ -10,11 +10,15 @@ versions. The budgets below were measured (curves in the comments, eval every 10
 covers the registry).
 
 Tolerance. On the same machine and software a rerun is bit-identical; the tolerance absorbs
-floating-point differences between CPUs and libraries, which RL amplifies. 0.05 is above the largest
-measured seed-to-seed spread of the pinned values (0.038: piro, rank_pal, ml_irl; most methods <= 0.01),
-so a rounding change that only re-rolls a converging run passes, while an unlearned score fails.
-`irlbench pin --spread` (each pin re-run with SAC's autograd update instead of its C++ kernel: the same
-maths, other rounding) measures the rounding spread directly; it has not been run yet (issue 21's note).
+floating-point differences between CPUs and libraries, which RL amplifies. Two measurements set it:
+the seed-to-seed spread of the pinned values (largest 0.038 piro, 0.032 ml_irl; the others <= 0.011)
+and the rounding spread, `irlbench pin --spread` (each SAC-training pin re-run with SAC's autograd update
+instead of its C++ kernel: the same maths, other rounding; results/pinned/spread.json, largest 0.0042 over
+the default tier at d1ef956). 0.05 sits above both, so a rounding change that only re-rolls a settled run
+passes while an unlearned score fails. The rounding re-run also tests the budget: at a budget where a method
+has only just reached the expert, or where it oscillates, other rounding lands elsewhere (f_irl at 11000 went
+0.94 -> 0.61, rank_pal at 3000 0.90 -> 0.14), so budgets sit where every run has settled and a test checks
+that each default-tier pin holds in spread.json. The slow tier's rounding spread is not measured yet.
 """
 
 from __future__ import annotations

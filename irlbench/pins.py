@@ -87,8 +87,10 @@ UNPINNED = {
 }
 
 # Pins too slow for the default test run at today's method speed (issue 25): run by `make test-all`.
-# Every family keeps at least one pin in the default run, so a broken loss fails `make test`.
-SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "rank_ral", "csil"}
+# A broken loss still fails `make test`: every family is caught there by a unit test of its update direction or
+# by a default-tier pin (`make mutations`, results/pinned/mutations.md). f_irl and iq_learn moved here when their
+# budgets grew (f_irl 16000) and `make test` from a fresh clone reached 16 min 55 s (goal <= 15 min).
+SLOW = {"airl", "dac", "hype", "filter", "p2il", "ml_irl", "piro", "rank_ral", "csil", "f_irl", "iq_learn"}
 
 
 def pinned_runs() -> list[dict]:

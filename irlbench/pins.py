@@ -18,7 +18,9 @@ the default tier at d1ef956). 0.05 sits above both, so a rounding change that on
 passes while an unlearned score fails. The rounding re-run also tests the budget: at a budget where a method
 has only just reached the expert, or where it oscillates, other rounding lands elsewhere (f_irl at 11000 went
 0.94 -> 0.61, rank_pal at 3000 0.90 -> 0.14), so budgets sit where every run has settled and a test checks
-that each default-tier pin holds in spread.json. The slow tier's rounding spread is not measured yet.
+that each default-tier pin holds in spread.json (and every entry there, slow ones included). Slow tier:
+measured for iq_learn, f_irl, ml_irl, piro, rank_ral, hype (largest, 0.034), p2il, filter; not yet for airl
+and csil; dac runs SAC's autograd update anyway (absorbing states), so the switch changes nothing there.
 """
 
 from __future__ import annotations

@@ -212,10 +212,13 @@ def spread(workers: int = 1, only: list[str] | None = None, progress: bool = Tru
     rounding), beside its pinned value; entries of other pins are kept while they match the pin. -> spread.json"""
     pinned = {pin_id(s): s for s in load()["scores"]}
     specs = [s for s in _select(only) if rounding_sensitive(s) and pin_id(s) in pinned]
+    if not specs:
+        raise UserError("pin --spread: nothing to re-run (bc, dagger and the tabular methods never train SAC, so "
+                        "the rounding switch cannot change them)")
     entries = {}
     if SPREAD_FILE.exists():
         # an older file without per-pin entries is measured afresh
-        entries = {k: v for k, v in load_spread().get("pins", {}).items() if k in pinned and _spread_matches(v, pinned[k])}
+        entries = {k: v for k, v in load_spread().get("pins", {}).items() if k in pinned and spread_matches(v, pinned[k])}
     for again in run_all(specs, workers, autograd=True, progress=progress):
         pin = pinned[pin_id(again)]
         entries[pin_id(again)] = {"task": again["task"], "steps": again["steps"], "pinned": pin["normalised"],
@@ -231,7 +234,7 @@ def spread(workers: int = 1, only: list[str] | None = None, progress: bool = Tru
     return data
 
 
-def _spread_matches(entry: dict, pin: dict) -> bool:
+def spread_matches(entry: dict, pin: dict) -> bool:
     """A spread entry still describes the pin: same task, budget and pinned value."""
     return (entry.get("task"), entry.get("steps"), entry.get("pinned")) == (pin["task"], pin["steps"], pin["normalised"])
 

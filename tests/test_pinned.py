@@ -42,10 +42,10 @@ def test_every_default_pin_holds_under_other_rounding():
         if spec["algo"] in pins.SLOW or not pins.rounding_sensitive(spec):
             continue
         entry = spread["pins"].get(pins.pin_id(spec))
-        assert entry is not None and pins._spread_matches(entry, BY_ID[pins.pin_id(spec)]), (
+        assert entry is not None and pins.spread_matches(entry, BY_ID[pins.pin_id(spec)]), (
             f"{pins.pin_id(spec)}: rounding spread not measured for its pin: `irlbench pin --spread --only {spec['algo']}`")
     for pin, entry in spread["pins"].items():
-        if pin in BY_ID and pins._spread_matches(entry, BY_ID[pin]):
+        if pin in BY_ID and pins.spread_matches(entry, BY_ID[pin]):
             assert entry["difference"] <= pins.TOLERANCE and entry["rerun"] >= pins.FLOOR - pins.TOLERANCE, (
                 f"{pin}: pinned {entry['pinned']:.3f}, {entry['rerun']:.3f} under autograd rounding: a fragile budget")
 

@@ -100,7 +100,8 @@ def cmd_run(args) -> int:
         raise UserError(f"--steps must be a positive integer, got {args.steps}")
     check_suite_name(args.suite, nested=True)
     folder, rows = run_experiment(args.algo, args.env, args.seed, overrides, args.steps, args.suite,
-                                  Path(args.results), progress=not args.no_progress, argv=args.argv)
+                                  Path(args.results), progress=not args.no_progress, argv=args.argv,
+                                  algo_yaml=Path(args.config) if args.config else None)
     print_run_summary(folder, rows)
     return 0
 
@@ -280,13 +281,16 @@ def cmd_plot(args) -> int:
     from irlbench.plots import plot_curves
     from irlbench.tables import load_results
 
-    from irlbench.sweep import TABLES_DIR, check_suite_name, load_suite, suite_names
+    from irlbench.sweep import TABLES_DIR, check_suite_name, is_suite_path, load_suite, suite_names
 
-    check_suite_name(args.suite, nested=True)
+    is_suite = is_suite_path(args.suite) or (TABLES_DIR / f"{args.suite}.yaml").exists()
+    if not is_suite:
+        check_suite_name(args.suite, nested=True)
     if args.kind == "grid":
+        if is_suite:
+            args.suite = load_suite(args.suite, args.scale).name
         return _plot_grid(args)
     suite_name, groups = args.suite, {}
-    is_suite = (TABLES_DIR / f"{args.suite}.yaml").exists()
     if is_suite:
         suite = load_suite(args.suite, args.scale)
         suite_name, groups = suite.name, dict(suite.groups)
@@ -458,6 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=int, default=None, help="budget (env steps; gradient updates for offline methods)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a config value (YAML scalar); sac.KEY and run.KEY reach those blocks")
+    s.add_argument("--config", default=None, metavar="FILE",
+                   help="your own settings for --algo: a YAML in the format of algorithms/<algo>.yaml (a default: "
+                        "block and per-task blocks), used in place of the packaged one")
     s.add_argument("--suite", default="runs", help="results/<suite>/<algo>/<task>/seed<k>/ (default: runs)")
     s.add_argument("--results", default="results", help="results root folder")
     s.add_argument("--no-progress", action="store_true")

@@ -94,12 +94,35 @@ def check_suite_name(name: str, nested: bool = False) -> None:
                         f"{' (parts joined by /)' if nested else ''}, not a path")
 
 
-def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) -> SuiteSpec:
+def is_suite_path(name: str) -> bool:
+    """A suite given as a file (`--suite path/to/mine.yaml`) rather than a name of tables/."""
+    return name.endswith((".yaml", ".yml")) or "/" in name or os.sep in name
+
+
+def suite_file(name: str) -> Path:
+    """The YAML of a suite: tables/<name>.yaml, or a user's file given by its path (the suite is then named after
+    the file's stem, which names its results folder)."""
+    if is_suite_path(name):
+        path = Path(name).expanduser()
+        if not path.is_file():
+            raise UserError(f"suite file {path} does not exist; give a suite YAML's path or one of: {', '.join(suite_names())}")
+        check_suite_name(path.stem)
+        return path
     check_suite_name(name)
     path = TABLES_DIR / f"{name}.yaml"
     if not path.exists():
-        raise UserError(f"unknown suite {name!r}{did_you_mean(name, suite_names())}; accepted: {', '.join(suite_names())}")
-    suite = build_dataclass(SuiteSpec, {"name": name, **load_yaml(path)}, where=f"suite[{name}]")
+        raise UserError(f"unknown suite {name!r}{did_you_mean(name, suite_names())}; accepted: {', '.join(suite_names())} "
+                        "(or a path to your own suite YAML)")
+    return path
+
+
+def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) -> SuiteSpec:
+    path = suite_file(name)
+    name = path.stem
+    data = load_yaml(path)
+    if isinstance(data.get("paper"), str) and path.parent != TABLES_DIR:
+        data["paper"] = str(path.parent.resolve() / data["paper"])  # a user's suite names its paper CSV beside it
+    suite = build_dataclass(SuiteSpec, {"name": name, **data}, where=f"suite[{name}]")
     validate_suite(suite)
     suite = suite.at_scale(scale)
     if scale not in (None, "full"):

@@ -64,23 +64,33 @@ class ResolvedConfig:
                 "task_spec": to_plain(self.task)}
 
 
-def algorithm_yaml(name: str) -> dict:
-    """algorithms/<name>.yaml; a registry variant (`yaml_of`) reads its parent's, its preset over the default block."""
+def algorithm_yaml(name: str, path: Path | None = None) -> dict:
+    """algorithms/<name>.yaml, or a user's file in its format (`path`, from `irlbench run --config`) in its place;
+    a registry variant (`yaml_of`) reads its parent's, its preset over the default block."""
     entry = registry.get_algorithm_entry(name)
     source = entry.yaml_of or name
-    path = resources.files("irlbench.algorithms") / f"{source}.yaml"
-    data = load_yaml(Path(str(path))) if path.is_file() else {}
+    if path is None:
+        packaged = resources.files("irlbench.algorithms") / f"{source}.yaml"
+        data = load_yaml(Path(str(packaged))) if packaged.is_file() else {}
+        label = f"{source}.yaml"
+    else:
+        data, label = load_yaml(Path(path)), str(path)
     unknown = [k for k in data if k != "default" and k not in task_names()]
     if unknown:
-        raise UserError(f"{source}.yaml: block {unknown[0]!r} is neither 'default' nor a task; tasks: {', '.join(task_names())}")
+        raise UserError(f"{label}: block {unknown[0]!r} is neither 'default' nor a task; tasks: {', '.join(task_names())}")
+    data = {block: {} if value is None else value for block, value in data.items()}
+    for block, value in data.items():
+        if not isinstance(value, dict):
+            raise UserError(f"{label}: block {block!r} must be a mapping of {name}'s settings, got {value!r}")
     if entry.preset:
         data = {**data, "default": deep_merge(data.get("default", {}), entry.preset)}
     return data
 
 
 def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None = None,
-                   steps: int | None = None) -> ResolvedConfig:
-    """algorithms/<algo>.yaml default + task block + overrides; task spec supplies run and sac defaults."""
+                   steps: int | None = None, algo_yaml: Path | None = None) -> ResolvedConfig:
+    """algorithms/<algo>.yaml (or `algo_yaml` in its place) default + task block + overrides; the task spec
+    supplies run and sac defaults."""
     check_seed(seed)
     cls = registry.load_algorithm_class(algo)
     task = get_task(task_name)
@@ -89,7 +99,7 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
         tabular_tasks = [n for n in task_names() if get_task(n).expert.algo == "exact"]
         raise UserError(f"{algo} is a tabular method: it runs only on tasks with an exact tabular MDP "
                         f"({', '.join(tabular_tasks)}), not on {task.name}")
-    layers = algorithm_yaml(algo)
+    layers = algorithm_yaml(algo, algo_yaml)
     merged = deep_merge(layers.get("default", {}), layers.get(task.name, {}), overrides or {})
     sac_values = deep_merge(task.sac, _block(merged, "sac"))
     run_values = deep_merge({"total_steps": task.total_steps, "eval_every": task.eval_every,
@@ -340,7 +350,7 @@ class Trainer:
 
 def run_experiment(algo: str, task: str, seed: int = 0, overrides: dict | None = None, steps: int | None = None,
                    suite: str = "runs", results_root: Path = DEFAULT_RESULTS, progress: bool = True,
-                   argv: list[str] | None = None) -> tuple[Path, list[dict]]:
-    cfg = resolve_config(algo, task, seed, overrides, steps)
+                   argv: list[str] | None = None, algo_yaml: Path | None = None) -> tuple[Path, list[dict]]:
+    cfg = resolve_config(algo, task, seed, overrides, steps, algo_yaml)
     folder = run_dir(results_root, suite, algo, cfg.task.name, seed)
     return folder, Trainer(cfg, folder, progress, argv).run()

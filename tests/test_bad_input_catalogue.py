@@ -220,6 +220,11 @@ SHARED_BLOCK_CASES = [
 ]
 
 
+def _write(path, text: str) -> str:
+    path.write_text(text)
+    return str(path)
+
+
 def demos_dir(t):
     (t / "folder").mkdir()
     return t / "folder"
@@ -276,7 +281,15 @@ COMMAND_CASES = [
     ("transfer-episodes-zero", lambda t: ["transfer", "--from", str(t), "--env", "PendulumHeavy-v1", "--episodes", "0"], "--episodes must be a positive integer"),
     ("transfer-steps-zero", lambda t: ["transfer", "--from", str(t), "--env", "PendulumHeavy-v1", "--steps", "0"], "--steps must be a positive integer"),
     ("transfer-suite-outside", lambda t: ["transfer", "--from", str(t), "--env", "PendulumHeavy-v1", "--suite", "../up"], "suite name '../up' must be"),
-    ("sweep-suite-outside", lambda t: ["sweep", "--suite", "../../outside"], "suite name '../../outside' must be"),
+    ("sweep-suite-file-absent", lambda t: ["sweep", "--suite", "../../outside"], "suite file ../../outside does not exist"),
+    ("sweep-suite-file-bad-stem", lambda t: ["sweep", "--suite", _write(t / "my suite.yaml", "algos: [bc]\ntasks: [Pendulum-v1]\n")], "suite name 'my suite' must be"),
+    ("sweep-suite-file-unknown-algo", lambda t: ["sweep", "--suite", _write(t / "mine.yaml", "algos: [gial]\ntasks: [Pendulum-v1]\n"), "--dry-run"], "unknown algorithm 'gial'"),
+    ("run-config-absent", lambda t: RUN + ["--config", str(t / "absent.yaml")], "cannot read config"),
+    ("run-config-unknown-key", lambda t: RUN + ["--config", _write(t / "bc.yaml", "default: {learning_rate: 1}\n")], "unknown config key bc.learning_rate"),
+    ("run-config-unknown-block", lambda t: RUN + ["--config", _write(t / "bc.yaml", "Pendulum-v9: {lr: 1.0e-3}\n")], "block 'Pendulum-v9' is neither 'default' nor a task"),
+    ("run-config-block-not-mapping", lambda t: RUN + ["--config", _write(t / "bc.yaml", "default: 3\n")], "block 'default' must be a mapping of bc's settings"),
+    ("run-config-bad-value", lambda t: RUN + ["--config", _write(t / "bc.yaml", "default: {lr: 0}\n")], "bc.lr must be > 0"),
+    ("run-config-yaml-syntax", lambda t: RUN + ["--config", _write(t / "bc.yaml", "default: {lr: [\n")], "YAML syntax error in"),
     ("sweep-suite-typo", lambda t: ["sweep", "--suite", "tabel1"], "unknown suite 'tabel1' (did you mean 'table1'?)"),
     ("sweep-zero-seeds", lambda t: ["sweep", "--suite", "demo", "--seeds", "0", "--dry-run"], "--seeds must be a positive integer"),
     ("sweep-unknown-scale", lambda t: ["sweep", "--suite", "table1", "--scale", "huge", "--dry-run"], "has no scale 'huge'"),
@@ -297,7 +310,8 @@ COMMAND_CASES = [
     ("suite-unknown-key", lambda t: _suite_file(t, SUITE_OK + "budget: 3\n"), "unknown config key suite[mine].budget"),
     ("suite-python-tag", lambda t: _suite_file(t, "algos: !!python/object/apply:os.system ['true']\ntasks: [Pendulum-v1]\n"), "YAML syntax error"),
     ("plot-unknown-suite", lambda t: ["plot", "curves", "--suite", "nosuch", "--results", str(t / "results")], "'nosuch' is neither a suite"),
-    ("plot-suite-outside", lambda t: ["plot", "curves", "--suite", "../x", "--results", str(t / "results")], "suite name '../x' must be"),
+    ("plot-suite-outside", lambda t: ["plot", "curves", "--suite", "../x", "--results", str(t / "results")], "suite file ../x does not exist"),
+    ("plot-suite-bad-name", lambda t: ["plot", "curves", "--suite", "a b", "--results", str(t / "results")], "suite name 'a b' must be"),
     ("plot-grid-nothing", lambda t: ["plot", "grid", "--suite", "nosuch", "--results", str(t / "results")], "no recovered rewards"),
     ("table-unknown-suite", lambda t: ["table", "nosuch"], "unknown suite 'nosuch'"),
     ("table-no-results", lambda t: ["table", "demo", "--results", str(t / "results"), "--out", str(t / "out")], "no results under"),

@@ -116,3 +116,32 @@ def test_pin_and_bench_verbs(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "50", "--update-estimates"]) == 0
     assert "Pendulum-v1" in (tmp_path / "measured_speed.yaml").read_text()
+
+
+def test_run_with_a_users_algorithm_file(results, tmp_path):
+    """`run --config`: a YAML in algorithms/<algo>.yaml's format replaces the packaged one; its task block wins
+    over its default block, and --set over both (the resolved values land in the run's config.yaml)."""
+    import yaml
+
+    mine = tmp_path / "my_bc.yaml"
+    mine.write_text("default: {lr: 5.0e-4, updates_per_iteration: 50}\nPendulum-v1: {batch_size: 32}\n")
+    code = main(["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "100", "--config", str(mine),
+                 "--set", "updates_per_iteration=25", "--set", "run.eval_every=50", "--set", "run.eval_episodes=1",
+                 "--results", str(results), "--no-progress"])
+    assert code == 0
+    stored = yaml.safe_load((results / "runs" / "bc" / "Pendulum-v1" / "seed0" / "config.yaml").read_text())
+    assert stored["algorithm"]["lr"] == 5.0e-4 and stored["algorithm"]["batch_size"] == 32
+    assert stored["algorithm"]["updates_per_iteration"] == 25
+
+
+def test_sweep_table_and_plot_take_a_suite_file_by_its_path(results, tmp_path):
+    suite = tmp_path / "elsewhere" / "my-suite.yaml"
+    suite.parent.mkdir()
+    suite.write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\nsteps: {bc: 50}\n"
+                     "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 1}}}\n")
+    assert main(["sweep", "--suite", str(suite), "--results", str(results)]) == 0
+    assert (results / "my-suite" / "bc" / "Pendulum-v1" / "seed0" / "evals.csv").exists()  # named by the file's stem
+    assert main(["table", str(suite), "--results", str(results), "--out", str(tmp_path / "t")]) == 0
+    assert "bc" in (tmp_path / "t.md").read_text()
+    assert main(["plot", "curves", "--suite", str(suite), "--results", str(results), "--out", str(tmp_path / "c")]) == 0
+    assert (tmp_path / "c.png").exists()

@@ -32,6 +32,7 @@ class RunConfig:
     keep_best: bool = False        # also keep the state at the best evaluation (best.pt), e.g. for a transfer
     divergence_bound: float | None = None   # a metric above this in magnitude ... (None: 1e10)
     divergence_patience: int | None = None  # ... for this many iterations in a row = diverged (None: 3)
+    tensorboard: bool = False      # also write eval/train scalars as TensorBoard events (<run>/tensorboard/)
 
     def __post_init__(self):
         from irlbench.config import positive

@@ -47,6 +47,7 @@ class SuiteSpec:
     highlight: str | None = None                   # the Gain column's algorithm
     gain_excludes: tuple[str, ...] = ()            # columns the Gain does not compare with (the highlight's variants)
     scales: dict = field(default_factory=dict)     # scale name -> ScaleSpec fields
+    tensorboard: bool = False                      # every run also writes TensorBoard scalars (run.tensorboard)
 
     def algo_names(self) -> list[str]:
         from irlbench.registry import algorithm_names
@@ -66,7 +67,8 @@ class SuiteSpec:
 
     def overrides_for(self, algo: str) -> dict:
         """The settings a run of `algo` gets: the suite's `default` overrides, then the algorithm's own."""
-        return deep_merge(self.overrides.get("default", {}), self.overrides.get(algo, {}))
+        switches = {"run": {"tensorboard": True}} if self.tensorboard else {}
+        return deep_merge(switches, self.overrides.get("default", {}), self.overrides.get(algo, {}))
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import shutil
 import time
 from dataclasses import dataclass
 from importlib import resources
@@ -39,6 +40,7 @@ from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, cut_jsonl, loc
                            read_status, remove_stale_temp_files, run_dir, run_metadata, truncate_rows, write_json,
                            write_text)
 from irlbench.sac import SACConfig
+from irlbench.scalars import TENSORBOARD_DIR, ScalarLog, require_tensorboard
 
 DEFAULT_RESULTS = Path("results")
 CHECKPOINT_FILE, BEST_FILE = "checkpoint.pt", "best.pt"  # the latest state; the best evaluation's (run.keep_best)
@@ -147,6 +149,18 @@ def _finite(metrics: dict[str, float]) -> None:
         raise DivergenceError(f"training diverged: {', '.join(bad)} became NaN or inf")
 
 
+LOGGING_ONLY = {"run": ("tensorboard",)}  # settings that change what is logged, not what is learned
+
+
+def comparable(config: dict) -> dict:
+    """A run config without its logging-only settings: switching TensorBoard on resumes a run, not refuses it."""
+    out = dict(config)
+    for block, keys in LOGGING_ONLY.items():
+        if isinstance(out.get(block), dict):
+            out[block] = {k: v for k, v in out[block].items() if k not in keys}
+    return out
+
+
 def same_config(stored: Any, current: Any) -> bool:
     """Equal configs, where an option added after the run was stored counts as equal if it is off (None,
     False, empty): runs folders of earlier versions resume rather than being refused."""
@@ -159,10 +173,13 @@ def same_config(stored: Any, current: Any) -> bool:
 class Trainer:
     def __init__(self, cfg: ResolvedConfig, folder: Path, progress: bool = True, argv: list[str] | None = None):
         self.cfg, self.folder, self.progress, self.argv = cfg, Path(folder), progress, argv
+        self.scalars: ScalarLog | None = None
 
     # -- setup ---------------------------------------------------------------------------
     def _build(self) -> Algorithm:
         cfg = self.cfg
+        if cfg.run.tensorboard:
+            require_tensorboard()
         source = cfg.run.demos or str(cfg.task.expert_dir / "demos.npz")
         cls = registry.load_algorithm_class(cfg.algo)
         eval_env = make_env(cfg.task)
@@ -190,7 +207,7 @@ class Trainer:
         config_path = self.folder / "config.yaml"
         if not config_path.exists():
             return "fresh"
-        if not same_config(read_run_config(config_path), self.cfg.to_dict()):
+        if not same_config(comparable(read_run_config(config_path)), comparable(self.cfg.to_dict())):
             raise UserError(f"{self.folder} holds a run with a different config; use another --suite or remove it")
         if (read_status(self.folder) or {}).get("status") == "complete":
             return "complete"
@@ -217,10 +234,17 @@ class Trainer:
                 else:
                     for stale in ("evals.csv", "metrics.jsonl", "recovery.jsonl"):
                         (self.folder / stale).unlink(missing_ok=True)
+                    shutil.rmtree(self.folder / TENSORBOARD_DIR, ignore_errors=True)
                     write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
                     write_json(self.folder / "meta.json", run_metadata(self.argv))
                 write_json(self.folder / "status.json", {"status": "running"})
-                self._loop(algo, counters)
+                self.scalars = ScalarLog(self.folder, counters["progress"] + 1 if mode == "resume" else None) \
+                    if self.cfg.run.tensorboard else None
+                try:
+                    self._loop(algo, counters)
+                finally:
+                    if self.scalars is not None:
+                        self.scalars.close()
             except DivergenceError as exc:
                 write_json(self.folder / "status.json", {"status": "diverged", "reason": str(exc), **counters})
                 raise
@@ -261,6 +285,8 @@ class Trainer:
             c["iteration"] += 1
             bar.update(info.steps)
             self._append_metrics({"iteration": c["iteration"], "progress": c["progress"], **info.metrics})
+            if self.scalars is not None:
+                self.scalars.training(info.metrics, c["progress"])
             if c["progress"] % run.eval_every == 0 or c["progress"] >= run.total_steps:
                 self._evaluate(algo, c, time.perf_counter() - start, bar)
             if c["progress"] % every_ckpt == 0 or c["progress"] >= run.total_steps:
@@ -292,6 +318,8 @@ class Trainer:
                "n_episodes": run.eval_episodes, "deterministic": run.deterministic_eval}
         append_row(self.folder / "evals.csv", EVAL_FIELDS, row)
         c["rows"] += 1
+        if self.scalars is not None:
+            self.scalars.evaluation(row, c["progress"])
         if run.keep_best and result.return_mean > self.best_return:
             self.best_return = result.return_mean
             self._save_checkpoint(algo, c, BEST_FILE)

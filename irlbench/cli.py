@@ -1,4 +1,4 @@
-"""`irlbench` command line: list | expert | run | sweep | table | plot."""
+"""`irlbench` command line: list | expert | run | transfer | sweep | table | report | plot | pin | bench."""
 
 from __future__ import annotations
 
@@ -222,46 +222,19 @@ def _duration(hours: float) -> str:
     return f"{hours:.1f} h" if hours >= 1 else f"{max(1, round(hours * 60))} min"
 
 
-def _expert_returns(tasks) -> dict:
-    import json
-
-    import numpy as np
-
-    from irlbench.envs import get_task
-
-    out = {}
-    for name in tasks:
-        path = get_task(name).expert_dir / "demos.npz"
-        if path.exists():
-            with np.load(path, allow_pickle=False) as z:
-                out[name] = json.loads(str(z["meta_json"])).get("expert_return_mean", float("nan"))
-    return out
-
-
 def cmd_table(args) -> int:
     from pathlib import Path
 
     from irlbench.runs import write_text
-    from irlbench.sweep import TABLES_DIR, load_suite
-    from irlbench.tables import build_table, iqm_aggregate, load_paper, load_results, to_latex, to_markdown
+    from irlbench.sweep import load_suite
+    from irlbench.tables import load_results, suite_table, to_latex, to_markdown
 
     suite = load_suite(args.suite, args.scale)
     df = load_results(Path(args.results), suite.name)
     if df.empty:
         raise UserError(f"no results under {Path(args.results) / suite.name}; run `irlbench sweep --suite {args.suite}"
                         f"{' --scale ' + args.scale if args.scale else ''}` first")
-    algos, tasks = suite.algo_names(), list(suite.tasks)
-    paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
-    table = build_table(df, algos, tasks, _expert_returns(tasks), suite.highlight, paper, suite.paper_columns,
-                        suite.gain_excludes)
-    excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
-    gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
-    caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
-               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged or failed "
-               f"runs are named in their cell and not counted (nor in the IQM). Expert = mean return "
-               f"of the task's committed demos.{gain} Runtime per "
-               f"iteration = wall seconds per 5,000 env steps, range over tasks.")
-    aggregate = iqm_aggregate(df, algos, tasks)
+    table, caption, aggregate = suite_table(suite, df)
     agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | [{r.ci_low:.3f}, {r.ci_high:.3f}] |\n" for r in aggregate.itertuples())
     md = (caption + "\n\n" + to_markdown(table) + "\nIQM of expert-normalised final scores over tasks x seeds, "
           "95% stratified bootstrap CI (rliable); methods missing a task are left out:\n\n"
@@ -275,11 +248,26 @@ def cmd_table(args) -> int:
     return 0
 
 
+def cmd_report(args) -> int:
+    from pathlib import Path
+
+    from irlbench.report import build_report, default_path
+    from irlbench.sweep import load_suite
+
+    suite = load_suite(args.suite, args.scale)
+    if args.bootstrap_reps <= 0:
+        raise UserError(f"--bootstrap-reps must be a positive integer, got {args.bootstrap_reps}")
+    path = build_report(suite, Path(args.results), Path(args.out) if args.out else default_path(suite),
+                        reps=args.bootstrap_reps)
+    print(f"report: {path.resolve()} (one self-contained page: open it in a browser, no network needed)")
+    return 0
+
+
 def cmd_plot(args) -> int:
     from pathlib import Path
 
     from irlbench.plots import plot_curves
-    from irlbench.tables import load_results
+    from irlbench.tables import expert_returns, load_results
 
     from irlbench.sweep import TABLES_DIR, check_suite_name, is_suite_path, load_suite, suite_names
 
@@ -309,7 +297,7 @@ def cmd_plot(args) -> int:
     written = []
     for group, tasks in groups.items():
         out = base if len(groups) == 1 else base.with_name(f"{base.name}_{group}")
-        written += plot_curves(df[df["task"].isin(tasks)], out, _expert_returns(tasks), title=f"{suite_name}: {group}")
+        written += plot_curves(df[df["task"].isin(tasks)], out, expert_returns(tasks), title=f"{suite_name}: {group}")
     print("wrote " + ", ".join(map(str, written)))
     return 0
 
@@ -320,29 +308,17 @@ def _plot_grid(args) -> int:
 
     from irlbench.envs import get_task, make_env
     from irlbench.plots import plot_grid_rewards
+    from irlbench.runs import load_reward_map
 
     task = get_task(args.env or "GridWorld-v0")
     files = sorted(Path(args.results, args.suite).glob(f"*/{task.name}/seed{args.seed}/recovered_reward.npy"))
     if not files:
         raise UserError(f"no recovered rewards under {Path(args.results) / args.suite}; run reward learners on {task.name} first")
-    rewards = {f.parts[-4]: _load_reward_map(f) for f in files}
+    rewards = {f.parts[-4]: load_reward_map(f) for f in files}
     out = Path(args.out or f"tables/{args.suite}_grid")
     paths = plot_grid_rewards(rewards, make_env(task).unwrapped, out)
     print("wrote " + ", ".join(map(str, paths)))
     return 0
-
-
-def _load_reward_map(path):
-    """A recovered_reward.npy: plain numbers only (never a pickle), or a one-line error naming the file."""
-    import numpy as np
-
-    try:
-        reward = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
-        raise UserError(f"{path}: not a plain array of numbers ({one_line(exc)[:100]}); remove it or rerun its run") from None
-    if not np.issubdtype(reward.dtype, np.number) or not np.isfinite(reward).all():
-        raise UserError(f"{path}: expected finite numbers, got dtype {reward.dtype}; remove it or rerun its run")
-    return reward
 
 
 def _bench_side_by_side(args) -> int:
@@ -524,6 +500,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--results", default="results")
     s.add_argument("--out", default=None)
     s.set_defaults(func=cmd_table)
+
+    s = sub.add_parser("report", help="one self-contained HTML page of a suite: table, curves, rliable figures, runs")
+    s.add_argument("--suite", required=True, help="a suite of tables/ or a suite YAML's path")
+    s.add_argument("--scale", default=None)
+    s.add_argument("--results", default="results")
+    s.add_argument("--out", default=None, help="the HTML file (default: tables/<suite>.html)")
+    s.add_argument("--bootstrap-reps", type=int, default=2000, help="bootstrap replicates of rliable's intervals")
+    s.set_defaults(func=cmd_report)
 
     s = sub.add_parser("plot", help="reward curves from result rows")
     s.add_argument("kind", choices=["curves", "grid"], help="curves: reward curves; grid: recovered grid rewards")

@@ -56,6 +56,11 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
 
 
 def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: list[int] | None = None) -> list[Path]:
+    """Ground truth and each method's recovered state reward as heatmaps (PNG and PDF)."""
+    return save_figure(grid_rewards_figure(rewards, grid, starts), out)
+
+
+def grid_rewards_figure(rewards: dict[str, np.ndarray], grid, starts: list[int] | None = None):
     """Ground truth and each method's recovered state reward as heatmaps, with the greedy paths
     of the policy optimal for that reward from a few start cells (like the PIRO paper's Figure 5)."""
     import matplotlib
@@ -89,4 +94,121 @@ def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: l
         ax.set_xticks([])
         ax.set_yticks([])
     fig.tight_layout()
-    return save_figure(fig, out)
+    return fig
+
+
+def figure_png(fig, dpi: int = 110) -> bytes:
+    """A figure as PNG bytes (for a page that embeds its images), closed afterwards."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    try:
+        fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return buffer.getvalue()
+
+
+def seed_band(values: np.ndarray, level: float = 0.95) -> tuple[float, float, float]:
+    """Mean and the Student-t confidence interval of the mean over seeds ((mean, mean) for one seed: no band is
+    drawn from a single run)."""
+    from scipy import stats
+
+    values = np.asarray(values, dtype=float)
+    mean = float(values.mean())
+    if len(values) < 2:
+        return mean, mean, mean
+    half = float(stats.t.ppf(0.5 + level / 2, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values)))
+    return mean, mean - half, mean + half
+
+
+def _last_known(x: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """The most recent evaluation at or before each grid point (NaN before the first): what a run had shown by then."""
+    idx = np.searchsorted(x, grid, side="right") - 1
+    return np.where(idx >= 0, y[np.clip(idx, 0, None)], np.nan)
+
+
+def band_curves(group: pd.DataFrame, x_col: str, points: int = 60) -> pd.DataFrame:
+    """One algorithm on one task: x, mean, CI low and high of the return over seeds. Against env steps or
+    updates the seeds share their evaluation points; against wall time each seed's curve is read on a common
+    grid up to the shortest seed's end (a band never mixes seeds that have stopped with ones still going)."""
+    if x_col != "wall_s":
+        rows = [(x, *seed_band(g["return_mean"].to_numpy())) for x, g in group.groupby(x_col)]
+        return pd.DataFrame(rows, columns=[x_col, "mean", "low", "high"])
+    seeds = [g.sort_values("wall_s") for _, g in group.groupby("seed")]
+    end = min(float(g["wall_s"].max()) for g in seeds)
+    grid = np.linspace(0.0, end, points)
+    stacked = np.stack([_last_known(g["wall_s"].to_numpy(), g["return_mean"].to_numpy(), grid) for g in seeds])
+    rows = [(t, *seed_band(col[~np.isnan(col)])) for t, col in zip(grid, stacked.T) if (~np.isnan(col)).any()]
+    return pd.DataFrame(rows, columns=[x_col, "mean", "low", "high"])
+
+
+def band_curves_figure(df: pd.DataFrame, task: str, expert_return: float | None = None):
+    """One task's reward curves, mean and 95% CI over seeds: against env steps (updates for a purely offline
+    method, named in its label) on the left, against wall time on the right."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    for ax, x in zip(axes, ("steps", "wall_s")):
+        for algo, group in sorted(df[df["task"] == task].groupby("algo")):
+            x_col = "wall_s" if x == "wall_s" else ("env_steps" if group["env_steps"].max() > 0 else "updates")
+            curve = band_curves(group, x_col)
+            label = f"{algo} (x: updates)" if x_col == "updates" else algo
+            line, = ax.plot(curve[x_col], curve["mean"], label=label)
+            ax.fill_between(curve[x_col], curve["low"], curve["high"], alpha=0.2, color=line.get_color())
+        if expert_return is not None and np.isfinite(expert_return):
+            ax.axhline(expert_return, color="k", linestyle="--", linewidth=1, label="expert")
+        ax.set_title(f"{task}: against {'wall time' if x == 'wall_s' else 'env steps'}")
+        ax.set_xlabel("wall time (s)" if x == "wall_s" else "env steps")
+        ax.set_ylabel("return (true reward)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps: int = 2000, seed: int = 0) -> dict:
+    """rliable's figures from (runs, tasks) normalised-score matrices: IQM / median / mean / optimality gap with
+    stratified-bootstrap 95% CIs, performance profiles, and the probability that `highlight` improves on each
+    other method. Returns name -> figure (the probability figure only with a highlight and another method)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import library as rly
+    from rliable import metrics, plot_utils
+
+    import warnings
+
+    algos = list(scores)
+    rng = np.random.RandomState(seed)
+    # arch (rliable's bootstrap) warns that RandomState is deprecated in its API; the draws are the same
+    warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
+    aggregate = lambda x: np.array([metrics.aggregate_iqm(x), metrics.aggregate_median(x),
+                                    metrics.aggregate_mean(x), metrics.aggregate_optimality_gap(x)])
+    point, interval = rly.get_interval_estimates(scores, aggregate, reps=reps, random_state=rng)
+    fig, _ = plot_utils.plot_interval_estimates(point, interval, metric_names=["IQM", "Median", "Mean", "Optimality gap"],
+                                                algorithms=algos, xlabel="expert-normalised score",
+                                                subfigure_width=3.2, row_height=0.45,
+                                                xlabel_y_coordinate=-0.1 - 1.0 / len(algos))
+    figures = {"aggregate": fig}
+    top = max(1.2, float(max(s.max() for s in scores.values())))
+    taus = np.linspace(min(0.0, float(min(s.min() for s in scores.values()))), top, 81)
+    profiles, profile_cis = rly.create_performance_profile(scores, taus, reps=reps)
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=profile_cis, ax=ax,
+                                         xlabel=r"expert-normalised score ($\tau$)")
+    ax.legend(algos, fontsize=7, loc="lower left")
+    figures["profiles"] = fig
+    others = [a for a in algos if a != highlight]
+    if highlight in scores and others:
+        pairs = {f"{highlight},{other}": (scores[highlight], scores[other]) for other in others}
+        prob, prob_ci = rly.get_interval_estimates(pairs, metrics.probability_of_improvement, reps=reps, random_state=rng)
+        fig, ax = plt.subplots(figsize=(4.5, 0.6 + 0.5 * len(others)))
+        plot_utils.plot_probability_of_improvement(prob, prob_ci, ax=ax)
+        figures["improvement"] = fig
+    return figures

@@ -21,6 +21,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable, Iterator
 
+import numpy as np
+
 from irlbench.errors import UserError, one_line
 
 # The one results schema: a row per evaluation, for every algorithm.
@@ -239,3 +241,14 @@ def run_metadata(argv: list[str] | None = None) -> dict:
 
 def run_dir(results_root: Path, suite: str, algo: str, task: str, seed: int) -> Path:
     return Path(results_root) / suite / algo / task / f"seed{seed}"
+
+
+def load_reward_map(path: Path) -> np.ndarray:
+    """A recovered_reward.npy: plain numbers only (never a pickle), or a one-line error naming the file."""
+    try:
+        reward = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
+        raise UserError(f"{path}: not a plain array of numbers ({one_line(exc)[:100]}); remove it or rerun its run") from None
+    if not np.issubdtype(reward.dtype, np.number) or not np.isfinite(reward).all():
+        raise UserError(f"{path}: expected finite numbers, got dtype {reward.dtype}; remove it or rerun its run")
+    return reward

@@ -213,7 +213,8 @@ def expand(suite: SuiteSpec) -> list[RunSpec]:
 
 
 def _compatible(algo: str, task: str) -> bool:
-    """FILTER-like methods need simulator states in the demos; tasks whose demos lack them are skipped."""
+    """Tabular methods run on exact MDPs only, FILTER-like methods need simulator states in the demos: other
+    pairs are skipped."""
     import json
 
     import numpy as np
@@ -221,6 +222,8 @@ def _compatible(algo: str, task: str) -> bool:
     from irlbench.envs import get_task
     from irlbench.registry import get_algorithm_entry
 
+    if get_algorithm_entry(algo).tabular and get_task(task).expert.algo != "exact":
+        return False  # tabular solvers run only on tasks with an exact MDP
     if not get_algorithm_entry(algo).needs_sim_state:
         return True
     path = get_task(task).expert_dir / "demos.npz"
@@ -290,7 +293,21 @@ def _run_one(spec: RunSpec, suite: str, results_root: str, wait: bool = False) -
     except DivergenceError as exc:
         return spec, f"diverged: {one_line(exc)}"
     except Exception as exc:  # one crash never stops the sweep
+        _record_early_failure(run_dir(Path(results_root), suite, spec.algo, spec.task, spec.seed), one_line(exc))
         return spec, f"failed: {one_line(exc)}"
+
+
+def _record_early_failure(folder: Path, reason: str) -> None:
+    """A run that failed before its folder held a config (bad demos, a bad setting) leaves its reason in
+    status.json, so tables and reports name the error; a later sweep starts it afresh."""
+    from irlbench.runs import write_json
+
+    if (folder / "config.yaml").exists():
+        return  # the trainer recorded the failure itself
+    try:
+        write_json(folder / "status.json", {"status": "failed", "reason": reason})
+    except OSError:
+        pass  # an unwritable results folder: the sweep's own output names the failure
 
 
 def summarise(results: list[tuple[RunSpec, str]]) -> dict[str, int]:

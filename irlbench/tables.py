@@ -141,12 +141,9 @@ def load_paper(path: Path) -> pd.DataFrame:
     return paper.set_index("task")
 
 
-def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
-    """IQM of expert-normalised final scores over tasks x seeds, with 95% stratified-bootstrap CIs (rliable).
-    Only algorithms with a score on every task are aggregated (rliable needs a full matrix)."""
-    from rliable import library as rly
-    from rliable import metrics
-
+def score_matrix(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> tuple[dict[str, np.ndarray], list[str]]:
+    """algo -> (runs, tasks) matrix of expert-normalised final scores of counted runs, for rliable; algorithms
+    without a score on every task are returned as skipped (rliable needs a full matrix)."""
     final = counted_runs(final_rows(df))
     scores, skipped = {}, []
     for algo in algos:
@@ -157,12 +154,56 @@ def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: in
             skipped.append(algo)
             continue
         scores[algo] = np.stack([x[:n] for x in per_task], axis=1)  # (runs, tasks)
+    return scores, skipped
+
+
+def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """IQM of expert-normalised final scores over tasks x seeds, with 95% stratified-bootstrap CIs (rliable).
+    Only algorithms with a score on every task are aggregated (rliable needs a full matrix)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    scores, _ = score_matrix(df, algos, tasks)
     if not scores:
         return pd.DataFrame(columns=["algo", "iqm", "ci_low", "ci_high"])
     np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
     point, interval = rly.get_interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps)
     return pd.DataFrame([{"algo": a, "iqm": float(point[a][0]), "ci_low": float(interval[a][0][0]),
                           "ci_high": float(interval[a][1][0])} for a in scores])
+
+
+def expert_returns(tasks) -> dict[str, float]:
+    """Task -> mean return of its committed demos (the table's Expert column and the curves' dashed line)."""
+    import json
+
+    from irlbench.envs import get_task
+
+    out = {}
+    for name in tasks:
+        path = get_task(name).expert_dir / "demos.npz"
+        if path.exists():
+            with np.load(path, allow_pickle=False) as z:
+                out[name] = json.loads(str(z["meta_json"])).get("expert_return_mean", float("nan"))
+    return out
+
+
+def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFrame]:
+    """The suite's paper-style table, its caption and its IQM aggregate: what `irlbench table` writes and
+    `irlbench report` shows."""
+    from irlbench.sweep import TABLES_DIR
+
+    algos, tasks = suite.algo_names(), list(suite.tasks)
+    paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
+    table = build_table(df, algos, tasks, expert_returns(tasks), suite.highlight, paper, suite.paper_columns,
+                        suite.gain_excludes)
+    excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
+    gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
+    caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
+               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged or failed "
+               f"runs are named in their cell and not counted (nor in the IQM). Expert = mean return "
+               f"of the task's committed demos.{gain} Runtime per "
+               f"iteration = wall seconds per 5,000 env steps, range over tasks.")
+    return table, caption, iqm_aggregate(df, algos, tasks)
 
 
 def to_latex(table: pd.DataFrame, caption: str) -> str:

@@ -1,0 +1,151 @@
+"""`irlbench report`: one self-contained HTML page per suite, read as a file and rendered in a real browser.
+
+The suite's runs are written as run folders (the trainer's files) so the page is built from known numbers
+without training: a complete grid, a failed run, a run that never started, a grid-world reward map.
+"""
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from irlbench.cli import main
+from irlbench.runs import EVAL_FIELDS, append_row, run_dir, write_json
+
+SUITE = """description: "report test suite"
+algos: [bc, gail, maxent_irl]
+tasks: [Pendulum-v1, GridWorld-v0]
+seeds: [0, 1]
+highlight: gail
+"""
+EXPERT = {"Pendulum-v1": -130.0, "GridWorld-v0": -17.0}
+RANDOM = {"Pendulum-v1": -1200.0, "GridWorld-v0": -250.0}
+
+
+def fake_run(root: Path, suite: str, algo: str, task: str, seed: int, final: float, status: str = "complete",
+             reason: str | None = None) -> Path:
+    """A run folder as the trainer leaves it: three evaluations ending at `final` (normalised)."""
+    folder = run_dir(root, suite, algo, task, seed)
+    folder.mkdir(parents=True)
+    offline = algo == "bc" or algo == "maxent_irl"
+    for i, frac in enumerate((0.0, 0.5, 1.0)):
+        score = frac * final
+        ret = RANDOM[task] + score * (EXPERT[task] - RANDOM[task])
+        append_row(folder / "evals.csv", EVAL_FIELDS, {
+            "algo": algo, "task": task, "seed": seed, "iteration": i, "env_steps": 0 if offline else 1000 * i,
+            "updates": 500 * i, "wall_s": 10.0 * i + seed, "return_mean": ret, "return_std": 1.0, "length_mean": 200,
+            "normalised": score, "n_episodes": 3, "deterministic": True})
+    (folder / "config.yaml").write_text(f"algo: {algo}\ntask: {task}\nseed: {seed}\nalgorithm: {{}}\nsac: {{}}\nrun: {{}}\n")
+    write_json(folder / "meta.json", {"command": f"irlbench run --algo {algo} --env {task} --seed {seed}",
+                                      "commit": "0123456789abcdef", "versions": {"torch": "2.13.0"}})
+    write_json(folder / "status.json", {"status": status, **({"reason": reason} if reason else {})})
+    return folder
+
+
+@pytest.fixture
+def suite_results(tmp_path):
+    suite_file = tmp_path / "rep.yaml"
+    suite_file.write_text(SUITE)
+    root = tmp_path / "results"
+    for task in ("Pendulum-v1", "GridWorld-v0"):
+        for seed in (0, 1):
+            fake_run(root, "rep", "gail", task, seed, 0.9 + 0.02 * seed)
+            if not (task == "Pendulum-v1" and seed == 1):  # bc Pendulum seed 1 never ran: missing
+                fake_run(root, "rep", "bc", task, seed, 0.5)
+    fake_run(root, "rep", "maxent_irl", "GridWorld-v0", 0, 0.97)
+    fake_run(root, "rep", "maxent_irl", "GridWorld-v0", 1, 0.2, status="failed", reason="ValueError: boom in the solver")
+    np.save(run_dir(root, "rep", "maxent_irl", "GridWorld-v0", 0) / "recovered_reward.npy", np.linspace(-1, 0, 49))
+    return suite_file, root
+
+
+def build(suite_results, tmp_path) -> tuple[Path, str]:
+    from irlbench.report import build_report
+    from irlbench.sweep import load_suite
+
+    suite_file, root = suite_results
+    out = build_report(load_suite(str(suite_file)), root, tmp_path / "out" / "rep.html", reps=100)
+    return out, out.read_text()
+
+
+def test_the_page_holds_the_table_curves_rliable_figures_grid_maps_and_every_run(suite_results, tmp_path):
+    out, page = build(suite_results, tmp_path)
+    table = page[page.index('<table id="results">'):page.index("</table>", page.index('<table id="results">'))]
+    # bc on Pendulum: one counted seed (0.5 normalised); maxent_irl on Pendulum is n/a (tabular); the failed
+    # maxent_irl grid seed is named in its cell and not counted
+    assert "n/a" in table and "1 failed, not counted" in table
+    assert 'id="iqm"' in page
+    for css_id in ("curves-Pendulum-v1", "curves-GridWorld-v0", "rliable-aggregate", "rliable-profiles",
+                   "rliable-improvement", "grid-GridWorld-v0"):
+        assert f'id="{css_id}"' in page, css_id
+    runs = page[page.index('<table id="run-details">'):]
+    assert runs.count("<tr>") == 1 + 10  # header + the 10 planned runs (no tabular run on Pendulum)
+    assert "failed: ValueError: boom in the solver" in runs
+    missing_row = re.search(r"<tr><td>bc</td><td>Pendulum-v1</td><td>1</td>(.*?)</tr>", runs).group(1)
+    assert missing_row.count(">missing<") == 6 and "0.0" not in missing_row  # missing, never a zero
+    assert "irlbench run --algo gail --env GridWorld-v0 --seed 1" in runs and "0123456789ab" in runs
+
+
+def test_the_page_is_self_contained(suite_results, tmp_path):
+    out, page = build(suite_results, tmp_path)
+    shutil.rmtree(tmp_path / "results")  # it needs nothing it was built from
+    sources = re.findall(r"""(?:src|href)\s*=\s*["']([^"']+)""", page)
+    assert sources and all(s.startswith("data:image/png;base64,") for s in sources)
+    assert "<link" not in page and "<script" not in page and "@import" not in page and "url(" not in page
+
+
+def test_report_command_writes_and_names_the_page(suite_results, tmp_path, capsys):
+    suite_file, root = suite_results
+    out = tmp_path / "page.html"
+    assert main(["report", "--suite", str(suite_file), "--results", str(root), "--out", str(out),
+                 "--bootstrap-reps", "100"]) == 0
+    assert out.exists() and str(out.resolve()) in capsys.readouterr().out
+
+
+def test_report_without_results_is_a_one_line_error(tmp_path, capsys):
+    suite_file = tmp_path / "rep.yaml"
+    suite_file.write_text(SUITE)
+    assert main(["report", "--suite", str(suite_file), "--results", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no results under" in err
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (Debian's chromium package; .ci/run installs it)")
+def test_the_page_renders_in_headless_chromium_and_loads_nothing_external(suite_results, tmp_path):
+    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright (a test extra) is not installed")
+    out, _ = build(suite_results, tmp_path)
+    url = out.resolve().as_uri()
+    requests = []
+    with sync_api.sync_playwright() as pw:
+        # the flags keep Chromium off the network it would otherwise call at start-up (updates, sync)
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+            "--disable-sync", "--no-first-run"])
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.on("request", lambda r: requests.append(r.url))
+            page.goto(url, wait_until="load")
+            widths = page.evaluate("[...document.images].map(i => i.complete ? i.naturalWidth : 0)")
+            tables = page.evaluate("[...document.querySelectorAll('table')].map(t => t.id)")
+            cells = page.evaluate("document.querySelector('#results').innerText")
+            shot = tmp_path / "report.png"
+            page.screenshot(path=str(shot), full_page=True)
+        finally:
+            browser.close()
+    assert requests == [url]  # the page itself and nothing else: data URIs are not fetched
+    assert len(widths) == 6 and all(w > 300 for w in widths)  # every figure decoded
+    assert tables == ["results", "iqm", "run-details"]
+    assert "Pendulum-v1" in cells and "1 failed, not counted" in cells and "n/a" in cells  # the rendered text
+    assert shot.stat().st_size > 50_000
+    from PIL import Image
+
+    with Image.open(shot) as img:
+        width, height = img.size
+        assert width == 1280 and height > 2000  # the whole page, figures included
+        pixels = np.asarray(img.convert("L"))
+        assert pixels.std() > 20  # not a blank page

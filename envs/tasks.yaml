@@ -136,6 +136,61 @@ Humanoid-v4:
     target_return: 5000
     ppo: {normalize_obs: true}
 
+# The v5 MuJoCo tasks: the versions Minari's mujoco/<env>/expert-v0 datasets were recorded on (Minari
+# records env_spec.id; `--set run.demos=minari:<id>` is refused on a task of another version). Default v5
+# settings, as those datasets use: Ant-v5 observes its contact forces (105 dims, v4: 27), Humanoid-v5 348
+# (v4: 376). No committed demos: bring a Minari dataset, or train an expert (`irlbench expert --env Hopper-v5`,
+# SB3 PPO with the v4 tasks' settings).
+Hopper-v5:
+  summary: "MuJoCo one-legged hopper (v5), 1000 steps, terminates when it falls"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  sac: *irl_sac
+  expert: {algo: ppo, steps: 400000, eval_every: 10000, n_demos: 25, target_return: 3000, ppo: {normalize_obs: true}}
+
+Walker2d-v5:
+  summary: "MuJoCo biped walker (v5), 1000 steps, terminates when it falls"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  sac: *irl_sac
+  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true}}
+
+HalfCheetah-v5:
+  summary: "MuJoCo cheetah (v5), 1000 steps, never terminates"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  sac: *irl_sac
+  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 11000, ppo: {normalize_obs: true}}
+
+Ant-v5:
+  summary: "MuJoCo quadruped (v5, contact forces observed), 1000 steps, terminates when unhealthy"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  sac: *irl_sac
+  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true}}
+
+Humanoid-v5:
+  summary: "MuJoCo humanoid (v5), 1000 steps, terminates when it falls"
+  horizon: 1000
+  total_steps: 1000000
+  eval_every: 5000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  sac: *irl_sac
+  expert: {algo: ppo, steps: 500000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true}}
+
 GridWorld-v0:
   summary: "7x7 grid, random start, fixed goal, state-only reward -distance to goal: exact reward recovery"
   gym_id: irlbench/GridWorld-v0

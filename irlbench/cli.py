@@ -82,6 +82,13 @@ def cmd_expert(args) -> int:
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
+    if args.minari or args.minari_id:
+        from irlbench.data import minari_dataset_id, save_minari
+        from irlbench.envs import make_env
+
+        dataset_id = args.minari_id or minari_dataset_id(task.name)
+        path = save_minari(demos, dataset_id, make_env(task))
+        print(f"Minari dataset {dataset_id} -> {path} (use it with --set run.demos=minari:{dataset_id})")
     return 0
 
 
@@ -427,6 +434,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
     s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("--minari", action="store_true",
+                   help="also write the demos as a local Minari dataset (irlbench/<task>/expert-v0)")
+    s.add_argument("--minari-id", default=None, metavar="ID", help="the Minari dataset id to write (implies --minari)")
     s.add_argument("--rollout-only", action="store_true",
                    help="no training: roll the demos out again from the kept expert policy in --out")
     s.set_defaults(func=cmd_expert)

@@ -136,11 +136,30 @@ class ExpertDemos:
             if arr is not None and (arr.ndim != 2 or arr.shape[0] != t + n or not np.isfinite(arr).all()):
                 raise UserError(f"{source}: {name} must be finite with one row per observation ({t + n})")
 
-    def check_task(self, task_name: str, obs_dim: int, act_dim: int, source: str = "demos") -> None:
-        """The demos must come from this task and fit its spaces; engine mismatches are loud."""
+    def check_task(self, task_name: str, obs_dim: int, act_dim: int, source: str = "demos",
+                   env_id: str | None = None, env_kwargs: dict | None = None) -> None:
+        """The demos must come from this task (a Minari dataset: from its environment, version included) and
+        fit its spaces; engine mismatches are loud."""
         demo_task = self.meta.get("task")
         if demo_task is not None and demo_task != task_name:
             raise UserError(f"{source}: demos were recorded on task {demo_task!r}, not {task_name!r}")
+        recorded_env = self.meta.get("minari_env_spec")
+        if recorded_env and env_id and recorded_env != env_id:
+            from irlbench.envs import task_names
+
+            matching = [n for n in task_names() if n == recorded_env]
+            hint = f"; run it on task {matching[0]}" if matching else ""
+            family = recorded_env.rsplit("-v", 1)[0] == env_id.rsplit("-v", 1)[0]
+            why = "physics and observations differ between versions" if family else "another environment"
+            raise UserError(f"{source}: the dataset was recorded on {recorded_env}, task {task_name} runs {env_id}"
+                            f" ({why}){hint}")
+        recorded_kwargs = self.meta.get("minari_env_kwargs")
+        if recorded_env and env_id and recorded_kwargs is not None and env_kwargs is not None:
+            differ = sorted(k for k in {*recorded_kwargs, *env_kwargs} if recorded_kwargs.get(k) != env_kwargs.get(k))
+            if differ:
+                raise UserError(f"{source}: the dataset's {recorded_env} was made with "
+                                f"{ {k: recorded_kwargs.get(k) for k in differ} }, task {task_name} with "
+                                f"{ {k: env_kwargs.get(k) for k in differ} }: not the same environment")
         if self.observations.shape[1] != obs_dim:
             raise UserError(f"{source}: observations have dim {self.observations.shape[1]}, task {task_name} has {obs_dim}")
         if self.actions is not None and self.actions.shape[1] != act_dim:
@@ -248,11 +267,91 @@ def load_minari(dataset_id: str) -> ExpertDemos:
         term.append(np.asarray(ep.terminations, dtype=bool))
         trunc.append(np.asarray(ep.truncations, dtype=bool))
         lengths.append(len(ep.actions))
-    meta = {"task": None, "source": f"minari:{dataset_id}", "minari_env_spec": str(dataset.spec.env_spec.id if dataset.spec.env_spec else None)}
+    spec, stored = dataset.spec, dataset.storage.metadata
+    meta = {"task": None, "source": f"minari:{dataset_id}",
+            "minari_env_spec": spec.env_spec.id if spec.env_spec else None,
+            "minari_env_kwargs": {k: v for k, v in (spec.env_spec.kwargs if spec.env_spec else {}).items()
+                                  if k != "render_mode"},
+            # the dataset's reference scores (random, expert) normalise a run's return, as the task's demos' do
+            "random_return_mean": _finite_or_none(stored.get("ref_min_score")),
+            "expert_return_mean": _finite_or_none(stored.get("ref_max_score"))}
     demos = ExpertDemos(np.concatenate(obs), np.concatenate(act), np.concatenate(rew), np.concatenate(term),
                         np.concatenate(trunc), np.asarray(lengths, dtype=np.int64), meta=meta)
     demos.validate(f"minari:{dataset_id}")
     return demos
+
+
+def _finite_or_none(value) -> float | None:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return None
+    return value if np.isfinite(value) else None
+
+
+def minari_dataset_id(task_name: str) -> str:
+    """The local Minari id `irlbench expert --minari` writes a task's demos under."""
+    return f"irlbench/{task_name.lower()}/expert-v0"
+
+
+def save_minari(demos: ExpertDemos, dataset_id: str, env) -> Path:
+    """The demos as a local Minari dataset (Farama's offline-data standard), recorded with `env`'s spec and
+    spaces (so a load on a task of another version is refused) and the demos' random and expert returns as
+    the dataset's reference scores. Built in a scratch folder of the local store and moved into place, so a
+    crash leaves the previous dataset or none, never half of one."""
+    import shutil
+    import tempfile
+    import warnings
+
+    import minari
+    from minari.data_collector import EpisodeBuffer
+    from minari.storage import get_dataset_path
+
+    if demos.actions is None:
+        raise UserError("Minari datasets need actions; these demos hold observations only")
+    root = get_dataset_path()  # the local store (MINARI_DATASETS_PATH or ~/.minari/datasets)
+    buffers, obs_start, act_start = [], 0, 0
+    for length in demos.episode_lengths.tolist():
+        acts = slice(act_start, act_start + length)
+        buffers.append(EpisodeBuffer(observations=list(demos.observations[obs_start:obs_start + length + 1]),
+                                     actions=list(demos.actions[acts]), rewards=list(demos.rewards[acts]),
+                                     terminations=list(demos.terminations[acts]),
+                                     truncations=list(demos.truncations[acts]), infos={}))
+        obs_start, act_start = obs_start + length + 1, act_start + length
+    meta = demos.meta
+    scratch = Path(tempfile.mkdtemp(prefix=".irlbench-", dir=root))
+    previous = os.environ.get("MINARI_DATASETS_PATH")
+    try:
+        os.environ["MINARI_DATASETS_PATH"] = str(scratch)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Minari's notices about fields irlbench leaves unset (author, ...)
+            minari.create_dataset_from_buffers(
+                dataset_id, buffers, env=env, algorithm_name=f"irlbench expert ({meta.get('expert_training', {}).get('algo', 'unknown')})",
+                observation_space=env.observation_space, action_space=env.action_space,
+                ref_min_score=meta.get("random_return_mean"), ref_max_score=meta.get("expert_return_mean"),
+                description=f"irlbench demos of {meta.get('task')}: {demos.n_episodes} episodes, "
+                            f"{'deterministic' if meta.get('deterministic') else 'sampled'} expert actions, seed {meta.get('seed')}")
+        target = root / dataset_id
+        target.parent.mkdir(parents=True, exist_ok=True)
+        old = None
+        if target.exists():
+            old = target.with_name(f".{target.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(target, old)
+        os.replace(scratch / dataset_id, target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return target
+    except UserError:
+        raise
+    except Exception as exc:
+        raise UserError(f"cannot write Minari dataset {dataset_id!r}: {one_line(exc)}") from None
+    finally:
+        if previous is None:
+            os.environ.pop("MINARI_DATASETS_PATH", None)
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = previous
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def load_demos(source: str | Path) -> ExpertDemos:

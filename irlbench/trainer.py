@@ -186,7 +186,8 @@ class Trainer:
         demos, self.random_return, self.expert_return = None, None, None
         if cls.needs_demos or Path(source).exists():  # a method that needs none runs without (no normalised score)
             demos = load_demos(source)
-            demos.check_task(cfg.task.name, eval_env.observation_space.shape[0], eval_env.action_space.shape[0], source)
+            demos.check_task(cfg.task.name, eval_env.observation_space.shape[0], eval_env.action_space.shape[0], source,
+                             env_id=cfg.task.env_id, env_kwargs=dict(cfg.task.env_kwargs))
             self.random_return = demos.meta.get("random_return_mean")
             self.expert_return = demos.meta.get("expert_return_mean")
             if getattr(cfg.algorithm, "lfo", False):

@@ -140,3 +140,64 @@ def test_minari_dataset_loads_through_the_same_loader(tmp_path, monkeypatch):
     assert np.allclose(loaded.actions, demos.actions[:8])
     with pytest.raises(UserError, match="cannot load Minari dataset"):
         load_demos("minari:irlbench/test/absent-v0")
+
+
+def _minari_from_random(dataset_id: str, env_id: str, n_eps: int = 2, T: int = 4) -> None:
+    import gymnasium as gym
+    import minari
+    from minari.data_collector import EpisodeBuffer
+
+    env = gym.make(env_id)
+    rng = np.random.default_rng(0)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    buffers = [EpisodeBuffer(observations=list(rng.normal(size=(T + 1, obs_dim))),
+                             actions=list(rng.uniform(-1, 1, size=(T, act_dim)).astype(np.float32)),
+                             rewards=list(rng.normal(size=T)), terminations=[False] * T,
+                             truncations=[False] * (T - 1) + [True], infos={}) for _ in range(n_eps)]
+    minari.create_dataset_from_buffers(dataset_id, buffers, env=env, algorithm_name="test", description="test")
+
+
+def test_expert_minari_writes_the_demos_as_a_local_dataset_that_runs_load(tmp_path, monkeypatch, capsys):
+    """`irlbench expert --minari` (here from the cached Pendulum demos) writes a Minari dataset equal to the
+    demos, with their random and expert returns as its reference scores; a run then trains from it."""
+    from irlbench.cli import main
+    from irlbench.envs import get_task
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "store"))
+    assert main(["expert", "--env", "Pendulum-v1", "--minari", "--no-progress"]) == 0
+    assert "minari:irlbench/pendulum-v1/expert-v0" in capsys.readouterr().out
+    ours = load_demos(get_task("Pendulum-v1").expert_dir / "demos.npz")
+    theirs = load_demos("minari:irlbench/pendulum-v1/expert-v0")
+    for name in ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths"):
+        assert np.allclose(getattr(theirs, name), getattr(ours, name)), name
+    assert theirs.meta["expert_return_mean"] == pytest.approx(ours.meta["expert_return_mean"])
+    assert theirs.meta["random_return_mean"] == pytest.approx(ours.meta["random_return_mean"])
+    # written again: replaced whole, no scratch folder left in the store
+    assert main(["expert", "--env", "Pendulum-v1", "--minari", "--no-progress"]) == 0
+    assert sorted(p.name for p in (tmp_path / "store").iterdir()) == ["irlbench"]
+    results = tmp_path / "results"
+    assert main(["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "50", "--set", "updates_per_iteration=50",
+                 "--set", "run.eval_every=50", "--set", "run.eval_episodes=1", "--results", str(results),
+                 "--set", "run.demos=minari:irlbench/pendulum-v1/expert-v0", "--no-progress"]) == 0
+    row = (results / "runs" / "bc" / "Pendulum-v1" / "seed0" / "evals.csv").read_text().splitlines()[-1]
+    assert "nan" not in row.split(",")[10]  # normalised by the dataset's reference scores
+
+
+def test_a_minari_dataset_runs_on_its_own_version_and_is_refused_on_another(tmp_path, monkeypatch, capsys):
+    from irlbench.cli import main
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "store"))
+    _minari_from_random("mujoco/hopper/test-v0", "Hopper-v5")
+    demos = load_demos("minari:mujoco/hopper/test-v0")
+    demos.check_task("Hopper-v5", 11, 3, env_id="Hopper-v5", env_kwargs={})  # the matching task: accepted
+    argv = ["run", "--algo", "bc", "--env", "Hopper-v4", "--steps", "10", "--results", str(tmp_path / "r"),
+            "--set", "run.demos=minari:mujoco/hopper/test-v0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0
+    assert "recorded on Hopper-v5, task Hopper-v4 runs Hopper-v4" in err and "run it on task Hopper-v5" in err
+    assert not (tmp_path / "r").exists()
+    _minari_from_random("test/pendulum/plain-v0", "Pendulum-v1")
+    with pytest.raises(UserError, match=r"made with \{'g': None\}, task PendulumHeavy-v1 with \{'g': 15.0\}"):
+        load_demos("minari:test/pendulum/plain-v0").check_task("PendulumHeavy-v1", 3, 1, env_id="Pendulum-v1",
+                                                               env_kwargs={"g": 15.0})

@@ -20,15 +20,16 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e ".[test]"
 	touch $(STAMP)
 
-# BC (and every algorithm in tables/demo.yaml) on cheap tasks from committed demos,
-# then a table and a reward-curve figure. A second call reuses finished runs.
+# Six imitation methods (tables/demo.yaml) on Pendulum-v1 from committed demos at the pins' budgets, then the
+# table, a reward-curve figure and the HTML report (its path is the last line). A second call reuses finished runs.
 demo: $(STAMP)
 	$(BIN)/irlbench sweep --suite demo --workers 2
 	$(BIN)/irlbench table demo
 	$(BIN)/irlbench plot curves --suite demo
+	$(BIN)/irlbench report --suite demo
 
 # Table 1: the sweep at SCALE (full by default: prints its cost and asks unless YES=1; small: a few
-# hours; smoke: minutes), then the table (tables/table1*.md|.tex|.csv) and reward curves.
+# hours; smoke: minutes), then the table (tables/table1*.md|.tex|.csv), reward curves and the HTML report.
 table1: $(STAMP)
 	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --dry-run | tail -n 2
 	@if [ "$(SCALE)" = "full" ] && [ "$(YES)" != "1" ]; then \
@@ -36,6 +37,7 @@ table1: $(STAMP)
 	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --workers $(WORKERS) --keep-going
 	$(BIN)/irlbench table table1 --scale $(SCALE)
 	$(BIN)/irlbench plot curves --suite table1 --scale $(SCALE)
+	$(BIN)/irlbench report --suite table1 --scale $(SCALE)
 
 # irlbench's SAC beside stable-baselines3's (same run), the matmul floor, peak memory -> results/bench/
 bench: $(STAMP)
@@ -55,4 +57,4 @@ mutations: $(STAMP)
 	$(BIN)/python tests/mutations.py --workers $(TEST_WORKERS)
 
 clean:
-	rm -rf results/runs results/demo tables/demo.md tables/demo_curves.*
+	rm -rf results/runs results/demo tables/demo.md tables/demo_curves.* tables/demo.html

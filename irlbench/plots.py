@@ -145,6 +145,16 @@ def band_curves(group: pd.DataFrame, x_col: str, points: int = 60) -> pd.DataFra
     return pd.DataFrame(rows, columns=[x_col, "mean", "low", "high"])
 
 
+def _limit_to_means(ax, means: list[np.ndarray]) -> None:
+    """The y-axis spans the curves' means and the expert line: with few seeds a t band is wide (t = 12.7 for
+    two) and would flatten the means; bands beyond the axis are cut off there."""
+    values = np.concatenate([m[np.isfinite(m)] for m in means]) if means else np.array([])
+    if values.size:
+        low, high = float(values.min()), float(values.max())
+        margin = 0.15 * (high - low) or 1.0
+        ax.set_ylim(low - margin, high + margin)
+
+
 def band_curves_figure(df: pd.DataFrame, task: str, expert_return: float | None = None):
     """One task's reward curves, mean and 95% CI over seeds: against env steps (updates for a purely offline
     method, named in its label) on the left, against wall time on the right."""
@@ -152,17 +162,23 @@ def band_curves_figure(df: pd.DataFrame, task: str, expert_return: float | None 
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
     for ax, x in zip(axes, ("steps", "wall_s")):
+        means = []
         for algo, group in sorted(df[df["task"] == task].groupby("algo")):
             x_col = "wall_s" if x == "wall_s" else ("env_steps" if group["env_steps"].max() > 0 else "updates")
             curve = band_curves(group, x_col)
             label = f"{algo} (x: updates)" if x_col == "updates" else algo
             line, = ax.plot(curve[x_col], curve["mean"], label=label)
             ax.fill_between(curve[x_col], curve["low"], curve["high"], alpha=0.2, color=line.get_color())
+            means.append(curve["mean"].to_numpy())
         if expert_return is not None and np.isfinite(expert_return):
             ax.axhline(expert_return, color="k", linestyle="--", linewidth=1, label="expert")
+            means.append(np.array([expert_return]))
+        _limit_to_means(ax, means)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
         ax.set_title(f"{task}: against {'wall time' if x == 'wall_s' else 'env steps'}")
         ax.set_xlabel("wall time (s)" if x == "wall_s" else "env steps")
         ax.set_ylabel("return (true reward)")
@@ -193,16 +209,16 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
     point, interval = rly.get_interval_estimates(scores, aggregate, reps=reps, random_state=rng)
     fig, _ = plot_utils.plot_interval_estimates(point, interval, metric_names=["IQM", "Median", "Mean", "Optimality gap"],
                                                 algorithms=algos, xlabel="expert-normalised score",
-                                                subfigure_width=3.2, row_height=0.45,
+                                                subfigure_width=3.2, row_height=0.45, max_ticks=3,
                                                 xlabel_y_coordinate=-0.1 - 1.0 / len(algos))
     figures = {"aggregate": fig}
     top = max(1.2, float(max(s.max() for s in scores.values())))
-    taus = np.linspace(min(0.0, float(min(s.min() for s in scores.values()))), top, 81)
+    taus = np.linspace(min(0.0, float(min(s.min() for s in scores.values()))), top, 41)
     profiles, profile_cis = rly.create_performance_profile(scores, taus, reps=reps)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=profile_cis, ax=ax,
                                          xlabel=r"expert-normalised score ($\tau$)")
-    ax.legend(algos, fontsize=7, loc="lower left")
+    ax.legend(ax.get_lines()[:len(algos)], algos, fontsize=7, loc="lower left")  # one entry per method's line
     figures["profiles"] = fig
     others = [a for a in algos if a != highlight]
     if highlight in scores and others:

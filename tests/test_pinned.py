@@ -86,3 +86,19 @@ def test_update_writes_only_learned_pins_and_keeps_the_others(tmp_path, monkeypa
     assert written["gail-s0"] == 0.9 and written["bc-s1"] == 0.95 and written["sac-s0"] == 0.9
     with pytest.raises(UserError, match="pin --only: unknown algorithm"):
         pins.update(progress=False, only=["gial"])
+
+
+def test_every_demo_run_is_a_pinned_run():
+    """`make demo` runs exactly pinned configurations (same algorithm, task, seed, budget, resolved settings),
+    so each cell of its table is a score the pins hold at >= FLOOR on both seeds."""
+    from irlbench.sweep import expand, load_suite
+    from irlbench.trainer import resolve_config
+
+    pinned = {(s["algo"], s["task"], s["seed"]): s for s in SPECS}
+    for run in expand(load_suite("demo")):
+        spec = pinned.get((run.algo, run.task, run.seed))
+        assert spec is not None, f"demo run {run.algo} {run.task} seed {run.seed} is not a pin"
+        demo_cfg = resolve_config(run.algo, run.task, run.seed, run.overrides, run.steps).to_dict()
+        pin_cfg = resolve_config(spec["algo"], spec["task"], spec["seed"], spec["overrides"], spec["steps"]).to_dict()
+        assert demo_cfg == pin_cfg, f"demo's {run.algo} differs from its pin"
+        assert BY_ID[pins.pin_id(spec)]["normalised"] >= pins.FLOOR

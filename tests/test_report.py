@@ -20,7 +20,10 @@ algos: [bc, gail, maxent_irl]
 tasks: [Pendulum-v1, GridWorld-v0]
 seeds: [0, 1]
 highlight: gail
+paper: paper.csv
+paper_columns: {bc: BC, gail: GAIL}
 """
+PAPER = "task,Expert,BC,GAIL,Gain\nPendulum-v1,-150.1,-1000.2,-200.3,-\n"
 EXPERT = {"Pendulum-v1": -130.0, "GridWorld-v0": -17.0}
 RANDOM = {"Pendulum-v1": -1200.0, "GridWorld-v0": -250.0}
 
@@ -49,6 +52,7 @@ def fake_run(root: Path, suite: str, algo: str, task: str, seed: int, final: flo
 def suite_results(tmp_path):
     suite_file = tmp_path / "rep.yaml"
     suite_file.write_text(SUITE)
+    (tmp_path / "paper.csv").write_text(PAPER)  # a user's suite finds its paper CSV beside it
     root = tmp_path / "results"
     for task in ("Pendulum-v1", "GridWorld-v0"):
         for seed in (0, 1):
@@ -76,6 +80,10 @@ def test_the_page_holds_the_table_curves_rliable_figures_grid_maps_and_every_run
     # bc on Pendulum: one counted seed (0.5 normalised); maxent_irl on Pendulum is n/a (tabular); the failed
     # maxent_irl grid seed is named in its cell and not counted
     assert "n/a" in table and "1 failed, not counted" in table
+    paper_row = re.search(r'<tr class="paper"><td>Pendulum-v1 \(paper\)</td>(.*?)</tr>', table).group(1)
+    assert "-200.3 (paper)" in paper_row and "-1000.2 (paper)" in paper_row and "missing" not in paper_row
+    gain = re.search(r"<tr><td>Pendulum-v1</td>(.*?)</tr>", table).group(1).split("<td>")[-1]
+    assert gain.startswith("+")  # gail minus bc, the Gain column
     assert 'id="iqm"' in page
     for css_id in ("curves-Pendulum-v1", "curves-GridWorld-v0", "rliable-aggregate", "rliable-profiles",
                    "rliable-improvement", "grid-GridWorld-v0"):
@@ -107,6 +115,7 @@ def test_report_command_writes_and_names_the_page(suite_results, tmp_path, capsy
 def test_report_without_results_is_a_one_line_error(tmp_path, capsys):
     suite_file = tmp_path / "rep.yaml"
     suite_file.write_text(SUITE)
+    (tmp_path / "paper.csv").write_text(PAPER)
     assert main(["report", "--suite", str(suite_file), "--results", str(tmp_path / "none")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "no results under" in err

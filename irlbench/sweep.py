@@ -174,6 +174,10 @@ def validate_suite(suite: SuiteSpec) -> None:
         get_task(task)
     _check_steps(suite.steps, f"{where}.steps", algos)
     _check_overrides(suite.overrides, f"{where}.overrides", algos)
+    if suite.paper is not None:
+        from irlbench.tables import load_paper
+
+        load_paper(TABLES_DIR / suite.paper)  # a missing or malformed paper CSV fails at load, by name
     scales = [build_dataclass(ScaleSpec, spec or {}, where=f"{where}.scales.{name}") for name, spec in suite.scales.items()]
     for name, sc in zip(suite.scales, scales):
         _check_steps(sc.steps, f"{where}.scales.{name}.steps", algos)

@@ -137,7 +137,15 @@ def _paper_value(paper: pd.DataFrame, task: str, column: str | None) -> str:
 
 
 def load_paper(path: Path) -> pd.DataFrame:
-    paper = pd.read_csv(path, comment="#", dtype=str)
+    """The paper's numbers (a CSV with a `task` column, one column per method), or a one-line UserError."""
+    from irlbench.errors import UserError, one_line
+
+    try:
+        paper = pd.read_csv(path, comment="#", dtype=str)
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        raise UserError(f"cannot read the paper's numbers {path}: {one_line(exc)[:120]}") from None
+    if "task" not in paper.columns:
+        raise UserError(f"{path}: the paper's numbers need a 'task' column, got {', '.join(map(str, paper.columns))}")
     return paper.set_index("task")
 
 

@@ -284,6 +284,8 @@ COMMAND_CASES = [
     ("sweep-suite-file-absent", lambda t: ["sweep", "--suite", "../../outside"], "suite file ../../outside does not exist"),
     ("sweep-suite-file-bad-stem", lambda t: ["sweep", "--suite", _write(t / "my suite.yaml", "algos: [bc]\ntasks: [Pendulum-v1]\n")], "suite name 'my suite' must be"),
     ("sweep-suite-file-unknown-algo", lambda t: ["sweep", "--suite", _write(t / "mine.yaml", "algos: [gial]\ntasks: [Pendulum-v1]\n"), "--dry-run"], "unknown algorithm 'gial'"),
+    ("sweep-suite-file-paper-absent", lambda t: ["sweep", "--suite", _write(t / "mine.yaml", "algos: [bc]\ntasks: [Pendulum-v1]\npaper: nope.csv\n"), "--dry-run"], "cannot read the paper's numbers"),
+    ("sweep-suite-file-paper-no-task", lambda t: ["sweep", "--suite", _write(t / "mine.yaml", "algos: [bc]\ntasks: [Pendulum-v1]\npaper: p.csv\n"), "--dry-run"] if _write(t / "p.csv", "a,b\n1,2\n") else [], "need a 'task' column"),
     ("run-config-absent", lambda t: RUN + ["--config", str(t / "absent.yaml")], "cannot read config"),
     ("run-config-unknown-key", lambda t: RUN + ["--config", _write(t / "bc.yaml", "default: {learning_rate: 1}\n")], "unknown config key bc.learning_rate"),
     ("run-config-unknown-block", lambda t: RUN + ["--config", _write(t / "bc.yaml", "Pendulum-v9: {lr: 1.0e-3}\n")], "block 'Pendulum-v9' is neither 'default' nor a task"),

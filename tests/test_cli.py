@@ -66,7 +66,7 @@ def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
 
 BAD_INPUTS = [
     (["run", "--algo", "bcc", "--env", "Pendulum-v1"], "unknown algorithm 'bcc' (did you mean 'bc'?); accepted: airl, apprenticeship, bc"),
-    (["run", "--algo", "bc", "--env", "Hopper-v9"], "unknown task 'Hopper-v9' (did you mean 'Hopper-v4'?)"),
+    (["run", "--algo", "bc", "--env", "Hopper-v9"], "unknown task 'Hopper-v9' (did you mean 'Hopper-v5'?)"),
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "lr"], "malformed --set 'lr'"),
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "lrate=1"], "unknown config key bc.lrate"),
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "batch_size=x"], "bc.batch_size must be an integer"),

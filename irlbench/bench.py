@@ -46,7 +46,8 @@ def measure_speed(tasks: list[str] | None = None, steps: int = 1000) -> dict:
 
 
 def write_speed(path, data: dict) -> None:
-    write_text(path, "# written by `irlbench bench --speed`: SAC env steps/s per task on this machine\n"
+    write_text(path, "# written by `irlbench bench --speed` (env_steps_per_s: SAC per task) and `irlbench bench --methods\n"
+               "# --update-estimates` (method_env_steps_per_s: budget steps/s of each method, evaluation included)\n"
                + yaml.safe_dump(data, sort_keys=False))
 
 
@@ -229,3 +230,188 @@ def irl_iteration_phases(algo_name: str, task_name: str = "Hopper-v4", iteration
     row["evaluation_share"] = round(phases["time_evaluation_s"] / row["iteration_s"], 3)
     print(row, flush=True)
     return row
+
+
+# -- every SAC-based method beside plain SAC (`irlbench bench --methods`) --------------------------------------
+class ExclusiveSplit:
+    """Wall time per phase where nested phases are exclusive: time inside an env step taken during a method's
+    iteration counts to "env", not to the method's own work."""
+
+    def __init__(self):
+        self.seconds: dict[str, float] = {}
+        self.stack: list[str] = []
+        self.mark = 0.0
+
+    def enter(self, name: str) -> None:
+        now = time.perf_counter()
+        if self.stack:
+            self.seconds[self.stack[-1]] = self.seconds.get(self.stack[-1], 0.0) + now - self.mark
+        self.stack.append(name)
+        self.mark = now
+
+    def exit(self) -> None:
+        now = time.perf_counter()
+        name = self.stack.pop()
+        self.seconds[name] = self.seconds.get(name, 0.0) + now - self.mark
+        self.mark = now
+
+    def wrap(self, name: str, fn: Callable) -> Callable:
+        def timed(*args, **kwargs):
+            if not self.stack:  # outside a measured iteration (set-up, warm-up): not counted
+                return fn(*args, **kwargs)
+            self.enter(name)
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.exit()
+        return timed
+
+
+def _instrument(split: ExclusiveSplit, env_classes: set[type]):
+    """Patch, for the measurement, the shared pieces every method runs through: SAC's update (its reward_fn,
+    the learned reward, timed apart), SAC's act, and the simulator's step."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    real_update, real_act = SAC.update, SAC.act
+
+    def update(agent, batch, reward_fn=None):
+        reward_fn = split.wrap("reward", reward_fn) if reward_fn is not None else None
+        return split.wrap("sac_update", real_update)(agent, batch, reward_fn)
+
+    stack = ExitStack()
+    stack.enter_context(mock.patch.object(SAC, "update", update))
+    stack.enter_context(mock.patch.object(SAC, "act", lambda agent, *a, **k: split.wrap("act", real_act)(agent, *a, **k)))
+    for cls in env_classes:
+        real_step = cls.step
+        stack.enter_context(mock.patch.object(cls, "step", lambda env, action, _s=real_step: split.wrap("env", _s)(env, action)))
+    return stack
+
+
+def _built(algo_name: str, task_name: str, overrides: dict, folder, seed: int = 0):
+    from irlbench.trainer import Trainer, resolve_config
+
+    cfg = resolve_config(algo_name, task_name, seed, overrides)
+    return cfg, Trainer(cfg, folder, progress=False)._build()
+
+
+def _advance(algo, steps: int, split: ExclusiveSplit | None = None) -> int:
+    """Run `steps` of the algorithm's budget unit through train_iteration; the iterations' time goes to
+    split's "own" phase (minus what the patched pieces took)."""
+    done = 0
+    while done < steps:
+        if split is not None:
+            split.enter("own")
+        try:
+            info = algo.train_iteration(steps - done)
+        finally:
+            if split is not None:
+                split.exit()
+        done += info.steps
+    return done
+
+
+def _eval_ms_per_step(cfg, algo) -> float:
+    """Upper bound of evaluation cost per budget step at the run's schedule: ms per evaluation env step (timed
+    on 2 episodes) times full-length episodes (a trained policy's episodes run to the horizon)."""
+    from irlbench.evaluate import evaluate
+
+    start = time.perf_counter()
+    result = evaluate(algo.act, algo.ctx.eval_env, 2, deterministic=cfg.run.deterministic_eval)
+    per_env_step = (time.perf_counter() - start) / max(1, int(result.lengths.sum()))
+    return 1000 * per_env_step * cfg.task.horizon * cfg.run.eval_episodes / cfg.run.eval_every
+
+
+def method_bench(algo_name: str, task_name: str = "Hopper-v4", suite: str = "table1", window: int | None = None,
+                 rounds: int = 1, seed: int = 0) -> dict:
+    """One SAC-based method at its suite settings beside plain SAC at the same SAC settings, in turns within
+    this process: ms per budget step of each (after both have passed learning_starts), the ratio, and the
+    method's split (env, act, sac_update, learned reward inside SAC's update, its own work, evaluation)."""
+    import tempfile
+    from pathlib import Path
+
+    from irlbench.config import to_plain
+    from irlbench.sweep import load_suite
+
+    configure_process(threads=1)
+    overrides = load_suite(suite).overrides_for(algo_name)
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg, algo = _built(algo_name, task_name, overrides, Path(tmp) / "method", seed)
+        sac_cfg, sac = _built("sac", task_name, {"sac": to_plain(cfg.sac)}, Path(tmp) / "sac", seed)
+        if algo.offline:
+            raise ValueError(f"{algo_name} is offline: no env steps to compare with SAC")
+        window = window or int(getattr(cfg.algorithm, "policy_steps", 0) or 0) or 2000
+        warm = max(cfg.sac.learning_starts, sac_cfg.sac.learning_starts) + 100
+        _advance(algo, warm)
+        _advance(sac, warm)
+        env_classes = {type(algo.ctx.eval_env.unwrapped)}
+        split, sac_split = ExclusiveSplit(), ExclusiveSplit()
+        seconds = {"method": 0.0, "sac": 0.0}
+        with _instrument(split, env_classes):
+            for _ in range(rounds):
+                for name, agent, sp in (("sac", sac, sac_split), ("method", algo, split)):
+                    start = time.perf_counter()
+                    _advance(agent, window, sp)
+                    seconds[name] += time.perf_counter() - start
+        steps = window * rounds
+        eval_ms = _eval_ms_per_step(cfg, algo)
+    method_ms, sac_ms = 1000 * seconds["method"] / steps, 1000 * seconds["sac"] / steps
+    row = {"algo": algo_name, "task": task_name, "suite": suite, "window": window, "rounds": rounds,
+           "sac_batch_size": cfg.sac.batch_size, "sac_ms_per_step": round(sac_ms, 3), "method_ms_per_step": round(method_ms, 3),
+           "ratio": round(method_ms / sac_ms, 3)}
+    for phase in ("env", "act", "sac_update", "reward", "own"):
+        row[f"{phase}_ms"] = round(1000 * split.seconds.get(phase, 0.0) / steps, 3)
+    row["eval_ms_per_step_max"] = round(eval_ms, 3)
+    row["eval_share_max"] = round(eval_ms / (method_ms + eval_ms), 4)
+    # plain SAC evaluates on the same schedule with the same actor network: the same evaluation cost
+    row["ratio_with_eval"] = round((method_ms + eval_ms) / (sac_ms + eval_ms), 3)
+    return row
+
+
+def sac_based_methods() -> list[str]:
+    """Every online, non-tabular registered method but plain SAC (the reference)."""
+    from irlbench.registry import ALGORITHMS, load_algorithm_class
+
+    return [n for n in sorted(ALGORITHMS) if n != "sac" and not ALGORITHMS[n].tabular
+            and not load_algorithm_class(n).offline]
+
+
+def methods_bench(methods: list[str] | None = None, task_name: str = "Hopper-v4", window: int | None = None,
+                  rounds: int = 1, out=None) -> list[dict]:
+    """`irlbench bench --methods`: method_bench for each method; rows appended to results/bench/methods.csv as
+    they finish (a kill keeps the finished rows)."""
+    from pathlib import Path
+
+    from irlbench.runs import REPO_ROOT, append_row
+
+    out = Path(out) if out else REPO_ROOT / "results" / "bench" / "methods.csv"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rows = []
+    meta = {"commit": git_commit(), "machine": platform.machine()}
+    for name in methods or sac_based_methods():
+        row = {**method_bench(name, task_name, window=window, rounds=rounds), **meta}
+        append_row(out, list(row), row)
+        print(f"{name:<14} {row['method_ms_per_step']:8.2f} ms/step vs SAC {row['sac_ms_per_step']:6.2f}: "
+              f"{row['ratio']:.2f}x  (env {row['env_ms']:.2f}, act {row['act_ms']:.2f}, sac update "
+              f"{row['sac_update_ms']:.2f}, learned reward {row['reward_ms']:.2f}, own {row['own_ms']:.2f}; "
+              f"evaluation <= {100 * row['eval_share_max']:.1f}%)", flush=True)
+        rows.append(row)
+    return rows
+
+
+def write_method_speeds(rows: list[dict]) -> "Path":
+    """Budget steps/s of each measured (method, task), evaluation at its schedule included, into
+    tables/measured_speed.yaml beside SAC's per-task speeds (other entries kept)."""
+    from irlbench.config import load_yaml
+    from irlbench.sweep import SPEED_FILE, TABLES_DIR
+
+    path = TABLES_DIR / SPEED_FILE
+    data = load_yaml(path) if path.exists() else {}
+    speeds = dict(data.get("method_env_steps_per_s") or {})
+    for row in rows:
+        per_step_ms = row["method_ms_per_step"] + row["eval_ms_per_step_max"]
+        speeds.setdefault(row["algo"], {})[row["task"]] = round(1000.0 / per_step_ms, 1)
+    data["method_env_steps_per_s"] = speeds
+    data["method_speeds_commit"] = git_commit()
+    write_speed(path, data)
+    return path

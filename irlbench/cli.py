@@ -200,6 +200,9 @@ def cmd_sweep(args) -> int:
     cost_line = (f"{cost['runs']} runs ({cost['offline_runs']} offline), {cost['env_steps']:,} env steps, "
                  f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
                  f"(~{_duration(cost['hours'] / workers)} with {workers} workers)")
+    if cost["methods_at_sac_speed"]:
+        cost_line += (f"; {', '.join(cost['methods_at_sac_speed'])} counted at SAC's speed (not measured: "
+                      "`irlbench bench --methods ... --update-estimates`)")
     if cost["tasks_without_speed"]:
         cost_line += f"; no measured speed for {', '.join(cost['tasks_without_speed'])} (run `irlbench bench --speed --update-estimates`)"
     lacking = missing_demos(runs)
@@ -359,6 +362,27 @@ def _bench_side_by_side(args) -> int:
     return 0
 
 
+def _bench_methods(args) -> int:
+    from irlbench.bench import methods_bench, sac_based_methods, write_method_speeds
+    from irlbench.registry import get_algorithm_entry
+
+    accepted = sac_based_methods()
+    for name in args.methods:
+        get_algorithm_entry(name)  # an unknown name: the registry's one-line error
+        if name not in accepted:
+            raise UserError(f"{name} is not an online SAC-based method to set beside SAC; accepted: {', '.join(accepted)}")
+    for flag, value in (("--window", args.window), ("--rounds", args.rounds)):
+        if value is not None and value <= 0:
+            raise UserError(f"{flag} must be a positive integer, got {value}")
+    rows = []
+    for task in args.tasks or ["Hopper-v4"]:
+        rows += methods_bench(args.methods or None, task, window=args.window, rounds=args.rounds)
+    if args.update_estimates:
+        path = write_method_speeds(rows)
+        print(f"method speeds written to {path} (the sweep's cost estimate reads them)")
+    return 0
+
+
 def cmd_bench(args) -> int:
     _single_thread()
     from irlbench.bench import measure_speed, write_speed
@@ -371,6 +395,8 @@ def cmd_bench(args) -> int:
         raise UserError(f"--steps must be a positive integer, got {args.steps}")
     for name in args.tasks or []:
         get_task(name)
+    if args.methods is not None:
+        return _bench_methods(args)
     if not args.speed:
         return _bench_side_by_side(args)
     from irlbench.sweep import measured_speed
@@ -379,6 +405,11 @@ def cmd_bench(args) -> int:
     if args.update_estimates:  # the tracked file the sweep's cost estimate reads: only when asked
         data["env_steps_per_s"] = {**measured_speed(), **data["env_steps_per_s"]}  # keep tasks not re-measured
         out = TABLES_DIR / SPEED_FILE
+        if out.exists():  # and the methods' speeds (bench --methods), which this does not measure
+            from irlbench.config import load_yaml
+
+            kept = load_yaml(out)
+            data.update({k: kept[k] for k in ("method_env_steps_per_s", "method_speeds_commit") if k in kept})
     else:
         out = REPO_ROOT / "results" / "bench" / SPEED_FILE
     write_speed(out, data)
@@ -502,6 +533,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "tracked file) instead of results/bench/")
     s.add_argument("--no-phases", action="store_true",
                    help="skip the PIRO / ML-IRL outer-iteration phase split (two iterations each, a few minutes)")
+    s.add_argument("--methods", nargs="*", default=None, metavar="ALGO",
+                   help="instead: each SAC-based method (all when none named) beside plain SAC at the same settings, "
+                        "in turns, on --tasks (default Hopper-v4) at its table1 settings -> results/bench/methods.csv")
+    s.add_argument("--window", type=int, default=None,
+                   help="with --methods: budget steps per turn (default: the method's iteration, else 2000)")
+    s.add_argument("--rounds", type=int, default=1, help="with --methods: turns each")
     s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser("table", help="write tables/<suite>.md, .tex and .csv from result rows")

@@ -240,30 +240,57 @@ def _compatible(algo: str, task: str) -> bool:
 
 # -- cost -----------------------------------------------------------------------------------
 def measured_speed() -> dict[str, float]:
+    """SAC env steps/s per task on this machine (tables/measured_speed.yaml, `irlbench bench --speed`)."""
     path = TABLES_DIR / SPEED_FILE
     return (load_yaml(path).get("env_steps_per_s", {}) or {}) if path.exists() else {}
 
 
+def measured_method_speed() -> dict[str, dict[str, float]]:
+    """Method -> task -> budget steps/s with evaluation (`irlbench bench --methods --update-estimates`)."""
+    path = TABLES_DIR / SPEED_FILE
+    return (load_yaml(path).get("method_env_steps_per_s", {}) or {}) if path.exists() else {}
+
+
+def _rate(value) -> float | None:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 else None
+
+
+def run_rate(algo: str, task: str, sac: dict, methods: dict) -> tuple[float | None, str]:
+    """Budget steps/s of one run and where it comes from: the method measured on the task; else its slowdown
+    against SAC measured on another task, applied to SAC's speed on this one; else SAC's speed on the task."""
+    sac_here = _rate(sac.get(task))
+    own = methods.get(algo) or {}
+    if _rate(own.get(task)):
+        return _rate(own.get(task)), "method"
+    for other, rate in own.items():
+        if _rate(rate) and _rate(sac.get(other)) and sac_here:
+            return sac_here * _rate(rate) / _rate(sac.get(other)), "method elsewhere"
+    return sac_here, "sac"
+
+
 def estimate(runs: list[RunSpec]) -> dict:
-    """Env steps of the online runs and hours at this machine's measured SAC speed per task."""
+    """Env steps of the online runs and hours at this machine's measured speed of each method (SAC's speed
+    for methods not measured: `irlbench bench --methods --update-estimates` measures them)."""
     from irlbench.envs import get_task
     from irlbench.registry import load_algorithm_class
 
-    speed = measured_speed()
-    env_steps, hours, unknown, offline = 0, 0.0, set(), 0
+    speed, methods = measured_speed(), measured_method_speed()
+    env_steps, hours, unknown, offline, at_sac_speed = 0, 0.0, set(), 0, set()
     for r in runs:
         if load_algorithm_class(r.algo).offline:
             offline += 1
             continue
         steps = r.steps or get_task(r.task).total_steps
         env_steps += steps
-        rate = speed.get(r.task)
-        if isinstance(rate, (int, float)) and not isinstance(rate, bool) and rate > 0:  # a zero or junk speed is unknown
+        rate, source = run_rate(r.algo, r.task, speed, methods)
+        if rate is not None:  # a zero or junk speed is unknown
             hours += steps / rate / 3600
+            if source == "sac" and r.algo != "sac":
+                at_sac_speed.add(r.algo)
         else:
             unknown.add(r.task)
     return {"runs": len(runs), "offline_runs": offline, "env_steps": env_steps, "hours": hours,
-            "tasks_without_speed": sorted(unknown)}
+            "tasks_without_speed": sorted(unknown), "methods_at_sac_speed": sorted(at_sac_speed)}
 
 
 def missing_demos(runs: list[RunSpec]) -> list[str]:

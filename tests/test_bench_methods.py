@@ -1,0 +1,72 @@
+"""`irlbench bench --methods`: each SAC-based method beside plain SAC, in turns, with its time split by phase,
+and the per-method speeds the sweep's cost estimate reads. Timings are measured, never asserted as goals."""
+
+import shutil
+import time
+
+import pytest
+
+from irlbench.bench import ExclusiveSplit, method_bench
+from irlbench.cli import main
+
+
+def test_nested_phases_are_exclusive_and_add_up_to_the_whole():
+    split = ExclusiveSplit()
+    start = time.perf_counter()
+    split.enter("own")
+    time.sleep(0.02)
+    split.wrap("env", lambda: time.sleep(0.03))()
+    split.wrap("sac_update", lambda: split.wrap("reward", lambda: time.sleep(0.01))())()
+    split.exit()
+    total = time.perf_counter() - start
+    assert split.seconds["env"] == pytest.approx(0.03, abs=0.01)
+    assert split.seconds["reward"] == pytest.approx(0.01, abs=0.01)
+    assert split.seconds["sac_update"] < 0.005  # only its own time, not the reward inside it
+    assert sum(split.seconds.values()) == pytest.approx(total, rel=0.05)
+    assert split.wrap("env", lambda: 7)() == 7 and "env" in split.seconds  # outside an iteration: not counted
+
+
+def test_a_method_beside_sac_splits_its_time_into_phases_that_sum_to_it():
+    row = method_bench("gail", "Pendulum-v1", window=300)
+    phases = sum(row[f"{p}_ms"] for p in ("env", "act", "sac_update", "reward", "own"))
+    assert phases == pytest.approx(row["method_ms_per_step"], rel=0.02)
+    assert row["ratio"] == pytest.approx(row["method_ms_per_step"] / row["sac_ms_per_step"], rel=0.01)
+    assert row["sac_update_ms"] > 0 and row["reward_ms"] > 0 and row["env_ms"] > 0  # GAIL's reward inside SAC's update
+    assert 0 < row["eval_share_max"] < 1 and row["sac_batch_size"] == 64  # table1's Pendulum SAC settings
+
+
+def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypatch, capsys):
+    import irlbench.runs as runs
+    import irlbench.sweep as sweep
+
+    tables = tmp_path / "tables"
+    tables.mkdir()
+    for name in ("table1.yaml", "paper_table1.csv", "measured_speed.yaml", "demo.yaml"):
+        shutil.copy(sweep.TABLES_DIR / name, tables / name)
+    monkeypatch.setattr(sweep, "TABLES_DIR", tables)
+    monkeypatch.setattr(runs, "REPO_ROOT", tmp_path)
+    before = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
+    assert before["methods_at_sac_speed"] == ["gail"]
+    assert main(["bench", "--methods", "gail", "--tasks", "Pendulum-v1", "--window", "300", "--update-estimates"]) == 0
+    out = capsys.readouterr().out
+    assert "gail" in out and "x  (env" in out
+    assert (tmp_path / "results" / "bench" / "methods.csv").read_text().startswith("algo,task,suite,window")
+    after = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
+    assert after["methods_at_sac_speed"] == [] and after["hours"] > 0
+    rate = sweep.measured_method_speed()["gail"]["Pendulum-v1"]
+    assert after["hours"] == pytest.approx(10_000 / rate / 3600)
+    # another task of the same method: its slowdown against SAC carried over to that task's SAC speed
+    hop = sweep.estimate([sweep.RunSpec("gail", "Hopper-v4", 0, 10_000, {})])
+    sac = sweep.measured_speed()
+    assert hop["hours"] == pytest.approx(10_000 / (sac["Hopper-v4"] * rate / sac["Pendulum-v1"]) / 3600)
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["bench", "--methods", "bc"], "bc is not an online SAC-based method"),
+    (["bench", "--methods", "gial"], "unknown algorithm 'gial'"),
+    (["bench", "--methods", "gail", "--window", "0"], "--window must be a positive integer"),
+])
+def test_bench_methods_bad_input(argv, fragment, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and fragment in err

@@ -1,9 +1,18 @@
-"""Algorithm names -> classes, imported lazily so `irlbench list` stays instant."""
+"""Algorithm names -> classes, imported lazily so `irlbench list` stays instant.
+
+Methods from outside the package register here too, three ways: `register(...)` from Python; a module
+named in the environment variable IRLBENCH_PLUGINS (comma-separated; imported when the registry loads, in
+every process, sweep workers included) that calls `register`; or an installed package's entry point in the
+group `irlbench.algorithms` (the loaded object is called when it is callable, e.g. a `register_all`
+function; a module that registers on import works as well). examples/clipped_gail/ shows one.
+"""
 
 from __future__ import annotations
 
 import importlib
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from irlbench.errors import UserError, did_you_mean
 
@@ -18,6 +27,7 @@ class AlgorithmEntry:
     lfo: bool = False  # can learn from observation (`--set lfo=true`: demos without actions)
     yaml_of: str | None = None  # a variant: this algorithm's YAML (its per-task blocks) under `preset`
     preset: dict = field(default_factory=dict)  # the variant's own settings, over that YAML's default block
+    yaml_path: str | None = None  # a method from outside the package: its YAML (default: algorithms/<name>.yaml)
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -98,3 +108,56 @@ def get_algorithm_entry(name: str) -> AlgorithmEntry:
 def load_algorithm_class(name: str) -> type:
     module_name, class_name = get_algorithm_entry(name).target.split(":")
     return getattr(importlib.import_module(module_name), class_name)
+
+
+PLUGIN_GROUP = "irlbench.algorithms"   # entry-point group of installed packages that bring methods
+PLUGIN_ENV = "IRLBENCH_PLUGINS"        # comma-separated modules imported at registry load
+
+
+def register(name: str, target: str | type, summary: str, *, yaml_path: str | Path | None = None,
+             lfo: bool = False, needs_sim_state: bool = False, replace: bool = False) -> AlgorithmEntry:
+    """Add a method from outside the package: `target` its class (or "module:Class"), `yaml_path` its YAML in
+    algorithms/<algo>.yaml's format (a default: block and per-task blocks). Built-in names are refused unless
+    `replace`."""
+    import re
+
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", name):
+        raise UserError(f"algorithm name {name!r} must be lower-case letters, digits and '_' (a CLI and folder name)")
+    if name in ALGORITHMS and not replace:
+        raise UserError(f"algorithm {name!r} is already registered ({ALGORITHMS[name].target}); pick another name")
+    if isinstance(target, type):
+        target = f"{target.__module__}:{target.__qualname__}"
+    if yaml_path is not None and not Path(yaml_path).is_file():
+        raise UserError(f"{name}: its YAML {yaml_path} does not exist")
+    entry = AlgorithmEntry(name, target, summary, lfo=lfo, needs_sim_state=needs_sim_state,
+                           yaml_path=None if yaml_path is None else str(Path(yaml_path).resolve()))
+    ALGORITHMS[name] = entry
+    return entry
+
+
+def _load_plugins() -> None:
+    """Import the modules of IRLBENCH_PLUGINS and load the entry points of the irlbench.algorithms group; a
+    plugin that fails to load is a one-line error naming it."""
+    from importlib.metadata import entry_points
+
+    for module in filter(None, (m.strip() for m in os.environ.get(PLUGIN_ENV, "").split(","))):
+        try:
+            importlib.import_module(module)
+        except Exception as exc:
+            from irlbench.errors import one_line
+
+            raise UserError(f"{PLUGIN_ENV}: cannot import {module!r} ({one_line(exc)})") from None
+    for point in entry_points(group=PLUGIN_GROUP):
+        try:
+            loaded = point.load()
+            if callable(loaded):
+                loaded()
+        except UserError:
+            raise
+        except Exception as exc:
+            from irlbench.errors import one_line
+
+            raise UserError(f"entry point {point.name} = {point.value} ({PLUGIN_GROUP}): {one_line(exc)}") from None
+
+
+_load_plugins()

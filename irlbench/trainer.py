@@ -71,6 +71,8 @@ def algorithm_yaml(name: str, path: Path | None = None) -> dict:
     a registry variant (`yaml_of`) reads its parent's, its preset over the default block."""
     entry = registry.get_algorithm_entry(name)
     source = entry.yaml_of or name
+    if path is None and entry.yaml_path is not None:  # a method registered from outside the package
+        path = Path(entry.yaml_path)
     if path is None:
         packaged = resources.files("irlbench.algorithms") / f"{source}.yaml"
         data = load_yaml(Path(str(packaged))) if packaged.is_file() else {}

@@ -8,7 +8,7 @@ WORKERS ?= 2
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: setup demo test test-all mutations table1 bench clean
+.PHONY: setup demo test test-all lint mutations table1 bench clean
 
 setup: $(STAMP)
 
@@ -47,6 +47,10 @@ bench: $(STAMP)
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow" -n $(TEST_WORKERS)
+
+# ruff (pyflakes, pycodestyle, bugbear, pyupgrade; settings in pyproject.toml) over the package, tests and examples.
+lint: $(STAMP)
+	$(BIN)/ruff check irlbench algorithms envs tests examples
 
 # Everything, slow learning tests and slow pins included.
 test-all: $(STAMP)

@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from irlbench.errors import UserError
-from irlbench.irl import IRLConfig, SampleBasedIRL, Trajectories, collect_trajectories
+from irlbench.irl import IRLConfig, SampleBasedIRL, Trajectories
 
 
 @dataclass(frozen=True)
@@ -192,7 +192,7 @@ class RankPAL(RankGame):
         n_hold = max(1, int(cfg.holdout_fraction * n_rows))
         hold, train = order[:n_hold], order[n_hold:]
         best, since, updates, epochs = float("inf"), 0, 0, 0
-        for epochs in range(1, cfg.max_epochs + 1):
+        for epochs in range(1, cfg.max_epochs + 1):  # noqa: B007 (the count is reported after the loop)
             perm = train[torch.randperm(len(train), generator=self.gen)]
             for start in range(0, len(perm), cfg.batch_size):
                 batch = perm[start:start + cfg.batch_size]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -73,7 +73,7 @@ class TaskSpec:
         return EXPERTS_DIR / self.name
 
 
-@lru_cache(maxsize=None)
+@cache
 def _raw_tasks() -> dict[str, Any]:
     return load_yaml(TASKS_FILE)
 

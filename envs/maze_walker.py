@@ -153,7 +153,7 @@ class MazeWalkerExpert:
             actions, _ = self.walker(walker_in, deterministic=deterministic, with_log_prob=False)
         return (actions if np.ndim(obs) > 1 else actions[0]), None
 
-    def eval(self) -> "MazeWalkerExpert":
+    def eval(self) -> MazeWalkerExpert:
         return self
 
 

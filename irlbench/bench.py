@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import platform
 import time
+from pathlib import Path
 from dataclasses import replace
-from typing import Callable
+from collections.abc import Callable
 
 import torch
 import yaml
@@ -122,10 +123,14 @@ def floor_gemms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256) -> Ca
             if idx > 0 or first_input:
                 gemms.append([(batch, o, i)] * copies)
 
-    fwd(actor); fwd(critic, 2)                     # critic target: actor(s'), target critics
-    fwd(critic, 2); bwd(critic, 2)                 # critic loss
-    fwd(actor); fwd(critic, 2)                     # actor loss forward
-    bwd(critic, 2, weights=False, first_input=True); bwd(actor)  # through the critics to the actor
+    fwd(actor)                                     # critic target: actor(s'), target critics
+    fwd(critic, 2)
+    fwd(critic, 2)                                 # critic loss
+    bwd(critic, 2)
+    fwd(actor)                                     # actor loss forward
+    fwd(critic, 2)
+    bwd(critic, 2, weights=False, first_input=True)  # through the critics to the actor
+    bwd(actor)
     operands = [(torch.randn(m, k), torch.randn(k, n), torch.empty(m, n)) for group in gemms for m, k, n in group]
 
     def run() -> None:
@@ -176,9 +181,9 @@ def side_by_side(task_name: str = "Hopper-v4", steps: int = 500, warmup: int = 5
 
         def sb3_ftz():  # SB3 given the flush-to-zero irlbench's update runs under (beside the goal's plain SB3)
             with denormals_flushed():
-                sb3_flushed(chunk)
-        secs = take_turns({"sb3": lambda: sb3(chunk), "fp32": lambda: fp32_stepper.step(chunk),
-                           "bf16": lambda: bf16_stepper.step(chunk), "sb3_ftz": sb3_ftz}, rounds)
+                sb3_flushed(chunk)  # noqa: B023 (called within this iteration)
+        secs = take_turns({"sb3": lambda: sb3(chunk), "fp32": lambda: fp32_stepper.step(chunk),  # noqa: B023
+                           "bf16": lambda: bf16_stepper.step(chunk), "sb3_ftz": sb3_ftz}, rounds)  # noqa: B023
         sps = {k: chunk * rounds / v for k, v in secs.items()}
         autograd = SAC(obs_dim, act_dim, env.action_space.low, env.action_space.high,
                        replace(fp32.cfg, manual_gradients=False), seed=0)
@@ -399,7 +404,7 @@ def methods_bench(methods: list[str] | None = None, task_name: str = "Hopper-v4"
     return rows
 
 
-def write_method_speeds(rows: list[dict]) -> "Path":
+def write_method_speeds(rows: list[dict]) -> Path:
     """Budget steps/s of each measured (method, task), evaluation at its schedule included, into
     tables/measured_speed.yaml beside SAC's per-task speeds (other entries kept)."""
     from irlbench.config import load_yaml

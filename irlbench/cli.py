@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 
@@ -41,7 +40,7 @@ def _demo_status(task) -> str:
 
     path = task.expert_dir / DEMOS_FILE
     if not path.exists():
-        return "none (run `irlbench expert --env %s`)" % task.name
+        return f"none (run `irlbench expert --env {task.name}`)"
     import numpy as np
 
     try:
@@ -313,7 +312,6 @@ def cmd_plot(args) -> int:
 
 
 def _plot_grid(args) -> int:
-    import numpy as np
     from pathlib import Path
 
     from irlbench.envs import get_task, make_env

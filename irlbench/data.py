@@ -83,7 +83,7 @@ class ExpertDemos:
         nxt[~has_next] = 0.0
         return nxt, has_next
 
-    def without_actions(self) -> "ExpertDemos":
+    def without_actions(self) -> ExpertDemos:
         """The same demos with the actions removed (learning from observation never sees them)."""
         return dataclasses.replace(self, actions=None)
 
@@ -91,7 +91,7 @@ class ExpertDemos:
         ends = np.cumsum(self.episode_lengths)
         return np.add.reduceat(self.rewards, np.concatenate([[0], ends[:-1]])) if len(ends) else np.zeros(0)
 
-    def subset(self, n: int) -> "ExpertDemos":
+    def subset(self, n: int) -> ExpertDemos:
         """The first n episodes (as the reference code takes them)."""
         if n > self.n_episodes:
             raise UserError(f"asked for {n} expert trajectories but the demos hold only {self.n_episodes}")

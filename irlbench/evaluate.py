@@ -7,7 +7,7 @@ method starts from the same states and repeated runs give identical rows.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -139,7 +139,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         bar.set_postfix(recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}", best=f"{best['return']:.0f}")
         state = {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
                  "history": json.dumps(history), "best_return": best["return"], "wall_s": time.perf_counter() - start}
-        atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)
+        atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)  # noqa: B023 (written at once)
     bar.close()
     return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start}
 

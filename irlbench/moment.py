@@ -14,7 +14,6 @@ gamma 0.98, 64 updates every 64 steps and trembling-hand noise).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

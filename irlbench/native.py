@@ -59,7 +59,7 @@ def _put_ninja_on_path() -> None:
         os.environ["PATH"] = f"{here}{os.pathsep}{os.environ.get('PATH', '')}"
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def kernels():
     """The compiled module, or None (disabled, or the build failed: one warning says why)."""
     if not enabled():

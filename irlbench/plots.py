@@ -68,7 +68,6 @@ def grid_rewards_figure(rewards: dict[str, np.ndarray], grid, starts: list[int] 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from irlbench.envs.gridworld import MOVES
     from irlbench.tabular import value_iteration
 
     n = grid.size

@@ -54,7 +54,7 @@ def watch(pid: int) -> None:
     while _stat(pid) is not None:
         seen.update(descendants(pid))
         time.sleep(POLL_S)
-    for p, start in list(seen.items()):
+    for p in list(seen):
         seen.update(descendants(p))
     for p, start in seen.items():
         st = _stat(p)

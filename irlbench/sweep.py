@@ -54,7 +54,7 @@ class SuiteSpec:
 
         return algorithm_names(include_tabular=False) if self.algos == "all" else list(self.algos)
 
-    def at_scale(self, scale: str | None) -> "SuiteSpec":
+    def at_scale(self, scale: str | None) -> SuiteSpec:
         if scale is None:
             return self
         if scale not in self.scales:

@@ -18,7 +18,7 @@ def soft_value_iteration(mdp: TabularMDP, reward: np.ndarray, temperature: float
     `iterations` caps the number of backups (partial policy improvement, as ML-IRL uses)."""
     r = np.where(mdp.terminal, 0.0, reward)
     Q = np.zeros((mdp.n_states, mdp.n_actions)) if q_init is None else q_init.copy()
-    for i in range(iterations or max_iter):
+    for _ in range(iterations or max_iter):
         V = temperature * logsumexp(Q / temperature, axis=1)
         V = np.where(mdp.terminal, 0.0, V)  # absorbing goal: no reward, no entropy
         Q_new = r[:, None] + mdp.gamma * mdp.P @ V

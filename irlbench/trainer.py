@@ -14,7 +14,6 @@ Every algorithm runs through `Trainer`, so every run folder has the same files:
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import shutil

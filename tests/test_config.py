@@ -1,3 +1,5 @@
+import dataclasses
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -44,7 +46,7 @@ def test_non_positive_budget_rejected():
 
 def test_configs_are_frozen():
     cfg = resolve_config("bc", "Pendulum-v1", 0)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.algorithm.lr = 1.0
 
 

@@ -1,11 +1,9 @@
-import json
 import pickle
-import zipfile
 
 import numpy as np
 import pytest
 
-from irlbench.data import ExpertDemos, load_demos, load_npz
+from irlbench.data import load_demos, load_npz
 from irlbench.envs import get_task
 from irlbench.errors import UserError
 from tests.conftest import make_demos

@@ -12,7 +12,7 @@ from irlbench.algorithms.ml_irl import ml_irl_loss
 from irlbench.algorithms.piro import adapt_mu, proximal_distance
 from irlbench.algorithms.rank_game import shaping_targets
 from irlbench.errors import UserError
-from irlbench.irl import Trajectories, collect_trajectories
+from irlbench.irl import collect_trajectories
 from irlbench.trainer import Trainer, resolve_config, run_experiment
 
 TINY = {"policy_steps": 100, "agent_trajs": 1, "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},

@@ -1,6 +1,5 @@
 """The AntMaze experts' parts: observation rotation, the heading task, the maze planner, the planner expert."""
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch

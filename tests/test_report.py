@@ -4,7 +4,6 @@ The suite's runs are written as run folders (the trainer's files) so the page is
 without training: a complete grid, a failed run, a run that never started, a grid-world reward map.
 """
 
-import json
 import re
 import shutil
 from pathlib import Path

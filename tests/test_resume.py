@@ -1,7 +1,6 @@
 """Kill-and-resume: an interrupted online run resumes to exactly the rows of an uninterrupted one."""
 
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -5,7 +5,7 @@ import pytest
 
 from irlbench.envs import get_task, make_env
 from irlbench.evaluate import evaluate
-from irlbench.sac import SAC, EnvStepper, SACConfig
+from irlbench.sac import SAC, EnvStepper
 
 
 # SAC learning Pendulum-v1 with its true reward on two seeds: the sac pins (tests/test_pinned.py).
@@ -29,7 +29,7 @@ def test_bf16_sac_learns_like_fp32():
             cfg = Cfg(lr=1e-3, batch_size=64, learning_starts=500, buffer_size=20_000, precision=precision)
             agent = SAC(3, 1, env.action_space.low, env.action_space.high, cfg, seed=seed)
             EnvStepper(env, agent, seed=seed).step(9000)
-            scores[precision].append(evaluate(lambda o, d: agent.act(o, d), eval_env, 5).return_mean)
+            scores[precision].append(evaluate(agent.act, eval_env, 5).return_mean)
     assert min(scores["bf16"]) > -400 and min(scores["fp32"]) > -400, scores
     # seed noise: the larger of the fp32 seeds' spread and a 5-episode mean's spread at a learned swing-up
     # (episode returns spread ~55 there, so ~25 for the mean of 5)

@@ -8,7 +8,7 @@ WORKERS ?= 2
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: setup demo test test-all lint mutations table1 bench clean
+.PHONY: setup demo test test-all lint typecheck mutations table1 bench clean
 
 setup: $(STAMP)
 
@@ -51,6 +51,10 @@ test: $(STAMP)
 # ruff (pyflakes, pycodestyle, bugbear, pyupgrade; settings in pyproject.toml) over the package, tests and examples.
 lint: $(STAMP)
 	$(BIN)/ruff check irlbench algorithms envs tests examples
+
+# mypy over irlbench/, algorithms/ and envs/ (settings in pyproject.toml).
+typecheck: $(STAMP)
+	$(BIN)/mypy
 
 # Everything, slow learning tests and slow pins included.
 test-all: $(STAMP)

@@ -47,7 +47,7 @@ class AIRL(AdversarialIRL):
         g_in = self.obs_dim + (0 if cfg.g_state_only else self.ctx.act_dim)
         self.g = mlp([g_in, *cfg.reward_hidden_sizes, 1], "relu")
         self.h = mlp([self.obs_dim, *cfg.potential_hidden_sizes, 1], "relu")
-        self.disc = lambda x: self.g(x)  # gradient-penalty input: the g network on (s, a)
+        self.disc = lambda x: self.g(x)  # type: ignore[assignment]  # gradient-penalty input: the g network on (s, a)
 
     def disc_parameters(self):
         return [*self.g.parameters(), *self.h.parameters()]

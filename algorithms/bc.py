@@ -36,7 +36,7 @@ def bc_loss(policy: GaussianPolicy, obs: torch.Tensor, act: torch.Tensor, ent_we
             l2_weight: float) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     nll = -policy.log_prob(obs, act).mean()
     entropy = policy.entropy_estimate(obs).mean()
-    l2 = sum((p ** 2).sum() for n, p in policy.named_parameters() if n.endswith("weight"))
+    l2 = sum(((p ** 2).sum() for n, p in policy.named_parameters() if n.endswith("weight")), torch.zeros(()))
     loss = nll - ent_weight * entropy + l2_weight * l2
     return loss, {"nll": nll.detach(), "entropy": entropy.detach(), "l2": l2.detach()}
 

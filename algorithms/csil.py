@@ -97,7 +97,9 @@ class CSIL(Algorithm):
             self.sac.actor = StationaryHeteroscedasticPolicy(
                 ctx.obs_dim, ctx.act_dim, tuple(self.sac.cfg.hidden_sizes), cfg.bottleneck, cfg.n_features,
                 cfg.prior_variance, action_low=ctx.action_low, action_high=ctx.action_high)
-            self.sac.actor_opt = torch.optim.Adam(self.sac.actor.parameters(), lr=self.sac.cfg.actor_lr or self.sac.cfg.lr)
+            # (issue 19: SAC should take a policy factory instead of this replacement after construction)
+            self.sac.actor_opt = torch.optim.Adam(  # type: ignore[assignment]
+                self.sac.actor.parameters(), lr=self.sac.cfg.actor_lr or self.sac.cfg.lr)
         else:
             self.sac.actor.log_std_min = 0.5 * math.log(MIN_VAR)
         self.pretrain_metrics = self._pretrain()
@@ -109,7 +111,7 @@ class CSIL(Algorithm):
     def _sarsa_transitions(self, ctx: Context) -> dict:
         """Demo transitions with the demo's next action (the reference's SARSA dataset). Rows that end in a
         truncation have no next action and no target, so they are left out; terminal rows need none."""
-        next_act, has_next = ctx.demos.next_actions()
+        next_act, has_next = ctx.expert_demos.next_actions()
         keep = torch.as_tensor(has_next) | self.expert["terminated"].bool()
         return {**{k: v[keep] for k, v in self.expert.items()},
                 "next_act": torch.as_tensor(next_act, dtype=torch.float32)[keep]}

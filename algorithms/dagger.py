@@ -63,7 +63,7 @@ class DAgger(Algorithm):
                                      state_dependent_std=False, action_low=ctx.action_low,
                                      action_high=ctx.action_high, init_log_std=cfg.init_log_std)
         self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
-        t = ctx.demos.transitions()
+        t = ctx.expert_demos.transitions()
         self.obs = [torch.as_tensor(t["obs"])]
         self.labels = [torch.as_tensor(t["act"])]
         self.gen = torch.Generator().manual_seed(ctx.seed)

@@ -161,7 +161,7 @@ class RankGame(SampleBasedIRL):
         """Eq. 89 on offline levels: states to k_i, and length-l snippet sums to k_i * l."""
         l = self.cfg.snippet_length
         losses = []
-        for states, k, episodes in self.pref:
+        for states, k, episodes in self.pref or []:
             idx = torch.randint(0, len(states), (min(256, len(states)),), generator=self.gen)
             losses.append(((self.reward_net.body(states[idx]).squeeze(-1) - k) ** 2).mean())
             ep = episodes[int(torch.randint(0, len(episodes), (1,), generator=self.gen))]

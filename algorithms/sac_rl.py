@@ -34,6 +34,7 @@ class SACRL(Algorithm):
             self.learned = load_learned_reward(cfg.reward_from, ctx.obs_dim, ctx.act_dim, cfg.reward_from_best)
 
     def _relabel(self, batch: dict) -> torch.Tensor:
+        assert self.learned is not None  # only passed as reward_fn when a learned reward was loaded
         return self.learned.reward(batch["obs"], batch["act"], batch["next_obs"])
 
     def train_iteration(self, max_steps: int) -> IterationInfo:

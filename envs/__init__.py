@@ -143,7 +143,7 @@ def env_state(env) -> dict:
     import torch
 
     base = env.unwrapped
-    out = {"np_random": json.dumps(base.np_random.bit_generator.state),
+    out: dict[str, Any] = {"np_random": json.dumps(base.np_random.bit_generator.state),
            "action_rng": json.dumps(env.action_space.np_random.bit_generator.state)}
     limit = _time_limit(env)
     if limit is not None:

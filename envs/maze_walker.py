@@ -96,10 +96,11 @@ class MazePlanner:
         self.grid = np.array([[1 if c == 1 else 0 for c in row] for row in maze.maze_map])
 
     def cell(self, xy: np.ndarray) -> tuple[int, int]:
-        return tuple(int(v) for v in self.maze.cell_xy_to_rowcol(np.asarray(xy)))
+        row, col = (int(v) for v in self.maze.cell_xy_to_rowcol(np.asarray(xy)))
+        return row, col
 
     def path(self, start: tuple[int, int], goal: tuple[int, int]) -> list[tuple[int, int]]:
-        previous = {start: None}
+        previous: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
         queue = deque([start])
         while queue:
             here = queue.popleft()
@@ -113,8 +114,8 @@ class MazePlanner:
         if goal not in previous:
             return [start]
         cells = [goal]
-        while previous[cells[-1]] is not None:
-            cells.append(previous[cells[-1]])
+        while (before := previous[cells[-1]]) is not None:
+            cells.append(before)
         return cells[::-1]
 
     def waypoint(self, xy: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -81,7 +81,7 @@ class AdversarialIRL(Algorithm):
         self.obs_dim = ctx.obs_dim + (1 if cfg.absorbing else 0)
         env = AbsorbingIndicator(ctx.env) if cfg.absorbing else ctx.env
         self.sac, self.stepper = online_agent(ctx, self.obs_dim, env, absorbing=cfg.absorbing)
-        expert = ctx.demos.transitions()
+        expert = ctx.expert_demos.transitions()
         expert = absorbing_transitions(expert) if cfg.absorbing else {
             "obs": expert["obs"], "next_obs": expert["next_obs"], "terminated": expert["terminated"].astype(np.float32),
             **({"act": expert["act"]} if "act" in expert else {})}

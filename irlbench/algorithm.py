@@ -65,8 +65,18 @@ class Context:
         self.action_low = self.eval_env.action_space.low
         self.action_high = self.eval_env.action_space.high
 
+    @property
+    def expert_demos(self) -> ExpertDemos:
+        """The demos of a method that needs them (the trainer hands demos to every method with needs_demos)."""
+        if self.demos is None:
+            from irlbench.errors import UserError
+
+            raise UserError(f"no demos for task {self.task.name}: this method needs them (`irlbench expert --env "
+                            f"{self.task.name}` or --set run.demos=...)")
+        return self.demos
+
     def expert_tensors(self) -> dict[str, torch.Tensor]:
-        return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.demos.transitions().items()}
+        return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.expert_demos.transitions().items()}
 
 
 @dataclass

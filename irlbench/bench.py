@@ -11,6 +11,7 @@ import platform
 import time
 from pathlib import Path
 from dataclasses import replace
+from typing import Any
 from collections.abc import Callable
 
 import torch
@@ -80,7 +81,7 @@ def _our_agent(task_name: str, batch_size: int, lr: float, fixed_alpha: float | 
     return agent, stepper
 
 
-def take_turns(contenders: dict[str, Callable[[], None]], rounds: int) -> dict[str, float]:
+def take_turns(contenders: dict[str, Callable[[], Any]], rounds: int) -> dict[str, float]:
     """Seconds each contender's call took in all, the contenders taking turns `rounds` times."""
     total = dict.fromkeys(contenders, 0.0)
     for _ in range(rounds):
@@ -102,7 +103,13 @@ def update_ms(agents: dict[str, SAC], updates: int = 200, rounds: int = 5,
     for call in (others or {}).values():
         call()
     per_round = max(1, updates // rounds)
-    times = take_turns({name: (lambda c=c: [c() for _ in range(per_round)]) for name, c in calls.items()}, rounds)
+    def repeated(call: Callable[[], Any]) -> Callable[[], None]:
+        def run() -> None:
+            for _ in range(per_round):
+                call()
+        return run
+
+    times = take_turns({name: repeated(c) for name, c in calls.items()}, rounds)
     return {name: t / (per_round * rounds) * 1e3 for name, t in times.items()}
 
 
@@ -218,18 +225,19 @@ def irl_iteration_phases(algo_name: str, task_name: str = "Hopper-v4", iteration
     cfg = resolve_config(algo_name, task_name, seed)
     with tempfile.TemporaryDirectory() as tmp:
         algo = Trainer(cfg, Path(tmp) / "run", progress=False)._build()
+        irl: Any = algo  # a sample-based IRL method (irl.py): outer iterations of policy_steps
         for _ in range(iterations):
             phases: dict[str, float] = {}
-            done = algo.outer_iterations + 1
-            while algo.outer_iterations < done:
-                info = algo.train_iteration(cfg.algorithm.policy_steps)
+            done = irl.outer_iterations + 1
+            while irl.outer_iterations < done:
+                info = irl.train_iteration(irl.cfg.policy_steps)
                 for k, v in info.metrics.items():
                     if k.startswith("time_"):
                         phases[k] = phases.get(k, 0.0) + v
         start = time.perf_counter()
         evaluate(algo.act, algo.ctx.eval_env, cfg.run.eval_episodes)
         phases["time_evaluation_s"] = time.perf_counter() - start
-    row = {"algo": algo_name, "task": task_name, "policy_steps": cfg.algorithm.policy_steps,
+    row = {"algo": algo_name, "task": task_name, "policy_steps": irl.cfg.policy_steps,
            **{k[len("time_"):-len("_s")] + "_s": round(v, 2) for k, v in phases.items()}}
     row["iteration_s"] = round(sum(v for k, v in phases.items()), 2)
     row["evaluation_share"] = round(phases["time_evaluation_s"] / row["iteration_s"], 3)
@@ -272,7 +280,7 @@ class ExclusiveSplit:
         return timed
 
 
-def _instrument(split: ExclusiveSplit, env_classes: set[type]):
+def _instrument(split: ExclusiveSplit, env_classes: set[Any]):
     """Patch, for the measurement, the shared pieces every method runs through: SAC's update (its reward_fn,
     the learned reward, timed apart), SAC's act, and the simulator's step."""
     from contextlib import ExitStack

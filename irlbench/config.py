@@ -105,7 +105,7 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
             except UserError as exc:
                 errors.append(str(exc))
         raise UserError(errors[0] if errors else f"{where}: bad value {value!r}")
-    if dataclasses.is_dataclass(annotation):
+    if isinstance(annotation, type) and dataclasses.is_dataclass(annotation):
         if not isinstance(value, Mapping):
             raise UserError(f"{where} must be a mapping of {annotation.__name__} fields, got {value!r}")
         return build_dataclass(annotation, value, where)

@@ -222,7 +222,8 @@ def load_npz(path: Path) -> ExpertDemos:
             raise UserError(f"{path}: metadata is not valid JSON") from None
         if not isinstance(meta, dict):
             raise UserError(f"{path}: metadata (meta_json) must be a JSON object, got {type(meta).__name__}")
-    demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"), meta=meta)
+    demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"),  # type: ignore[arg-type]
+                        meta=meta)  # validate() below names a missing or ill-typed array
     demos.validate(str(path))
     return demos
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -221,7 +222,7 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     activation = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh}[hp.pop("activation", "tanh")]
     net_arch = list(hp.pop("net_arch", [64, 64]))
     log_std_init = float(hp.pop("log_std_init", 0.0))
-    venv = DummyVecEnv([lambda: make_env(task)])
+    venv: Any = DummyVecEnv([lambda: make_env(task)])  # VecNormalize-wrapped below with normalize_obs
     venv.seed(seed)
     ckpt, meta_path = work / PPO_STATE_FILE, work / "ppo_progress.json"
     own = ckpt.exists() or any((work / name).exists() for name in LEGACY_PPO_FILES)
@@ -231,7 +232,7 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     model = PPO("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
                 policy_kwargs=dict(activation_fn=activation, net_arch=dict(pi=net_arch, vf=net_arch),
                                    log_std_init=log_std_init, ortho_init=False), **hp)
-    saved = {"history": [], "best_return": -np.inf, "wall_s": 0.0}
+    saved: dict[str, Any] = {"history": [], "best_return": -np.inf, "wall_s": 0.0}
     if start_from is not None:
         # Our own state (an earlier, interrupted call, or the warm-start task's): plain tensors, never a pickle
         state = _read_ppo_state(start_from)

@@ -4,14 +4,13 @@ On a CPU the SAC update is dispatch-bound: torch's foreach Adam still runs one k
 tensor and op (about 40 launches per network per step), zeroing grads and the polyak step as many
 again. With every parameter a view of one flat tensor, and every grad a view of another, each of
 those is one kernel over the whole network. The modules are unchanged: their parameters are the
-same `nn.Parameter` objects, only their storage moved, so autograd, `state_dict`, `load_state_dict`
+same `torch.Tensor` objects, only their storage moved, so autograd, `state_dict`, `load_state_dict`
 and other optimisers keep working on them.
 """
 
 from __future__ import annotations
 
 import torch
-from torch import nn
 
 
 class FlatParameters:
@@ -21,7 +20,7 @@ class FlatParameters:
     policy's mean and log-std heads side by side so that both are one matrix product).
     """
 
-    def __init__(self, params: list[nn.Parameter]):
+    def __init__(self, params: list[torch.Tensor]):
         if len({id(p) for p in params}) != len(params):
             raise ValueError("FlatParameters: a parameter is listed twice")
         self.params = list(params)
@@ -46,19 +45,19 @@ class FlatParameters:
             if p.grad is None or p.grad.data_ptr() != self.grad[offset:].data_ptr():
                 p.grad = self.grad[offset:offset + p.numel()].view_as(p)
 
-    def span(self, first: nn.Parameter, last: nn.Parameter, shape: tuple[int, ...]) -> tuple[torch.Tensor, torch.Tensor]:
+    def span(self, first: torch.Tensor, last: torch.Tensor, shape: tuple[int, ...]) -> tuple[torch.Tensor, torch.Tensor]:
         """(data, grad) views covering the consecutive parameters first..last, reshaped to `shape`."""
         i, j = self._index(first), self._index(last)
         start, stop = self.offsets[i], self.offsets[j] + self.params[j].numel()
         return self.data[start:stop].view(shape), self.grad[start:stop].view(shape)
 
-    def offset_of(self, p: nn.Parameter) -> int:
+    def offset_of(self, p: torch.Tensor) -> int:
         return self.offsets[self._index(p)]
 
-    def views(self, p: nn.Parameter) -> tuple[torch.Tensor, torch.Tensor]:
+    def views(self, p: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.span(p, p, tuple(p.shape))
 
-    def _index(self, p: nn.Parameter) -> int:
+    def _index(self, p: torch.Tensor) -> int:
         for i, q in enumerate(self.params):
             if q is p:
                 return i
@@ -77,7 +76,7 @@ class FlatAdam:
     """
 
     def __init__(self, flat: FlatParameters, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8,
-                 param_order: list[nn.Parameter] | None = None):
+                 param_order: list[torch.Tensor] | None = None):
         """`param_order`: the parameter order of the state dict (that of a torch Adam built on
         `module.parameters()`), when the flat buffer orders them otherwise."""
         self.flat, self.lr, self.betas, self.eps = flat, float(lr), betas, eps

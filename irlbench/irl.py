@@ -71,7 +71,7 @@ class RewardNet(nn.Module):
         self.clamp = float(cfg.reward_clamp)
 
     def inputs(self, obs: torch.Tensor, act: torch.Tensor | None) -> torch.Tensor:
-        return torch.cat([obs, act], -1) if self.use_action else obs
+        return torch.cat([obs, act], -1) if self.use_action and act is not None else obs
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor | None = None) -> torch.Tensor:
         out = self.body(self.inputs(obs, act)).squeeze(-1)
@@ -123,7 +123,7 @@ def collect_trajectories(env, agent: SAC, n: int, horizon: int, ignore_done: boo
 def expert_trajectories(ctx: Context, fixed_horizon: bool = False) -> Trajectories:
     """The expert demos as padded trajectories (same layout as agent samples); with `fixed_horizon` an
     episode that terminated early counts its terminal state on to the horizon, as agent samples do."""
-    d = ctx.demos
+    d = ctx.expert_demos
     # padded to the horizon with the last state (fixed-horizon convention), like agent samples
     L = max(int(d.episode_lengths.max()), ctx.task.horizon)
     n = d.n_episodes

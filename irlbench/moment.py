@@ -112,11 +112,11 @@ class MomentMatching(SampleBasedIRL):
 
     def __init__(self, cfg: MomentConfig, ctx):
         if cfg.reset_prob > 0:
-            if ctx.demos.qpos is None:
+            if ctx.expert_demos.qpos is None:
                 from irlbench.errors import UserError
                 raise UserError(f"{self.name} resets to expert states, but the {ctx.task.name} demos hold no simulator "
                                 f"states (qpos/qvel); re-roll them with `irlbench expert --env {ctx.task.name} --rollout-only`")
-            ctx.env = ExpertStateReset(ctx.env, ctx.demos.qpos, ctx.demos.qvel, cfg.reset_prob, ctx.seed + 17)
+            ctx.env = ExpertStateReset(ctx.env, ctx.expert_demos.qpos, ctx.expert_demos.qvel, cfg.reset_prob, ctx.seed + 17)
         super().__init__(cfg, ctx)
         self.f = mlp([ctx.obs_dim + ctx.act_dim, *cfg.f_hidden_sizes, 1], "relu")
         self.f_updates = 0
@@ -167,7 +167,7 @@ class MomentMatching(SampleBasedIRL):
     @property
     def hybrid_expert(self) -> dict:
         if not hasattr(self, "_hybrid_expert"):
-            t = self.ctx.demos.transitions()
+            t = self.ctx.expert_demos.transitions()
             self._hybrid_expert = {"obs": torch.as_tensor(t["obs"]), "act": torch.as_tensor(t["act"]),
                                    "next_obs": torch.as_tensor(t["next_obs"]),
                                    "env_reward": torch.as_tensor(t["rew"], dtype=torch.float32),

@@ -34,6 +34,13 @@ class GaussianPolicy(nn.Module):
     Observations pass through a fixed affine normaliser (identity unless an expert set one).
     """
 
+    # buffers (register_buffer): typed here so the type checker knows they are tensors
+    action_low: torch.Tensor
+    action_high: torch.Tensor
+    obs_mean: torch.Tensor
+    obs_std: torch.Tensor
+    obs_clip: torch.Tensor
+
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] = (256, 256),
                  activation: str = "relu", squash: bool = True, state_dependent_std: bool = True,
                  action_low=None, action_high=None, init_log_std: float = 0.0):
@@ -79,11 +86,11 @@ class GaussianPolicy(nn.Module):
         mean, log_std = self.distribution_params(obs)
         std = log_std.exp()
         u = mean if deterministic else mean + std * torch.randn_like(mean)
-        log_prob = None
+        log_prob: torch.Tensor | None = None
         if with_log_prob:
             log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
         if self.arch["squash"]:
-            if with_log_prob:
+            if log_prob is not None:
                 # log|d tanh(u)/du| = 2 (log 2 - u - softplus(-2u)), numerically stable
                 log_prob = log_prob - (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1)
                 log_prob = log_prob - torch.log(self._scale).sum()

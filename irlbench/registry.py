@@ -13,8 +13,12 @@ import importlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from irlbench.errors import UserError, did_you_mean
+
+if TYPE_CHECKING:  # the classes are imported lazily, when a method runs
+    from irlbench.algorithm import Algorithm
 
 
 @dataclass(frozen=True)
@@ -105,7 +109,7 @@ def get_algorithm_entry(name: str) -> AlgorithmEntry:
     return ALGORITHMS[name]
 
 
-def load_algorithm_class(name: str) -> type:
+def load_algorithm_class(name: str) -> type[Algorithm]:
     module_name, class_name = get_algorithm_entry(name).target.split(":")
     return getattr(importlib.import_module(module_name), class_name)
 

@@ -149,7 +149,7 @@ def _grid_section(suite, df: pd.DataFrame, results_root: Path) -> str:
     from irlbench.envs import get_task, make_env
     from irlbench.plots import grid_rewards_figure
 
-    out = []
+    out: list[str] = []
     for task_name in sorted(set(df["task"])):
         task = get_task(task_name)
         if task.expert.algo != "exact":

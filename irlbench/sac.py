@@ -32,7 +32,7 @@ RewardFn = Callable[[dict], torch.Tensor]
 LogPrior = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (obs, act) -> log prior(a|s)
 
 
-def joint_step(loss: torch.Tensor, *optimisers: torch.optim.Optimizer) -> None:
+def joint_step(loss: torch.Tensor, *optimisers: torch.optim.Optimizer | FlatAdam) -> None:
     """One gradient step of several optimisers on one loss (e.g. a critic and a reward trained together)."""
     for opt in optimisers:
         opt.zero_grad(set_to_none=True)

@@ -54,11 +54,11 @@ PRECISIONS = {"fp32": torch.float32, "bf16": torch.bfloat16}
 
 def supports(actor: nn.Module, critic: nn.Module, activation: str, critic_layer_norm: bool) -> bool:
     """Whether the hand-derived update covers this agent (else the autograd update runs)."""
-    return (type(actor) is GaussianPolicy and actor.arch["squash"] and actor.arch["state_dependent_std"]
-            and type(critic) is EnsembleQ and not critic_layer_norm and activation in ACTIVATIONS)
+    return bool(type(actor) is GaussianPolicy and actor.arch["squash"] and actor.arch["state_dependent_std"]
+                and type(critic) is EnsembleQ and not critic_layer_norm and activation in ACTIVATIONS)
 
 
-def actor_parameter_order(actor: GaussianPolicy) -> list[nn.Parameter]:
+def actor_parameter_order(actor: GaussianPolicy) -> list[torch.Tensor]:
     """Trunk layers, then both heads' weights side by side, then both heads' biases: the two heads
     become one (2A, H) matrix in the flat buffer."""
     trunk = [p for layer in actor.trunk if isinstance(layer, nn.Linear) for p in (layer.weight, layer.bias)]
@@ -69,7 +69,7 @@ class _Net:
     """Views of one network's layers in its flat buffers: hidden layers in the compute dtype (the flat
     fp32 buffer itself, or a bf16 copy of its hidden part), the output layer always fp32."""
 
-    def __init__(self, flat: FlatParameters, hidden: list[tuple[nn.Parameter, nn.Parameter]],
+    def __init__(self, flat: FlatParameters, hidden: list[tuple[torch.Tensor, torch.Tensor]],
                  out_weight: tuple[torch.Tensor, torch.Tensor], out_bias: tuple[torch.Tensor, torch.Tensor],
                  dtype: torch.dtype):
         self.flat, self.dtype = flat, dtype
@@ -79,7 +79,10 @@ class _Net:
         else:
             self.data = torch.empty(self.hidden_end, dtype=dtype)
             self.grad = torch.empty(self.hidden_end, dtype=dtype)
-        self.w, self.b, self.gw, self.gb = [], [], [], []
+        self.w: list[torch.Tensor] = []
+        self.b: list[torch.Tensor] = []
+        self.gw: list[torch.Tensor] = []
+        self.gb: list[torch.Tensor] = []
         for weight, bias in hidden:
             for p, values, grads in ((weight, self.w, self.gw), (bias, self.b, self.gb)):
                 start = flat.offset_of(p)
@@ -103,7 +106,7 @@ class _Net:
 
 
 def _critic_net(flat: FlatParameters, critic: EnsembleQ, dtype: torch.dtype) -> _Net:
-    layers = [m for m in critic.net if hasattr(m, "weight")]
+    layers: list = [m for m in critic.net if hasattr(m, "weight")]  # EnsembleLinear layers
     *hidden, out = layers
     return _Net(flat, [(m.weight, m.bias) for m in hidden], flat.views(out.weight), flat.views(out.bias), dtype)
 
@@ -281,8 +284,10 @@ class ManualSACUpdate:
         """The update below in two C++ calls (irlbench/sac_native.cpp), Adam and the polyak step between."""
         sac, cfg, actor, critic, target, policy = self.sac, self.cfg, self.actor, self.critic, self.target, self.actor_module
         a_low, c_low, t_low = (self._refreshed_shadows(net) for net in (actor, critic, target))
+        native = self.native
+        assert native is not None  # called only where the kernels were built
         with torch.no_grad():
-            q_loss, *for_actor = self.native.critic_step(
+            q_loss, *for_actor = native.critic_step(
                 batch["obs"], batch["act"], batch["next_obs"], batch["terminated"].float().contiguous(),
                 reward.float().contiguous(), policy.obs_mean, policy.obs_std, self.obs_clip, actor.w, actor.b,
                 actor.w_out, actor.b_out, policy.log_std_min, LOG_STD_MAX, self.scale, self.offset, self.log_prob_const,
@@ -290,7 +295,7 @@ class ManualSACUpdate:
                 target.w, target.b, target.w_out, target.b_out, alpha, cfg.gamma, a_low, c_low, t_low)
             sac.critic_opt.step()
             sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
-            pi_loss, logp_mean = self.native.actor_step(
+            pi_loss, logp_mean = native.actor_step(
                 batch["obs"], for_actor, critic.w, critic.b, critic.w_out, critic.b_out, actor.w, actor.w_out,
                 actor.gw, actor.gb, actor.gw_out, actor.gb_out, self.scale, alpha, self._refreshed_shadows(critic),
                 a_low)
@@ -341,6 +346,7 @@ class ManualSACUpdate:
             grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
             grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
             c = alpha / n_rows  # dL/dlog pi per row
+            assert both_tail is not None and grad_act is not None  # kept by the forward; asked for (weights=False)
             self._actor_backward(self._grad_heads(grad_act, [x[n_rows:] for x in both_tail], c), actor_keep)
             sac.actor_opt.step()
 

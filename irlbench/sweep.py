@@ -262,9 +262,10 @@ def run_rate(algo: str, task: str, sac: dict, methods: dict) -> tuple[float | No
     own = methods.get(algo) or {}
     if _rate(own.get(task)):
         return _rate(own.get(task)), "method"
-    for other, rate in own.items():
-        if _rate(rate) and _rate(sac.get(other)) and sac_here:
-            return sac_here * _rate(rate) / _rate(sac.get(other)), "method elsewhere"
+    for other, value in own.items():
+        rate, sac_there = _rate(value), _rate(sac.get(other))
+        if rate and sac_there and sac_here:
+            return sac_here * rate / sac_there, "method elsewhere"
     return sac_here, "sac"
 
 

@@ -96,14 +96,14 @@ class TabularConfig:
 def demo_occupancy(ctx: Context, grid, gamma: float) -> np.ndarray:
     """Discounted state-action counts of the demos, averaged over episodes."""
     d = np.zeros((grid.mdp.n_states, grid.mdp.n_actions))
-    t_all = ctx.demos.transitions()
+    t_all = ctx.expert_demos.transitions()
     start = 0
-    for length in ctx.demos.episode_lengths:
+    for length in ctx.expert_demos.episode_lengths:
         for t in range(length):
             s = grid.decode(t_all["obs"][start + t])
             d[s, action_index(t_all["act"][start + t])] += gamma ** t
         start += length
-    return d / ctx.demos.n_episodes
+    return d / ctx.expert_demos.n_episodes
 
 
 class TabularIRL(Algorithm):

@@ -240,7 +240,7 @@ class Trainer:
                     write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
                     write_json(self.folder / "meta.json", run_metadata(self.argv))
                 write_json(self.folder / "status.json", {"status": "running"})
-                self.scalars = ScalarLog(self.folder, counters["progress"] + 1 if mode == "resume" else None) \
+                self.scalars = ScalarLog(self.folder, int(counters["progress"]) + 1 if mode == "resume" else None) \
                     if self.cfg.run.tensorboard else None
                 try:
                     self._loop(algo, counters)
@@ -339,6 +339,8 @@ class Trainer:
         self._append_jsonl("recovery.jsonl", {"iteration": c["iteration"], "progress": c["progress"],
                                               "env_steps": c["env_steps"], **report})
         reward = learned_state_reward(algo, self.eval_env.unwrapped)
+        if reward is None:
+            return
         atomic_write(self.folder / "recovered_reward.npy", lambda f: np.save(f, reward), binary=True)
 
     def _append_metrics(self, row: dict) -> None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -14,13 +15,16 @@ import torch
 from irlbench.errors import UserError, one_line
 from irlbench.runs import read_run_config
 
+if TYPE_CHECKING:
+    from irlbench.algorithm import Algorithm
+
 
 @dataclass
 class LoadedRun:
     algo_name: str
     task_name: str
     seed: int
-    algorithm: object                  # the trained Algorithm, state restored from checkpoint.pt
+    algorithm: Algorithm               # the trained Algorithm, state restored from checkpoint.pt
     obs_dim: int
     act_dim: int
 

@@ -146,16 +146,6 @@ def floor_gemms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256) -> Ca
     return run
 
 
-def matmul_floor_ms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256, reps: int = 50) -> float:
-    """Milliseconds of one call of `floor_gemms` (its operands warm in cache)."""
-    run = floor_gemms(obs_dim, act_dim, batch, hidden)
-    run()
-    start = time.perf_counter()
-    for _ in range(reps):
-        run()
-    return (time.perf_counter() - start) / reps * 1e3
-
-
 def peak_memory_mib(task_name: str = "Hopper-v4", buffer_size: int = 1_000_000) -> float:
     """Resident memory after building a SAC run with a buffer of `buffer_size` (allocated up front)."""
     import resource

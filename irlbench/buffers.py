@@ -7,7 +7,6 @@ expert training (true reward) and diagnostics can use it.
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 FIELDS = ("obs", "act", "next_obs", "env_reward", "terminated")
@@ -92,6 +91,3 @@ class ReplayBuffer:
             getattr(self, name)[:n] = state[name]
         self.pos, self.size = int(state["pos"]), n
 
-
-def as_numpy_batch(batch: dict[str, torch.Tensor]) -> dict[str, np.ndarray]:
-    return {k: v.numpy() for k, v in batch.items()}

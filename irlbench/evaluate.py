@@ -30,8 +30,7 @@ class EvalResult:
         return float(self.returns.std())
 
 
-def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_base: int = EVAL_SEED_BASE,
-             record_state: bool = False) -> EvalResult:
+def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_base: int = EVAL_SEED_BASE) -> EvalResult:
     """Run n episodes of `act(obs, deterministic)` in `env` on its true reward."""
     returns, lengths = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
     for i in range(n_episodes):

@@ -100,17 +100,32 @@ def reward_recovery(learned: np.ndarray, true: np.ndarray, P: np.ndarray, gamma:
 
 
 def learned_state_reward(algo, grid) -> np.ndarray | None:
-    """The algorithm's reward on every cell (tabular table, or the network on each cell's observation)."""
+    """The algorithm's reward on every cell: a tabular method's table, or a network reward r(s, a, s') read
+    where the demos define it, under the expert's actions: r(s) = sum_a pi_E(a|s) r(s, a, s'_a), with a the
+    move's action vector and s'_a its successor cell. (Reading it at the zero action, the "stay" move the
+    demos never take, measured an extrapolation: Pearson 0.03 for runs whose imitation return was 0.97.)
+    For a state-only reward network this is r(s)."""
     import torch
+
+    from irlbench.envs.gridworld import ACTION_VECTORS
+    from irlbench.tabular import value_iteration
 
     if hasattr(algo, "state_reward"):
         return algo.state_reward()
+    mdp = grid.mdp
+    _, pi_expert = value_iteration(mdp, mdp.R)  # the demos' policy (irlbench expert: greedy on the true reward)
     obs = torch.as_tensor(grid.all_observations())
+    reward = np.zeros(mdp.n_states)
     try:
         with torch.no_grad():
-            return algo.reward(obs, torch.zeros(len(obs), grid.action_space.shape[0]), obs).numpy().astype(np.float64)
+            for a, vector in enumerate(ACTION_VECTORS):
+                successors = mdp.P[:, a].argmax(1)  # the move's most likely next cell
+                acts = torch.as_tensor(np.repeat(vector[None], mdp.n_states, 0), dtype=torch.float32)
+                r_a = algo.reward(obs, acts, obs[successors]).reshape(-1).numpy().astype(np.float64)
+                reward += pi_expert[:, a] * r_a
     except NotImplementedError:
         return None
+    return reward
 
 
 def grid_recovery_report(algo, grid, horizon: int) -> dict[str, float] | None:

@@ -130,3 +130,34 @@ def test_trro_with_the_bound_improves_the_likelihood_monotonically(tmp_path, sca
     values = [algo.train_iteration(1).metrics["log_likelihood"] for _ in range(iters)]
     assert all(b >= a for a, b in zip(values, values[1:]))
     assert values[-1] > values[0]
+
+
+def test_a_state_action_reward_is_read_under_the_experts_actions_not_at_the_stay_move():
+    """A network reward r(s, a, s') that is the true reward on the moves the expert takes and noise on "stay"
+    (which the demos never take): read under the expert's actions it is the true reward; read at the zero
+    action, as before, it was the noise."""
+    import torch
+
+    from irlbench.evaluate import learned_state_reward, reward_recovery
+
+    grid = GridWorld(size=7, slip=0.0, gamma=0.9, observation="onehot")
+    true = torch.as_tensor(grid.mdp.R, dtype=torch.float32)
+    noise = torch.as_tensor(np.random.default_rng(0).normal(size=len(true)), dtype=torch.float32)
+
+    class StayNoise:
+        def reward(self, obs, act, next_obs):
+            s = obs.argmax(-1)
+            stay = act.abs().max(-1).values < 0.5
+            return torch.where(stay, noise[s], true[s])
+
+    class StateOnly:
+        def reward(self, obs, act, next_obs):
+            return true[obs.argmax(-1)] * 2.0 + 1.0
+
+    live = ~grid.mdp.terminal
+    read = learned_state_reward(StayNoise(), grid)
+    assert np.allclose(read[live], grid.mdp.R[live])
+    assert reward_recovery(read, grid.mdp.R, grid.mdp.P, grid.mdp.gamma, mask=live)["pearson"] > 0.999
+    at_stay = StayNoise().reward(torch.as_tensor(grid.all_observations()), torch.zeros(49, 2), None).numpy()
+    assert abs(reward_recovery(at_stay, grid.mdp.R, grid.mdp.P, grid.mdp.gamma, mask=live)["pearson"]) < 0.5
+    assert np.allclose(learned_state_reward(StateOnly(), grid), 2.0 * grid.mdp.R + 1.0)

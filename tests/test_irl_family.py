@@ -233,7 +233,7 @@ def test_expert_trajectories_count_an_early_terminal_state_to_the_horizon_in_fix
 
     demos = make_demos(n_eps=2, T=5)
     demos.terminations[4] = True  # the first episode falls at its last step
-    ctx = type("Ctx", (), {"demos": demos, "task": dataclasses.replace(get_task("Pendulum-v1"), horizon=8),
+    ctx = type("Ctx", (), {"demos": demos, "expert_demos": demos, "task": dataclasses.replace(get_task("Pendulum-v1"), horizon=8),
                            "obs_dim": 3, "act_dim": 1})()
     raw, fixed = expert_trajectories(ctx), expert_trajectories(ctx, fixed_horizon=True)
     assert raw.mask[0].tolist() == [1] * 5 + [0] * 3 and fixed.mask[0].tolist() == [1] * 8

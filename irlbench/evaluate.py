@@ -81,6 +81,25 @@ def epic_distance(r1: np.ndarray, r2: np.ndarray, P: np.ndarray, gamma: float) -
     return float(np.sqrt((1 - rho) / 2))
 
 
+def epic_distance_transitions(r1: np.ndarray, r2: np.ndarray, P: np.ndarray, gamma: float) -> float:
+    """EPIC between two rewards R(s, a, s') given as (S, A, S) tables (a state reward r(s) broadcast): the same
+    coverage and canonical form as epic_distance, for rewards that read the action and the next state, so a
+    learned reward that is the truth plus potential shaping (gamma phi(s') - phi(s)) is at distance 0.
+    C(R)(s,a,s') = R(s,a,s') + gamma m(s') - m(s) - gamma E m, m(x) = E_{A,S'} R(x, A, S'), A and S' uniform."""
+    S, A, _ = P.shape
+
+    def canon(R: np.ndarray) -> np.ndarray:
+        m = R.mean(axis=(1, 2))
+        return R + gamma * m[None, None, :] - m[:, None, None] - gamma * m.mean()
+
+    w = (P / (S * A)).reshape(-1)
+    x, y = canon(np.asarray(r1, float)).reshape(-1), canon(np.asarray(r2, float)).reshape(-1)
+    mx, my = (w * x).sum(), (w * y).sum()
+    vx, vy = (w * (x - mx) ** 2).sum(), (w * (y - my) ** 2).sum()
+    rho = (w * (x - mx) * (y - my)).sum() / np.sqrt(vx * vy) if vx > 0 and vy > 0 else 0.0
+    return float(np.sqrt((1 - float(np.clip(rho, -1.0, 1.0))) / 2))
+
+
 def _canon(r: np.ndarray, gamma: float, S: int, A: int) -> np.ndarray:
     """C(R)(s,a,s') for R(s,a,s') = r(s): r(s) + E[gamma r(s') - r(s) - gamma r(S)] = gamma (r(s') - E r)."""
     return np.broadcast_to(gamma * (r[None, None, :] - r.mean()), (S, A, S))
@@ -128,6 +147,27 @@ def learned_state_reward(algo, grid) -> np.ndarray | None:
     return reward
 
 
+def learned_transition_reward(algo, grid) -> np.ndarray | None:
+    """The learned reward on every (s, a, s') of the grid as an (S, A, S) table: a tabular method's state reward
+    broadcast, or the network on each cell, each move's action vector and each cell as next state."""
+    import torch
+
+    from irlbench.envs.gridworld import ACTION_VECTORS
+
+    S, A = grid.mdp.n_states, grid.mdp.n_actions
+    if hasattr(algo, "state_reward"):
+        return np.broadcast_to(np.asarray(algo.state_reward(), float)[:, None, None], (S, A, S)).copy()
+    obs = torch.as_tensor(grid.all_observations())
+    s_idx, a_idx, n_idx = (t.reshape(-1) for t in np.meshgrid(np.arange(S), np.arange(A), np.arange(S), indexing="ij"))
+    acts = torch.as_tensor(ACTION_VECTORS[a_idx], dtype=torch.float32)
+    try:
+        with torch.no_grad():
+            r = algo.reward(obs[s_idx], acts, obs[n_idx]).reshape(-1).numpy().astype(np.float64)
+    except NotImplementedError:
+        return None
+    return r.reshape(S, A, S)
+
+
 def grid_recovery_report(algo, grid, horizon: int) -> dict[str, float] | None:
     """Reward-recovery metrics on a tabular task: correlations, EPIC, the true return of the policy
     optimal for the recovered reward (vs the expert's), and the expert log-likelihood."""
@@ -139,6 +179,10 @@ def grid_recovery_report(algo, grid, horizon: int) -> dict[str, float] | None:
     mdp = grid.mdp
     live = ~mdp.terminal
     report = reward_recovery(learned, mdp.R, mdp.P, mdp.gamma, mask=live)
+    table = learned_transition_reward(algo, grid)
+    if table is not None:  # shaping-invariant, on the reward as the method defines it (state, action, next state)
+        truth = np.broadcast_to(np.asarray(mdp.R, float)[:, None, None], table.shape)
+        report["epic_transitions"] = epic_distance_transitions(table, truth, mdp.P, mdp.gamma)
     _, pi_learned = value_iteration(mdp, learned)
     _, pi_expert = value_iteration(mdp, mdp.R)
     report["return_optimal_for_learned"] = expected_return(mdp, pi_learned, mdp.R, horizon)

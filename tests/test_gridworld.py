@@ -161,3 +161,21 @@ def test_a_state_action_reward_is_read_under_the_experts_actions_not_at_the_stay
     at_stay = StayNoise().reward(torch.as_tensor(grid.all_observations()), torch.zeros(49, 2), None).numpy()
     assert abs(reward_recovery(at_stay, grid.mdp.R, grid.mdp.P, grid.mdp.gamma, mask=live)["pearson"]) < 0.5
     assert np.allclose(learned_state_reward(StateOnly(), grid), 2.0 * grid.mdp.R + 1.0)
+
+
+def test_epic_on_transitions_ignores_potential_shaping_and_matches_the_state_form():
+    from irlbench.evaluate import epic_distance, epic_distance_transitions
+
+    grid = GridWorld(size=7, slip=0.2, gamma=0.9, observation="onehot")
+    m = grid.mdp
+    S, A = m.n_states, m.n_actions
+    rng = np.random.default_rng(0)
+    truth = np.broadcast_to(m.R[:, None, None], (S, A, S))
+    phi = rng.normal(size=S) * 10
+    shaped = 3.0 * truth + m.gamma * phi[None, None, :] - phi[:, None, None] + 7.0  # same optimal policies
+    assert epic_distance_transitions(shaped, truth, m.P, m.gamma) < 1e-6
+    noise = rng.normal(size=(S, A, S))
+    assert epic_distance_transitions(noise, truth, m.P, m.gamma) > 0.3
+    other = rng.normal(size=S)
+    assert epic_distance_transitions(np.broadcast_to(other[:, None, None], (S, A, S)), truth, m.P, m.gamma) == \
+        pytest.approx(epic_distance(other, m.R, m.P, m.gamma), abs=1e-9)

@@ -1,4 +1,5 @@
-# written by `irlbench bench --speed`: SAC env steps/s per task on this machine
+# written by `irlbench bench --speed` (env_steps_per_s: SAC per task) and `irlbench bench --methods
+# --update-estimates` (method_env_steps_per_s: budget steps/s of each method, evaluation included)
 env_steps_per_s:
   InvertedPendulum-v4: 697.4
   Pendulum-v1: 1039.6
@@ -27,3 +28,37 @@ versions:
   mujoco: 3.3.7
   stable-baselines3: 2.9.2
   minari: 0.5.4
+method_env_steps_per_s:
+  airl:
+    Hopper-v4: 71.7
+  csil:
+    Hopper-v4: 5.1
+  dac:
+    Hopper-v4: 47.1
+  dagger:
+    Hopper-v4: 121.7
+  f_irl:
+    Hopper-v4: 93.0
+  filter:
+    Hopper-v4: 106.5
+  gail:
+    Hopper-v4: 76.1
+  hype:
+    Hopper-v4: 91.4
+  iq_learn:
+    Hopper-v4: 27.1
+  ml_irl:
+    Hopper-v4: 126.1
+  mm:
+    Hopper-v4: 130.7
+  p2il:
+    Hopper-v4: 27.0
+  piro:
+    Hopper-v4: 132.0
+  piro_released:
+    Hopper-v4: 109.9
+  rank_pal:
+    Hopper-v4: 113.5
+  rank_ral:
+    Hopper-v4: 123.4
+method_speeds_commit: 376ce2b240b6fba8ec5dafd61955729e7256254d

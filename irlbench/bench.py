@@ -20,7 +20,7 @@ import yaml
 from irlbench.config import build_dataclass
 from irlbench.envs import get_task, make_env, task_names
 from irlbench.runs import git_commit, package_versions, write_text
-from irlbench.runtime import configure_process, denormals_flushed
+from irlbench.sac.runtime import configure_process, denormals_flushed
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 

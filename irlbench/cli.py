@@ -10,8 +10,8 @@ from irlbench.errors import UserError, one_line
 
 
 def _single_thread() -> None:
-    """One torch/OpenMP thread per process and the allocator tuning (irlbench/runtime.py)."""
-    from irlbench.runtime import configure_process
+    """One torch/OpenMP thread per process and the allocator tuning (irlbench/sac/runtime.py)."""
+    from irlbench.sac.runtime import configure_process
 
     configure_process()
 

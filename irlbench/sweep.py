@@ -308,7 +308,7 @@ SKIPPED = "skipped (running elsewhere)"
 def _run_one(spec: RunSpec, suite: str, results_root: str, wait: bool = False) -> tuple[RunSpec, str]:
     """One run of a sweep; never raises (a failure is the outcome, and the run folder's status says why)."""
     os.environ["OMP_NUM_THREADS"] = "1"
-    from irlbench.runtime import configure_process
+    from irlbench.sac.runtime import configure_process
 
     configure_process(threads=1)
     from irlbench.runs import RunInUseError, locked, run_dir

@@ -515,7 +515,7 @@ def test_table_caption_without_a_highlight_names_no_gain(finished_bc, tmp_path, 
 
 def test_the_native_build_name_follows_the_source(tmp_path, monkeypatch):
     """Checkouts of different versions share one build cache without rebuilding over each other."""
-    from irlbench import native
+    from irlbench.sac import native
 
     name = native.build_name()
     other = tmp_path / "sac_native.cpp"

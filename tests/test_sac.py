@@ -324,11 +324,11 @@ def _assert_updates_alike(fast, ref, steps: int = 5):
                                  dict(n_critics=1, hidden_sizes=(24,), batch_size=1),
                                  dict(act_dim=8)])  # wide heads and dL/da: BLAS instead of the per-row kernels
 def test_native_kernels_equal_the_python_ops(cfg):
-    """The C++ update (irlbench/sac_native.cpp) against the same update as Python tensor ops: same
+    """The C++ update (irlbench/sac/native.cpp) against the same update as Python tensor ops: same
     batches and RNG, every weight, Adam moment and metric after 5 updates. Needs the kernels built (g++ and
     ninja, as CI has): a failed build fails here rather than passing unseen."""
-    from irlbench import native
-    from irlbench.sac_update import ManualSACUpdate
+    from irlbench.sac import native
+    from irlbench.sac.update import ManualSACUpdate
 
     if not native.enabled():  # the user switched the C++ path off for this run: nothing of it to test
         pytest.skip("IRLBENCH_NATIVE=0")
@@ -345,7 +345,7 @@ def test_native_kernels_equal_the_python_ops(cfg):
 
 
 def test_native_kernels_off_is_the_python_path(monkeypatch):
-    from irlbench import native
+    from irlbench.sac import native
 
     monkeypatch.setenv("IRLBENCH_NATIVE", "0")
     native.kernels.cache_clear()
@@ -377,8 +377,8 @@ def test_fast_act_is_the_policy_forward(precision):
 def test_bf16_update_stays_close_to_fp32(native):
     """bf16 matrix products perturb each step slightly (8-bit mantissa), not systematically: the C++ update
     (hidden-to-hidden products in bf16) and the Python ops (every hidden layer in bf16)."""
-    from irlbench import native as native_module
-    from irlbench.sac_update import ManualSACUpdate
+    from irlbench.sac import native as native_module
+    from irlbench.sac.update import ManualSACUpdate
 
     if native and not native_module.enabled():  # C++ path switched off for this run; the python case still runs
         pytest.skip("IRLBENCH_NATIVE=0")
@@ -397,7 +397,7 @@ def test_bf16_update_stays_close_to_fp32(native):
 
 
 def test_flat_adam_is_torch_fused_adam_and_shares_its_state_format():
-    from irlbench.flat import FlatAdam, FlatParameters
+    from irlbench.sac.flat import FlatAdam, FlatParameters
 
     torch.manual_seed(0)
     net, ref = torch.nn.Linear(4, 3), torch.nn.Linear(4, 3)

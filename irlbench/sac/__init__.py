@@ -19,13 +19,13 @@ import numpy as np
 import torch
 from torch import nn
 
-from irlbench import sac_update
+from irlbench.sac import update as sac_update
 from irlbench.absorbing import is_absorbing
 from irlbench.buffers import ReplayBuffer
 from irlbench.config import positive
-from irlbench.flat import FlatAdam, FlatParameters
+from irlbench.sac.flat import FlatAdam, FlatParameters
 from irlbench.networks import EnsembleQ, GaussianPolicy
-from irlbench.runtime import denormals_flushed
+from irlbench.sac.runtime import denormals_flushed
 
 # Relabels a sampled batch (obs, act, next_obs, env_reward, terminated) with a learned reward.
 RewardFn = Callable[[dict], torch.Tensor]
@@ -62,7 +62,7 @@ class SACConfig:
     gradient_steps: int = 1           # gradient steps per update round
     n_critics: int = 2
     critic_layer_norm: bool = False   # LayerNorm after the critics' first layer (CSIL's reference critic)
-    manual_gradients: bool = True     # the update with hand-derived gradients (irlbench/sac_update.py, ~4x fewer
+    manual_gradients: bool = True     # the update with hand-derived gradients (irlbench/sac/update.py, ~4x fewer
                                       # ops); false: the same update through autograd (what it is tested against)
     precision: str = "fp32"           # bf16: hidden-to-hidden matrix products of the hand-derived update in
                                       # bfloat16 (every hidden layer where the C++ update is not built); optional,
@@ -104,7 +104,7 @@ class SAC(nn.Module):
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.alpha))), requires_grad=cfg.learn_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
         # Each network's parameters live in one flat buffer, so Adam, zeroing and the polyak step are one
-        # kernel each (irlbench/flat.py); FlatAdam runs torch's fused Adam kernel on the whole buffer.
+        # kernel each (irlbench/sac/flat.py); FlatAdam runs torch's fused Adam kernel on the whole buffer.
         self.actor_flat = FlatParameters(sac_update.actor_parameter_order(self.actor)
                                          if sac_update.supports(self.actor, self.critic, cfg.activation, False)
                                          else list(self.actor.parameters()))

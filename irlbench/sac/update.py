@@ -3,11 +3,11 @@ and the same Adam, about 150 tensor ops per update instead of ~1,300 through aut
 
 Why: at the reference IRL sizes (batch 100, 256x256) the update's matrix products take ~2 ms and
 everything else (autograd's graph, per-op dispatch, per-tensor Adam) ~7 ms on one CPU thread. Here
-every gradient is a few matrix products written straight into the flat grad buffer (irlbench.flat),
+every gradient is a few matrix products written straight into the flat grad buffer (irlbench.sac.flat),
 and each Adam step is one fused kernel per network. `tests/test_sac.py` checks it against the autograd update on the
 same batch and seed; `SACConfig.manual_gradients: false` runs the autograd update instead.
 
-For ReLU agents the same update runs in C++ where it is built (irlbench/sac_native.cpp via irlbench/native.py:
+For ReLU agents the same update runs in C++ where it is built (irlbench/sac/native.cpp via irlbench/sac/native.py:
 `_native_update`, two calls with Adam and the polyak step between); the methods below are then used for
 acting only, and they are the Python-op fallback and the reference the C++ update is tested against.
 
@@ -37,8 +37,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from irlbench.flat import FlatParameters
-from irlbench.native import kernels as native_kernels
+from irlbench.sac.flat import FlatParameters
+from irlbench.sac.native import kernels as native_kernels
 from irlbench.networks import LOG_STD_MAX, EnsembleQ, GaussianPolicy, _LOG_2PI
 
 # activation applied in place, and its backward in place on the incoming grad, written in terms of the
@@ -115,7 +115,7 @@ class ManualSACUpdate:
     """Binds to one SAC agent's flat buffers; `__call__(batch, reward)` is one full SAC update."""
 
     def __init__(self, sac, precision: str = "fp32", native: bool | None = None):
-        """`native`: the update in C++ (irlbench/native.py; ReLU agents). None: wherever the kernels are
+        """`native`: the update in C++ (irlbench/sac/native.py; ReLU agents). None: wherever the kernels are
         built (IRLBENCH_NATIVE=0 turns them off); False: Python tensor ops only. With bf16 the C++ update runs
         the hidden-to-hidden products in bf16 (first layers, biases and the rest fp32); the Python ops run
         every hidden layer in bf16."""
@@ -281,7 +281,7 @@ class ManualSACUpdate:
         return shadows
 
     def _native_update(self, batch: dict[str, torch.Tensor], reward: torch.Tensor, alpha: float) -> dict:
-        """The update below in two C++ calls (irlbench/sac_native.cpp), Adam and the polyak step between."""
+        """The update below in two C++ calls (irlbench/sac/native.cpp), Adam and the polyak step between."""
         sac, cfg, actor, critic, target, policy = self.sac, self.cfg, self.actor, self.critic, self.target, self.actor_module
         a_low, c_low, t_low = (self._refreshed_shadows(net) for net in (actor, critic, target))
         native = self.native

@@ -1,4 +1,4 @@
-"""The C++ layer loops of the SAC update (irlbench/sac_native.cpp), built once per machine.
+"""The C++ layer loops of the SAC update (irlbench/sac/native.cpp), built once per machine.
 
 Built with torch's extension builder (g++ and ninja) into ~/.cache/irlbench (or $IRLBENCH_CACHE) on first
 use, about a minute; later processes load the built module in well under a second. Where it cannot be
@@ -18,7 +18,7 @@ import sys
 import warnings
 from pathlib import Path
 
-SOURCE = Path(__file__).with_name("sac_native.cpp")
+SOURCE = Path(__file__).with_name("native.cpp")
 
 
 def enabled() -> bool:

@@ -1,4 +1,4 @@
-// The layer loops of irlbench's hand-derived SAC update (irlbench/sac_update.py) in C++, fp32, ReLU.
+// The layer loops of irlbench's hand-derived SAC update (irlbench/sac/update.py) in C++, fp32, ReLU.
 //
 // Why: on one CPU thread the update's matrix products run near the machine's GEMM speed; what is left is
 // passes over the (n, B, H) activations between them and per-op dispatch from Python. Here each hidden
@@ -9,7 +9,7 @@
 //
 // Layouts (those of irlbench.networks): critic layers EnsembleLinear, weight (n, in, out), bias (n, 1, out);
 // actor layers nn.Linear, weight (out, in), bias (out). Gradient tensors are views into the flat grad
-// buffers (irlbench/flat.py) and are overwritten, never accumulated into.
+// buffers (irlbench/sac/flat.py) and are overwritten, never accumulated into.
 #include <torch/extension.h>
 
 #include <cmath>

@@ -41,8 +41,12 @@ def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypa
 
     tables = tmp_path / "tables"
     tables.mkdir()
-    for name in ("table1.yaml", "paper_table1.csv", "measured_speed.yaml", "demo.yaml"):
+    for name in ("table1.yaml", "paper_table1.csv", "demo.yaml"):
         shutil.copy(sweep.TABLES_DIR / name, tables / name)
+    import yaml  # SAC's measured speeds only: the methods' are what this test writes
+
+    speeds = yaml.safe_load((sweep.TABLES_DIR / "measured_speed.yaml").read_text())
+    (tables / "measured_speed.yaml").write_text(yaml.safe_dump({"env_steps_per_s": speeds["env_steps_per_s"]}))
     monkeypatch.setattr(sweep, "TABLES_DIR", tables)
     monkeypatch.setattr(runs, "REPO_ROOT", tmp_path)
     before = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])

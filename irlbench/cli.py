@@ -158,8 +158,10 @@ def cmd_transfer(args) -> int:
         summary["policies"][name] = {"folder": str(folder), "return_mean": float(last["return_mean"]),
                                      "return_std": float(last["return_std"]), "env_steps": int(last["env_steps"])}
         print(f"  {name:<28} {float(last['return_mean']):9.1f} ± {float(last['return_std']):.1f}  ({folder})")
-    expert = _expert_return(task)
-    if expert is not None:
+    from irlbench.tables import expert_returns
+
+    expert = expert_returns([task.name]).get(task.name)
+    if expert is not None and expert == expert:  # NaN: demos without a recorded expert return
         summary["policies"]["expert of the target task"] = {"return_mean": expert}
         print(f"  {'expert of the target task':<28} {expert:9.1f}  (envs/experts/{args.env})")
     groups = {name: rollout_xy(load_run(folder).algorithm, make_env(task), args.episodes, seed=1000)
@@ -172,18 +174,6 @@ def cmd_transfer(args) -> int:
     write_json(out_dir / "transfer.json", summary)
     print(f"trajectories: {figure}\nsummary: {out_dir / 'transfer.json'}")
     return 0
-
-
-def _expert_return(task) -> float | None:
-    import json
-
-    import numpy as np
-
-    path = task.expert_dir / "demos.npz"
-    if not path.exists():
-        return None
-    with np.load(path, allow_pickle=False) as z:
-        return json.loads(str(z["meta_json"])).get("expert_return_mean")
 
 
 def cmd_sweep(args) -> int:

@@ -47,6 +47,11 @@ Hopper-v4:
   n_expert_trajs: 10
   sac: &irl_sac {lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
   expert: &ppo_expert
+    # `expert.sac`: what `irlbench expert --algo sac` trains with on every MuJoCo task: the SAC paper's
+    # settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned temperature from alpha 1,
+    # 10k uniform-random steps first), not the IRL runs' profile above.
+    sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 1.0, learn_alpha: true,
+                     learning_starts: 10000}
     # SB3 PPO with its default hyperparameters and observation normalisation. (rl-baselines3-zoo's
     # tuned Hopper PPO was tried first: only 977, standing still, after 170k steps here.)
     algo: ppo
@@ -75,6 +80,7 @@ Walker2d-v4:
     eval_every: 10000
     n_demos: 25
     target_return: 5000
+    sac: *paper_sac
     ppo: {normalize_obs: true}
 
 HalfCheetah-v4:
@@ -94,6 +100,7 @@ HalfCheetah-v4:
     eval_every: 10000
     n_demos: 25
     target_return: 11000
+    sac: *paper_sac
     ppo: {normalize_obs: true}
 
 Ant-v4:
@@ -114,6 +121,7 @@ Ant-v4:
     eval_every: 10000
     n_demos: 15
     target_return: 5000
+    sac: *paper_sac
     ppo: {normalize_obs: true}
 
 Humanoid-v4:
@@ -134,6 +142,7 @@ Humanoid-v4:
     eval_every: 10000
     n_demos: 25
     target_return: 5000
+    sac: *paper_sac
     ppo: {normalize_obs: true}
 
 # The v5 MuJoCo tasks: the versions Minari's mujoco/<env>/expert-v0 datasets were recorded on (Minari
@@ -149,7 +158,8 @@ Hopper-v5:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: ppo, steps: 400000, eval_every: 10000, n_demos: 25, target_return: 3000, ppo: {normalize_obs: true}}
+  expert: {algo: ppo, steps: 400000, eval_every: 10000, n_demos: 25, target_return: 3000, ppo: {normalize_obs: true},
+           sac: *paper_sac}
 
 Walker2d-v5:
   summary: "MuJoCo biped walker (v5), 1000 steps, terminates when it falls"
@@ -159,7 +169,8 @@ Walker2d-v5:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true}}
+  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true},
+           sac: *paper_sac}
 
 HalfCheetah-v5:
   summary: "MuJoCo cheetah (v5), 1000 steps, never terminates"
@@ -169,7 +180,8 @@ HalfCheetah-v5:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 11000, ppo: {normalize_obs: true}}
+  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 11000, ppo: {normalize_obs: true},
+           sac: *paper_sac}
 
 Ant-v5:
   summary: "MuJoCo quadruped (v5, contact forces observed), 1000 steps, terminates when unhealthy"
@@ -179,7 +191,8 @@ Ant-v5:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true}}
+  expert: {algo: ppo, steps: 1000000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true},
+           sac: *paper_sac}
 
 Humanoid-v5:
   summary: "MuJoCo humanoid (v5), 1000 steps, terminates when it falls"
@@ -189,7 +202,8 @@ Humanoid-v5:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
-  expert: {algo: ppo, steps: 500000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true}}
+  expert: {algo: ppo, steps: 500000, eval_every: 10000, n_demos: 25, target_return: 5000, ppo: {normalize_obs: true},
+           sac: *paper_sac}
 
 GridWorld-v0:
   summary: "7x7 grid, random start, fixed goal, state-only reward -distance to goal: exact reward recovery"

@@ -77,7 +77,8 @@ def cmd_expert(args) -> int:
         task = dataclasses.replace(task, expert=build_dataclass(ExpertSpec, {**to_plain(task.expert), **changes}, "expert"))
     demos = ensure_expert(task, seed=args.seed, n_demos=args.n_demos,
                           deterministic=None if args.stochastic is None else not args.stochastic,
-                          out=args.out, progress=not args.no_progress, rollout_only=args.rollout_only)
+                          out=args.out, progress=not args.no_progress, rollout_only=args.rollout_only,
+                          work_root=args.work)
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
@@ -452,6 +453,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=int, default=None, help="expert training env steps (default: task spec)")
     s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
     s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
+    s.add_argument("--work", default=None, help="folder for the training's checkpoints (default: "
+                   "$IRLBENCH_EXPERT_WORK, else results/experts); a training resumes from the checkpoint there")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.add_argument("--minari", action="store_true",
                    help="also write the demos as a local Minari dataset (irlbench/<task>/expert-v0)")

@@ -13,6 +13,7 @@ A second call with the same settings returns the cached demos at once.
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -33,9 +34,15 @@ from irlbench.sac import SAC, EnvStepper, SACConfig
 DEMOS_FILE, POLICY_FILE, POLICY_META_FILE, TRAINING_FILE = "demos.npz", "policy.pt", "policy.json", "training.json"
 
 
-def work_dir_for(task: TaskSpec, seed: int = 0) -> Path:
-    """Where expert training keeps its checkpoint and log (git-ignored), one per algo and seed."""
-    return REPO_ROOT / "results" / "experts" / task.name / f"{task.expert.algo}-seed{seed}"
+EXPERT_WORK_ENV = "IRLBENCH_EXPERT_WORK"
+
+
+def work_dir_for(task: TaskSpec, seed: int = 0, root: Path | None = None) -> Path:
+    """Where expert training keeps its checkpoint and history, one per task, algo and seed: under `root`, else
+    $IRLBENCH_EXPERT_WORK, else results/experts (git-ignored). A folder outside the work tree survives a clean
+    checkout; a training resumes from whatever checkpoint is there."""
+    root = Path(root or os.environ.get(EXPERT_WORK_ENV) or REPO_ROOT / "results" / "experts")
+    return root / task.name / f"{task.expert.algo}-seed{seed}"
 
 
 # -- exported expert policies ----------------------------------------------------------------
@@ -346,7 +353,8 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
 
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
-                  out: Path | None = None, progress: bool = True, rollout_only: bool = False) -> ExpertDemos:
+                  out: Path | None = None, progress: bool = True, rollout_only: bool = False,
+                  work_root: Path | None = None) -> ExpertDemos:
     """Cached demos if they match the request, else train/resume the expert and roll out.
     `rollout_only`: no training and no cache: roll the demos out again from the kept expert policy."""
     out = Path(out) if out else task.expert_dir
@@ -372,7 +380,7 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     if task.expert.algo == "maze_walker":
         policy, training = _maze_walker_expert(task, seed, progress)
     else:
-        work = work_dir_for(task, seed)
+        work = work_dir_for(task, seed, work_root)
         policy = train_expert(task, seed, progress, work)
         training = json.loads((work / TRAINING_FILE).read_text())
     demos = rollout_demos(policy_act_fn(policy, seed), task, n_demos, seed, deterministic)

@@ -55,7 +55,7 @@ def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch):
     out = tmp_path / "out"
     # reuse the committed expert policy instead of training one
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: load_policy(get_task("InvertedPendulum-v4").expert_dir))
-    monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0: get_task("InvertedPendulum-v4").expert_dir)
+    monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: get_task("InvertedPendulum-v4").expert_dir)
     demos = ensure_expert(task, seed=5, out=out, progress=False)
     assert demos.n_episodes == 2 and demos.qpos.shape == (demos.observations.shape[0], 2)
     env = make_env(task)
@@ -77,7 +77,7 @@ def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkey
     target = dataclasses.replace(tiny("Pendulum-v1", algo="ppo", steps=64, eval_every=64, eval_episodes=1, ppo=ppo,
                                       warm_start="PendulumSource"), name="PendulumTarget", gym_id="Pendulum-v1")
     monkeypatch.setattr(irlbench.envs, "get_task", lambda name: {"PendulumSource": source}[name])
-    monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0: tmp_path / task.name)
+    monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0, root=None: tmp_path / task.name)
     (tmp_path / "PendulumTarget").mkdir()
     train_expert(source, 0, False, tmp_path / "Pendulum-v1")
     loaded = []

@@ -48,9 +48,10 @@ Hopper-v4:
   sac: &irl_sac {lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
   expert: &ppo_expert
     # `expert.sac`: what `irlbench expert --algo sac` trains with on every MuJoCo task: the SAC paper's
-    # settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned temperature from alpha 1,
-    # 10k uniform-random steps first), not the IRL runs' profile above.
-    sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 1.0, learn_alpha: true,
+    # settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned temperature, 10k uniform-random
+    # steps first), not the IRL runs' profile above. The temperature starts at 0.2 (softlearning's starts
+    # at 1; it is learned either way).
+    sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
                      learning_starts: 10000}
     # SB3 PPO with its default hyperparameters and observation normalisation. (rl-baselines3-zoo's
     # tuned Hopper PPO was tried first: only 977, standing still, after 170k steps here.)

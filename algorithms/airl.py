@@ -16,6 +16,8 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
   components) is the policy's mass in the last 1e-3 of the range over that width
   (GaussianPolicy.log_prob), not the density at +-(1 - 1e-6), which was ~-100 per saturated dimension
   and saturated the discriminator's logit on most expert rows.
+- Where the demos record the tanh preimage of their (mean) actions (SAC experts' demos; ExpertDemos.raw_actions),
+  log pi(a_E|s) is the exact density through that preimage (GaussianPolicy.log_prob_pre_squash), no bin.
 - With absorbing states, log pi is 0 at s_abs (its zero action is not the policy's): D = sigmoid(f) there.
 """
 
@@ -41,6 +43,7 @@ class AIRLConfig(AdversarialConfig):
 class AIRL(AdversarialIRL):
     name = "airl"
     Config = AIRLConfig
+    uses_raw_actions = True
 
     def build_discriminator(self) -> None:
         cfg = self.cfg
@@ -63,7 +66,10 @@ class AIRL(AdversarialIRL):
 
     def logits(self, b: dict) -> torch.Tensor:
         with torch.no_grad():
-            log_pi = self.sac.actor.log_prob(b["obs"], b["act"])
+            if "raw_act" in b:  # a squashed expert's mean actions: the exact density through their preimage
+                log_pi = self.sac.actor.log_prob_pre_squash(b["obs"], b["raw_act"])
+            else:
+                log_pi = self.sac.actor.log_prob(b["obs"], b["act"])
             if self.cfg.absorbing:
                 # the zero action at s_abs is no choice of the policy: there D = sigmoid(f), so what ending an
                 # episode is worth must show in f, not in an untrained log pi at s_abs

@@ -54,6 +54,8 @@ class TaskSpec:
     eval_every: int = 5000            # env steps between evaluations
     eval_episodes: int = 10           # deterministic evaluation episodes
     n_expert_trajs: int = 10          # expert trajectories handed to an algorithm
+    demo_selection: dict = field(default_factory=dict)  # which recorded demos may be handed (data.select_episodes):
+                                      # full_length (no fall), min_return (no stall); {}: all, in file order
     sac: dict = field(default_factory=dict)  # SAC settings shared by all algorithms on the task
     expert: ExpertSpec = field(default_factory=ExpertSpec)
     obs_labels: tuple[str, ...] = ()  # names of the first observation dimensions (trajectory figures)
@@ -63,6 +65,12 @@ class TaskSpec:
         positive(f"task {self.name}", horizon=self.horizon, total_steps=self.total_steps,
                  eval_every=self.eval_every, eval_episodes=self.eval_episodes,
                  n_expert_trajs=self.n_expert_trajs)
+        from irlbench.data import SELECTION_KEYS
+
+        unknown = sorted(set(self.demo_selection) - set(SELECTION_KEYS))
+        if unknown:
+            raise UserError(f"task {self.name}: demo_selection has unknown key(s) {', '.join(unknown)}; "
+                            f"accepted: {', '.join(SELECTION_KEYS)}")
 
     @property
     def env_id(self) -> str:

@@ -52,6 +52,7 @@ def absorbing_transitions(t: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     out = {"obs": np.concatenate([obs, np.tile(s_abs, (k, 1))]),
            "next_obs": np.concatenate([nxt, np.tile(s_abs, (k, 1))]),
            "terminated": np.zeros(len(obs) + k, dtype=np.float32)}
-    if "act" in t:  # observation-only demos have none
-        out["act"] = np.concatenate([t["act"], np.zeros((k, t["act"].shape[1]), np.float32)])
+    for key in ("act", "raw_act"):  # observation-only demos have no actions; raw_act: see ExpertDemos.raw_actions
+        if key in t:
+            out[key] = np.concatenate([t[key], np.zeros((k, t[key].shape[1]), np.float32)])
     return out

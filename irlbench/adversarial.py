@@ -75,6 +75,7 @@ def gradient_penalty(disc, expert_x: torch.Tensor, agent_x: torch.Tensor, genera
 
 class AdversarialIRL(Algorithm):
     Config = AdversarialConfig
+    uses_raw_actions = False  # AIRL: expert batches carry the actions' tanh preimages where the demos hold them
 
     def __init__(self, cfg: AdversarialConfig, ctx: Context):
         super().__init__(cfg, ctx)
@@ -82,9 +83,12 @@ class AdversarialIRL(Algorithm):
         env = AbsorbingIndicator(ctx.env) if cfg.absorbing else ctx.env
         self.sac, self.stepper = online_agent(ctx, self.obs_dim, env, absorbing=cfg.absorbing)
         expert = ctx.expert_demos.transitions()
+        raw = ctx.expert_demos.raw_actions() if self.uses_raw_actions else None
+        if raw is not None:
+            expert["raw_act"] = raw
         expert = absorbing_transitions(expert) if cfg.absorbing else {
             "obs": expert["obs"], "next_obs": expert["next_obs"], "terminated": expert["terminated"].astype(np.float32),
-            **({"act": expert["act"]} if "act" in expert else {})}
+            **{k: expert[k] for k in ("act", "raw_act") if k in expert}}
         self.expert = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in expert.items()}
         self.build_discriminator()
         self.disc_opt = torch.optim.Adam(self.disc_parameters(), lr=cfg.disc_lr)

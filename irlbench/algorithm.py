@@ -33,6 +33,8 @@ class RunConfig:
     divergence_bound: float | None = None   # a metric above this in magnitude ... (None: 1e10)
     divergence_patience: int | None = None  # ... for this many iterations in a row = diverged (None: 3)
     tensorboard: bool = False      # also write eval/train scalars as TensorBoard events (<run>/tensorboard/)
+    demo_actions: str | None = None  # which demo actions a run is handed: executed (None), mean or sampled
+                                     # (the expert's at the same states; needs demos that store them)
 
     def __post_init__(self):
         from irlbench.config import positive

@@ -9,6 +9,10 @@ dataset with the episodes concatenated:
   truncations    (sum(T_i),)             bool
   episode_lengths (N,)                   int64
   qpos, qvel     (sum(T_i + 1), n)       float64   MuJoCo state at each observation (optional)
+  mean_actions, sampled_actions (sum(T_i), act_dim) float32  the expert policy's mean action and one sample
+                 at each state (optional; `actions` are the executed ones, meta "executed_actions" says which)
+  raw_means      (sum(T_i), act_dim)     float32   the policy's mean before squashing (meta "raw_means":
+                 tanh_preimage, normalised units) or before clipping (unclipped_env_units); optional
   meta_json      ()                      str       metadata (task, versions, seed, returns, ...)
 Minari datasets (the Farama standard) load through the same `load_demos`.
 """
@@ -30,6 +34,8 @@ from irlbench.errors import UserError, one_line
 FORMAT_VERSION = 1
 REQUIRED = ("observations", "actions", "rewards", "terminations", "truncations", "episode_lengths")
 OPTIONAL_FOR_LFO = ("actions",)  # learning from observation reads no actions; such demos may lack them
+ACTION_RECORDS = ("mean_actions", "sampled_actions", "raw_means")  # optional, one row per transition
+DEMO_ACTIONS = {"executed": "actions", "mean": "mean_actions", "sampled": "sampled_actions"}  # run.demo_actions
 
 
 @dataclass
@@ -43,6 +49,9 @@ class ExpertDemos:
     qpos: np.ndarray | None = None
     qvel: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
+    mean_actions: np.ndarray | None = None
+    sampled_actions: np.ndarray | None = None
+    raw_means: np.ndarray | None = None
 
     # -- views ---------------------------------------------------------------------------
     @property
@@ -85,7 +94,31 @@ class ExpertDemos:
 
     def without_actions(self) -> ExpertDemos:
         """The same demos with the actions removed (learning from observation never sees them)."""
-        return dataclasses.replace(self, actions=None)
+        return dataclasses.replace(self, actions=None, **{k: None for k in ACTION_RECORDS})
+
+    def with_actions(self, kind: str, source: str = "demos") -> ExpertDemos:
+        """The demos with `actions` replaced by the expert's mean or sampled actions at the same states
+        (run.demo_actions); "executed" keeps them. Raw means stay only where they belong to the actions now held."""
+        if kind not in DEMO_ACTIONS:
+            raise UserError(f"run.demo_actions must be one of {', '.join(DEMO_ACTIONS)}, got {kind!r}")
+        if kind == "executed":
+            return self
+        chosen = getattr(self, DEMO_ACTIONS[kind])
+        if chosen is None:
+            raise UserError(f"{source}: run.demo_actions={kind} needs demos that store the expert's {kind} actions "
+                            f"(irlbench expert writes them; these hold only the executed ones)")
+        meta = {**self.meta, "executed_actions_replaced_by": kind}
+        keep_raw = kind == "mean"  # a sampled action's raw value is not the raw mean
+        return dataclasses.replace(self, actions=chosen, meta=meta, raw_means=self.raw_means if keep_raw else None)
+
+    def raw_actions(self) -> np.ndarray | None:
+        """The tanh preimage of each row's action, where the demos hold it exactly (mean actions of a squashed
+        policy): lets a squashed learner's log pi of an expert action skip inverting tanh at the bound."""
+        executed_is_mean = self.meta.get("executed_actions", "mean") == "mean" or \
+            self.meta.get("executed_actions_replaced_by") == "mean"
+        if self.raw_means is None or self.meta.get("raw_means") != "tanh_preimage" or not executed_is_mean:
+            return None
+        return self.raw_means
 
     def episode_returns(self) -> np.ndarray:
         ends = np.cumsum(self.episode_lengths)
@@ -94,13 +127,28 @@ class ExpertDemos:
     def subset(self, n: int) -> ExpertDemos:
         """The first n episodes (as the reference code takes them)."""
         if n > self.n_episodes:
-            raise UserError(f"asked for {n} expert trajectories but the demos hold only {self.n_episodes}")
+            chosen = (f" that pass the task's demo_selection {self.meta['selection']} (of "
+                      f"{self.meta.get('episodes_in_file')} recorded)") if self.meta.get("selection") else ""
+            raise UserError(f"asked for {n} expert trajectories but the demos hold only {self.n_episodes}{chosen}")
         t = int(self.episode_lengths[:n].sum())
         o = t + n
-        return ExpertDemos(self.observations[:o], None if self.actions is None else self.actions[:t], self.rewards[:t], self.terminations[:t],
-                           self.truncations[:t], self.episode_lengths[:n],
-                           None if self.qpos is None else self.qpos[:o],
-                           None if self.qvel is None else self.qvel[:o], dict(self.meta))
+        return self.episodes(np.arange(n))
+
+    def episodes(self, which: np.ndarray) -> ExpertDemos:
+        """The episodes at these indices, in that order."""
+        which = np.asarray(which, dtype=np.int64)
+        obs_starts = np.concatenate([[0], np.cumsum(self.episode_lengths + 1)[:-1]])
+        act_starts = np.concatenate([[0], np.cumsum(self.episode_lengths)[:-1]])
+        obs_rows = np.concatenate([np.arange(obs_starts[i], obs_starts[i] + self.episode_lengths[i] + 1) for i in which])
+        act_rows = np.concatenate([np.arange(act_starts[i], act_starts[i] + self.episode_lengths[i]) for i in which])
+
+        def take(arr, rows):
+            return None if arr is None else arr[rows]
+
+        return ExpertDemos(self.observations[obs_rows], take(self.actions, act_rows), self.rewards[act_rows],
+                           self.terminations[act_rows], self.truncations[act_rows], self.episode_lengths[which],
+                           take(self.qpos, obs_rows), take(self.qvel, obs_rows), dict(self.meta),
+                           **{k: take(getattr(self, k), act_rows) for k in ACTION_RECORDS})
 
     # -- validation ----------------------------------------------------------------------
     def validate(self, source: str = "demos") -> None:
@@ -117,7 +165,13 @@ class ExpertDemos:
             if arr.ndim != ndim or arr.shape[0] != rows:
                 raise UserError(f"{source}: {name} has shape {arr.shape}, expected ({rows}{', d' if ndim == 2 else ''}) "
                                 f"for {n} episodes of {t} steps")
-        for name in ("observations", "actions", "rewards"):
+        for name in ACTION_RECORDS:
+            arr = getattr(self, name)
+            if arr is not None and (arr.ndim != 2 or arr.shape[0] != t or
+                                    (self.actions is not None and arr.shape[1] != self.actions.shape[1])):
+                raise UserError(f"{source}: {name} has shape {arr.shape}, expected one row of the action's width "
+                                f"per transition ({t})")
+        for name in ("observations", "actions", "rewards", *ACTION_RECORDS):
             arr = getattr(self, name)
             if arr is None:
                 continue
@@ -177,7 +231,7 @@ class ExpertDemos:
         from irlbench.runs import atomic_write
 
         arrays = {name: getattr(self, name) for name in REQUIRED if getattr(self, name) is not None}
-        for name in ("qpos", "qvel"):
+        for name in ("qpos", "qvel", *ACTION_RECORDS):
             if getattr(self, name) is not None:
                 arrays[name] = getattr(self, name)
         arrays["meta_json"] = np.array(json.dumps({"format_version": FORMAT_VERSION, **self.meta}))
@@ -186,6 +240,34 @@ class ExpertDemos:
             np.savez_compressed(f, **arrays)
 
         atomic_write(Path(path), write, binary=True)
+
+
+SELECTION_KEYS = ("full_length", "min_return")
+
+
+def select_episodes(demos: ExpertDemos, rule: dict, source: str = "demos") -> ExpertDemos:
+    """The episodes a task's `demo_selection` rule lets a run be handed, in file order: `full_length: true`
+    keeps episodes that did not terminate (no fall), `min_return: X` those whose return is at least X (no
+    stall). Every episode stays in the file; the kept indices and the rule go into the demos' metadata (and
+    from there into the run's meta.json). An empty rule keeps all."""
+    unknown = sorted(set(rule) - set(SELECTION_KEYS))
+    if unknown:
+        raise UserError(f"demo_selection: unknown key(s) {', '.join(unknown)}; accepted: {', '.join(SELECTION_KEYS)}")
+    if not rule:
+        return demos
+    keep = np.ones(demos.n_episodes, dtype=bool)
+    if rule.get("full_length"):
+        ends = np.cumsum(demos.episode_lengths) - 1
+        keep &= ~demos.terminations[ends]
+    if rule.get("min_return") is not None:
+        keep &= demos.episode_returns() >= float(rule["min_return"])
+    kept = np.flatnonzero(keep)
+    if len(kept) == 0:
+        raise UserError(f"{source}: no episode passes the task's demo_selection {rule} (of {demos.n_episodes})")
+    out = demos.episodes(kept)
+    out.meta = {**demos.meta, "selection": dict(rule), "selected_episodes": kept.tolist(),
+                "episodes_in_file": demos.n_episodes}
+    return out
 
 
 def load_npz(path: Path) -> ExpertDemos:
@@ -223,7 +305,7 @@ def load_npz(path: Path) -> ExpertDemos:
         if not isinstance(meta, dict):
             raise UserError(f"{path}: metadata (meta_json) must be a JSON object, got {type(meta).__name__}")
     demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"),  # type: ignore[arg-type]
-                        meta=meta)  # validate() below names a missing or ill-typed array
+                        meta=meta, **{k: arrays.get(k) for k in ACTION_RECORDS})  # validate() below names a missing or ill-typed array
     demos.validate(str(path))
     return demos
 

@@ -87,28 +87,48 @@ def _maze_walker(task_name: str, walker: GaussianPolicy):
     return MazeWalkerExpert(walker, make_env(get_task(task_name)).unwrapped.maze, task_name)
 
 
-def policy_act_fn(policy, seed: int = 0):
-    """act(obs, deterministic) -> action for a kept expert policy (see load_policy)."""
+def policy_step_fn(policy, seed: int = 0):
+    """step(obs, deterministic) -> (executed action, record) for a kept expert policy (see load_policy). The
+    record holds, at that state, the policy's mean action, one sampled action (the executed one when not
+    deterministic), and the raw mean: for a tanh-squashed policy its preimage u (normalised units, what an
+    exact log pi needs), for an unsquashed one (PPO experts) the mean before clipping to the box (env units)."""
     from irlbench.envs.maze_walker import MazeWalkerExpert
 
     if isinstance(policy, MazeWalkerExpert):
-        walker_act = policy_act_fn(policy.walker, seed)
-        return lambda obs, deterministic: walker_act(policy.walker_obs(obs), deterministic)
+        walker_step = policy_step_fn(policy.walker, seed)
+        return lambda obs, deterministic: walker_step(policy.walker_obs(obs), deterministic)
     generator = torch.Generator().manual_seed(seed)
+    squash = policy.arch["squash"]
+
+    def to_env(u: torch.Tensor) -> torch.Tensor:
+        if squash:
+            return torch.tanh(u) * policy._scale + policy._bias
+        return torch.maximum(torch.minimum(u, policy.action_high), policy.action_low)
 
     @torch.inference_mode()
-    def act(obs, deterministic: bool):
-        o = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)
-        if deterministic:
-            a, _ = policy(o, deterministic=True, with_log_prob=False)
-        else:
-            mean, log_std = policy.distribution_params(o)
-            u = mean + log_std.exp() * torch.randn(mean.shape, generator=generator)
-            a = torch.tanh(u) * policy._scale + policy._bias if policy.arch["squash"] else \
-                torch.maximum(torch.minimum(u, policy.action_high), policy.action_low)
-        return a.squeeze(0).numpy()
+    def step(obs, deterministic: bool):
+        mean, log_std = policy.distribution_params(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))
+        u_sampled = mean + log_std.exp() * torch.randn(mean.shape, generator=generator)
+        record = {"mean_actions": to_env(mean)[0].numpy(), "sampled_actions": to_env(u_sampled)[0].numpy(),
+                  "raw_means": mean[0].numpy()}
+        return (record["mean_actions"] if deterministic else record["sampled_actions"]), record
 
-    return act
+    return step
+
+
+def policy_act_fn(policy, seed: int = 0):
+    """act(obs, deterministic) -> action for a kept expert policy (see load_policy)."""
+    step = policy_step_fn(policy, seed)
+    return lambda obs, deterministic: step(obs, deterministic)[0]
+
+
+def raw_mean_space(policy) -> str:
+    """What a policy's `raw_means` record holds (said in the demos' metadata)."""
+    from irlbench.envs.maze_walker import MazeWalkerExpert
+
+    if isinstance(policy, MazeWalkerExpert):
+        policy = policy.walker
+    return "tanh_preimage" if policy.arch["squash"] else "unclipped_env_units"
 
 
 # -- training --------------------------------------------------------------------------------
@@ -316,11 +336,14 @@ def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Pat
 
 # -- demonstrations --------------------------------------------------------------------------
 def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -> ExpertDemos:
-    """n episodes of act(obs, deterministic), with MuJoCo states where the env has them."""
+    """n episodes of act(obs, deterministic), with MuJoCo states where the env has them. `act` returns the
+    executed action, or (action, record) with the policy's mean, sampled and raw-mean actions at that state
+    (policy_step_fn), which the demos then hold too."""
     env = make_env(task)
     env.reset(seed=0)  # some envs (Pendulum) have no state before their first reset
     has_state = sim_state(env) is not None
     obs_l, act_l, rew_l, term_l, trunc_l, lengths, qpos_l, qvel_l = [], [], [], [], [], [], [], []
+    records: dict[str, list] = {}
     for i in range(n):
         obs, _ = env.reset(seed=seed * 100_000 + i)
         states, qp, qv = [obs], [], []
@@ -331,6 +354,10 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
         done, steps = False, 0
         while not done:
             a = act(obs, deterministic)
+            if isinstance(a, tuple):
+                a, record = a
+                for key, value in record.items():
+                    records.setdefault(key, []).append(value)
             obs, r, terminated, truncated, _ = env.step(a)
             states.append(obs)
             act_l.append(a)
@@ -349,7 +376,8 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
         lengths.append(steps)
     return ExpertDemos(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32), np.asarray(rew_l, np.float32),
                        np.asarray(term_l, bool), np.asarray(trunc_l, bool), np.asarray(lengths, np.int64),
-                       np.asarray(qpos_l) if has_state else None, np.asarray(qvel_l) if has_state else None)
+                       np.asarray(qpos_l) if has_state else None, np.asarray(qvel_l) if has_state else None,
+                       **{k: np.asarray(v, np.float32) for k, v in records.items()})
 
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
@@ -365,8 +393,8 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         if task.expert.algo == "exact":
             return _exact_expert(task, seed, n_demos, deterministic, out)
         policy = load_policy(out)
-        demos = rollout_demos(policy_act_fn(policy, seed), task, n_demos, seed, deterministic)
-        _finish_demos(demos, task, seed, n_demos, deterministic, json.loads((out / TRAINING_FILE).read_text()))
+        demos = rollout_demos(policy_step_fn(policy, seed), task, n_demos, seed, deterministic)
+        _finish_demos(demos, task, seed, n_demos, deterministic, json.loads((out / TRAINING_FILE).read_text()), policy)
         demos.save(demos_path)
         return demos
     if demos_path.exists():
@@ -383,8 +411,8 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         work = work_dir_for(task, seed, work_root)
         policy = train_expert(task, seed, progress, work)
         training = json.loads((work / TRAINING_FILE).read_text())
-    demos = rollout_demos(policy_act_fn(policy, seed), task, n_demos, seed, deterministic)
-    _finish_demos(demos, task, seed, n_demos, deterministic, training)
+    demos = rollout_demos(policy_step_fn(policy, seed), task, n_demos, seed, deterministic)
+    _finish_demos(demos, task, seed, n_demos, deterministic, training, policy)
     save_policy(policy, out)
     write_json(out / TRAINING_FILE, training)
     demos.save(demos_path)
@@ -432,7 +460,7 @@ def _exact_expert(task: TaskSpec, seed: int, n_demos: int, deterministic: bool, 
 
 
 def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, deterministic: bool,
-                  training: dict) -> None:
+                  training: dict, policy=None) -> None:
     env = make_env(task)
     rand = random_policy_return(env, n_episodes=10, seed=seed)
     returns = demos.episode_returns()
@@ -444,5 +472,10 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return")},
         "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
         "source": "irlbench expert",
+        # `actions` are the executed ones (mean actions when deterministic, else sampled); the policy's mean,
+        # a sample and its raw mean at the same states are stored beside them (run.demo_actions picks one)
+        "executed_actions": "mean" if deterministic else "sampled",
     }
+    if demos.raw_means is not None and policy is not None:
+        demos.meta["raw_means"] = raw_mean_space(policy)
     demos.validate("new demos")

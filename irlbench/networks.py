@@ -118,6 +118,16 @@ class GaussianPolicy(nn.Module):
         per_dim = torch.where(at_edge, edge_mass - math.log(ACTION_EDGE), interior)
         return per_dim.sum(-1) - torch.log(self._scale).sum()
 
+    def log_prob_pre_squash(self, obs: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        """Exact log-density of the squashed action tanh(u) (env units) given its preimage u, as a squashed
+        expert's demos record it: no tanh inversion, so a mean action at the bound is no special case."""
+        if not self.arch["squash"]:
+            raise ValueError("log_prob_pre_squash is defined for tanh-squashed policies only")
+        mean, log_std = self.distribution_params(obs)
+        per_dim = (-0.5 * ((u - mean) / log_std.exp()) ** 2 - log_std - 0.5 * _LOG_2PI
+                   - 2 * (math.log(2) - u - F.softplus(-2 * u)))
+        return per_dim.sum(-1) - torch.log(self._scale).sum()
+
     def entropy_estimate(self, obs: torch.Tensor) -> torch.Tensor:
         """Entropy of the pre-squash Gaussian (exact for squash=False)."""
         _, log_std = self.distribution_params(obs)

@@ -31,7 +31,7 @@ from tqdm.auto import tqdm
 from irlbench import registry
 from irlbench.algorithm import Algorithm, Context, RunConfig
 from irlbench.config import build_dataclass, deep_merge, load_yaml, to_plain
-from irlbench.data import load_demos
+from irlbench.data import load_demos, select_episodes
 from irlbench.envs import TaskSpec, get_task, make_env, task_names
 from irlbench.errors import UserError, one_line
 from irlbench.evaluate import evaluate, normalised_score
@@ -151,12 +151,15 @@ def _finite(metrics: dict[str, float]) -> None:
 
 
 LOGGING_ONLY = {"run": ("tensorboard",)}  # settings that change what is logged, not what is learned
+# how the task's expert is trained: the demos a run reads are checked on their own (check_task), so a change
+# of the expert's recipe (a new expert) does not make stored runs incomparable by itself
+NOT_COMPARED = {"task_spec": ("expert",)}
 
 
 def comparable(config: dict) -> dict:
     """A run config without its logging-only settings: switching TensorBoard on resumes a run, not refuses it."""
     out = dict(config)
-    for block, keys in LOGGING_ONLY.items():
+    for block, keys in {**LOGGING_ONLY, **NOT_COMPARED}.items():
         if isinstance(out.get(block), dict):
             out[block] = {k: v for k, v in out[block].items() if k not in keys}
     return out
@@ -196,13 +199,26 @@ class Trainer:
             elif demos.actions is None:
                 raise UserError(f"{source}: the demos hold no actions; only learning-from-observation runs can use "
                                 f"them (--set lfo=true with {', '.join(registry.lfo_names())})")
-            demos = demos.subset(cfg.run.n_expert_trajs)
+            else:
+                demos = demos.with_actions(cfg.run.demo_actions or "executed", source)
+            demos = select_episodes(demos, cfg.task.demo_selection, source).subset(cfg.run.n_expert_trajs)
         env = None if cls.offline else make_env(cfg.task)
         ctx = Context(task=cfg.task, demos=demos, sac=cfg.sac, run=cfg.run, seed=cfg.seed, env=env, eval_env=eval_env)
         torch.manual_seed(cfg.seed)
         np.random.seed(cfg.seed)
         self.eval_env = eval_env
         return cls(cfg.algorithm, ctx)
+
+    @staticmethod
+    def _demo_metadata(algo: Algorithm) -> dict:
+        """Which demo episodes the run was handed, how they were chosen and which actions they hold."""
+        demos = algo.ctx.demos
+        if demos is None:
+            return {}
+        m = demos.meta
+        return {"demos": {"episodes": m.get("selected_episodes", list(range(demos.n_episodes)))[:demos.n_episodes],
+                          "selection": m.get("selection"), "actions": m.get("executed_actions_replaced_by")
+                          or m.get("executed_actions", "executed"), "return_mean": float(demos.episode_returns().mean())}}
 
     def _check_folder(self) -> str:
         """'fresh', 'resume' or 'complete'; a folder holding another config is refused."""
@@ -238,7 +254,7 @@ class Trainer:
                         (self.folder / stale).unlink(missing_ok=True)
                     shutil.rmtree(self.folder / TENSORBOARD_DIR, ignore_errors=True)
                     write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
-                    write_json(self.folder / "meta.json", run_metadata(self.argv))
+                    write_json(self.folder / "meta.json", {**run_metadata(self.argv), **self._demo_metadata(algo)})
                 write_json(self.folder / "status.json", {"status": "running"})
                 self.scalars = ScalarLog(self.folder, int(counters["progress"]) + 1 if mode == "resume" else None) \
                     if self.cfg.run.tensorboard else None

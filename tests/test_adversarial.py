@@ -194,3 +194,47 @@ def test_airl_log_pi_of_actions_at_the_bound_is_finite_and_honest():
     expected = (-0.5 * ((u - math.atanh(0.9995)) / 0.3) ** 2 - math.log(0.3) - 0.5 * math.log(2 * math.pi)
                 - math.log(1 - 0.5 ** 2) - math.log(2.0))
     assert abs(lp(0.5) - expected) < 1e-3
+
+
+def test_log_pi_through_the_recorded_preimage_is_exact_where_tanh_saturates():
+    """A squashed expert's mean action recorded with its tanh preimage u: log pi through u equals the
+    tanh-Gaussian density through atanh in the interior, and stays the exact density where tanh(u) rounds
+    to the bound in float32 (u = 10), where inverting tanh has nothing left to invert."""
+    from irlbench.networks import GaussianPolicy
+
+    torch.manual_seed(0)
+    policy = GaussianPolicy(2, 1, (8,), squash=True, action_low=np.array([-2.0]), action_high=np.array([2.0]))
+    obs = torch.randn(3, 2)
+    u = torch.tensor([[-0.7], [0.2], [1.1]])
+    assert torch.allclose(policy.log_prob_pre_squash(obs, u), policy.log_prob(obs, torch.tanh(u) * 2.0), atol=1e-4)
+    far = torch.full((3, 1), 10.0)
+    assert float(torch.tanh(far[0, 0])) == 1.0
+    mean, log_std = policy.distribution_params(obs)
+    gauss = torch.distributions.Normal(mean, log_std.exp()).log_prob(far).sum(-1)
+    jacobian = torch.log(2.0 * (1 - torch.tanh(far.double()) ** 2)).sum(-1).float()  # d(2 tanh u)/du
+    assert torch.allclose(policy.log_prob_pre_squash(obs, far), gauss - jacobian, atol=1e-3)
+
+
+def test_airl_reads_the_expert_preimages_when_the_demos_hold_them(tmp_path):
+    from irlbench.experts import _finish_demos, policy_step_fn, rollout_demos
+    from irlbench.networks import GaussianPolicy
+
+    task = __import__("irlbench.envs", fromlist=["get_task"]).get_task("Pendulum-v1")
+    torch.manual_seed(1)
+    expert = GaussianPolicy(3, 1, (8,), action_low=np.array([-2.0]), action_high=np.array([2.0])).eval()
+    demos = rollout_demos(policy_step_fn(expert, 0), task, 1, 0, True)
+    _finish_demos(demos, task, 0, 1, True, {"algo": "sac", "steps": 0, "seed": 0, "best_return": None, "wall_s": 0.0,
+                                            "target_return": None}, expert)
+    demos.save(tmp_path / "demos.npz")
+    for absorbing in (False, True):
+        algo = build("airl", tmp_path / str(absorbing), absorbing=absorbing,
+                     run={**FAST.get("run", {}), "demos": str(tmp_path / "demos.npz"), "n_expert_trajs": 1})
+        assert torch.allclose(algo.expert["raw_act"][:200], torch.as_tensor(demos.raw_means))
+        b = algo.expert_batch(16)
+        f = algo.shaped(b)
+        want = f - algo.sac.actor.log_prob_pre_squash(b["obs"], b["raw_act"])
+        assert torch.allclose(algo.logits(b), want, atol=1e-5)
+    # the sampled actions' demos carry no preimage of their actions: the bin-aware log pi then
+    sampled_run = build("airl", tmp_path / "sampled", run={**FAST.get("run", {}), "demos": str(tmp_path / "demos.npz"),
+                                                         "n_expert_trajs": 1, "demo_actions": "sampled"})
+    assert "raw_act" not in sampled_run.expert

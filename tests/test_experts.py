@@ -87,3 +87,120 @@ def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkey
     assert loaded == [tmp_path / "Pendulum-v1"]
     summary = json.loads((tmp_path / "PendulumTarget" / "training.json").read_text())
     assert [h["env_steps"] for h in summary["history"]] == [64]  # its own budget, counted from 0
+
+
+# -- the demos' action records (executed, mean, sampled, raw mean) and the task's selection rule ------------
+def _squashed_policy(task):
+    from irlbench.networks import GaussianPolicy
+
+    env = make_env(task)
+    torch.manual_seed(0)
+    return GaussianPolicy(env.observation_space.shape[0], env.action_space.shape[0], (8, 8),
+                          action_low=env.action_space.low, action_high=env.action_space.high).eval()
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+def test_demos_hold_the_mean_a_sample_and_the_raw_mean_beside_the_executed_action(tmp_path, deterministic):
+    from irlbench.data import load_npz
+    from irlbench.experts import _finish_demos, policy_step_fn, rollout_demos
+
+    task = get_task("Pendulum-v1")
+    policy = _squashed_policy(task)
+    demos = rollout_demos(policy_step_fn(policy, seed=3), task, 2, 3, deterministic)
+    _finish_demos(demos, task, 3, 2, deterministic, {"algo": "sac", "steps": 0, "seed": 3, "best_return": None,
+                                                     "wall_s": 0.0, "target_return": None}, policy)
+    demos.save(tmp_path / "demos.npz")
+    back = load_npz(tmp_path / "demos.npz")
+    executed = back.mean_actions if deterministic else back.sampled_actions
+    assert np.array_equal(back.actions, executed)
+    assert not np.allclose(back.mean_actions, back.sampled_actions)  # a sample is not the mean
+    # the raw mean is the tanh preimage of the mean action, in the policy's normalised units
+    assert back.meta["raw_means"] == "tanh_preimage" and back.meta["executed_actions"] == ("mean" if deterministic else "sampled")
+    assert np.allclose(np.tanh(back.raw_means) * 2.0, back.mean_actions, atol=1e-5)
+    obs = torch.as_tensor(back.transitions()["obs"][:5])
+    with torch.no_grad():
+        mean, _ = policy.distribution_params(obs)
+    assert np.allclose(back.raw_means[:5], mean.numpy(), atol=1e-6)
+    assert (back.raw_actions() is not None) == deterministic  # exact preimages of mean actions only
+
+
+def test_run_demo_actions_hands_the_chosen_actions_at_the_same_states():
+    from irlbench.experts import policy_step_fn, rollout_demos
+    from irlbench.errors import UserError
+
+    task = get_task("Pendulum-v1")
+    demos = rollout_demos(policy_step_fn(_squashed_policy(task), 0), task, 1, 0, True)
+    demos.meta = {"executed_actions": "mean", "raw_means": "tanh_preimage"}
+    sampled = demos.with_actions("sampled")
+    assert np.array_equal(sampled.actions, demos.sampled_actions)
+    assert np.array_equal(sampled.observations, demos.observations)
+    assert sampled.raw_actions() is None  # the raw mean is not a sampled action's preimage
+    assert demos.with_actions("executed") is demos and demos.with_actions("mean").raw_actions() is not None
+    with pytest.raises(UserError, match="run.demo_actions must be one of executed, mean, sampled"):
+        demos.with_actions("noisy")
+    plain = dataclasses.replace(demos, mean_actions=None, sampled_actions=None, raw_means=None)
+    with pytest.raises(UserError, match="needs demos that store the expert's sampled actions"):
+        plain.with_actions("sampled")
+
+
+def _episodes(lengths, returns, terminated):
+    from irlbench.data import ExpertDemos
+
+    t = sum(lengths)
+    rewards = np.concatenate([np.full(n, r / n, np.float32) for n, r in zip(lengths, returns)])
+    term = np.zeros(t, bool)
+    ends = np.cumsum(lengths) - 1
+    term[ends[np.asarray(terminated)]] = True
+    obs = np.arange(t + len(lengths), dtype=np.float32)[:, None]
+    return ExpertDemos(obs, np.zeros((t, 1), np.float32), rewards, term, ~term & np.isin(np.arange(t), ends),
+                       np.asarray(lengths), meta={"task": "X"})
+
+
+def test_demo_selection_hands_only_full_length_episodes_above_the_return_floor_and_says_which():
+    from irlbench.data import select_episodes
+    from irlbench.errors import UserError
+
+    demos = _episodes([5, 3, 5, 5], [10.0, 2.0, 4.0, 9.0], [False, True, False, False])
+    assert select_episodes(demos, {}) is demos
+    kept = select_episodes(demos, {"full_length": True, "min_return": 5.0})
+    assert kept.meta["selected_episodes"] == [0, 3] and kept.meta["episodes_in_file"] == 4
+    assert np.allclose(kept.episode_returns(), [10.0, 9.0])
+    assert np.array_equal(kept.observations[:, 0], np.r_[np.arange(0, 6), np.arange(16, 22)])  # episodes 0 and 3
+    kept.validate("selected")
+    assert select_episodes(demos, {"full_length": True}).meta["selected_episodes"] == [0, 2, 3]
+    with pytest.raises(UserError, match=r"hold only 2 .*demo_selection .* \(of 4 recorded\)"):
+        kept.subset(3)
+    with pytest.raises(UserError, match="unknown key.*min_length.*accepted: full_length, min_return"):
+        select_episodes(demos, {"min_length": 3})
+    with pytest.raises(UserError, match="no episode passes"):
+        select_episodes(demos, {"min_return": 100.0})
+
+
+def test_a_task_spec_with_an_unknown_selection_key_is_refused():
+    from irlbench.errors import UserError
+
+    with pytest.raises(UserError, match="demo_selection has unknown key"):
+        get_task("Pendulum-v1", {"demo_selection": {"best": 3}})
+
+
+def test_a_run_records_the_demo_episodes_and_actions_it_was_handed(tmp_path):
+    from irlbench.experts import _finish_demos, policy_step_fn, rollout_demos
+    from irlbench.trainer import Trainer, resolve_config
+
+    task = get_task("Pendulum-v1")
+    policy = _squashed_policy(task)
+    demos = rollout_demos(policy_step_fn(policy, 0), task, 4, 0, True)
+    _finish_demos(demos, task, 0, 4, True, {"algo": "sac", "steps": 0, "seed": 0, "best_return": None, "wall_s": 0.0,
+                                            "target_return": None}, policy)
+    floor = float(np.sort(demos.episode_returns())[1])  # drops exactly the worst episode
+    demos.save(tmp_path / "demos.npz")
+    fast = {"run": {"demos": str(tmp_path / "demos.npz"), "n_expert_trajs": 2, "eval_every": 100,
+                    "eval_episodes": 1, "demo_actions": "sampled"}}
+    cfg = resolve_config("bc", "Pendulum-v1", 0, fast, 100)
+    cfg = dataclasses.replace(cfg, task=dataclasses.replace(cfg.task, demo_selection={"min_return": floor}))
+    Trainer(cfg, tmp_path / "run", progress=False).run()
+    handed = json.loads((tmp_path / "run" / "meta.json").read_text())["demos"]
+    kept = [i for i, r in enumerate(demos.episode_returns()) if r >= floor]
+    assert handed["episodes"] == kept[:2] and handed["selection"] == {"min_return": floor}
+    assert handed["actions"] == "sampled"
+    assert handed["return_mean"] == pytest.approx(float(demos.episode_returns()[kept[:2]].mean()), rel=1e-5)

@@ -130,8 +130,6 @@ class ExpertDemos:
             chosen = (f" that pass the task's demo_selection {self.meta['selection']} (of "
                       f"{self.meta.get('episodes_in_file')} recorded)") if self.meta.get("selection") else ""
             raise UserError(f"asked for {n} expert trajectories but the demos hold only {self.n_episodes}{chosen}")
-        t = int(self.episode_lengths[:n].sum())
-        o = t + n
         return self.episodes(np.arange(n))
 
     def episodes(self, which: np.ndarray) -> ExpertDemos:

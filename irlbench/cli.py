@@ -75,10 +75,18 @@ def cmd_expert(args) -> int:
         from irlbench.envs import ExpertSpec
 
         task = dataclasses.replace(task, expert=build_dataclass(ExpertSpec, {**to_plain(task.expert), **changes}, "expert"))
+    if args.export_warm_start:
+        from irlbench.experts import export_warm_start
+
+        if task.expert.algo != "sac":
+            raise UserError(f"--export-warm-start is for SAC experts; {task.name}'s is {task.expert.algo} (add --algo sac)")
+        print(f"warm start -> {export_warm_start(task, args.seed, args.work)} (commit it; a training on a fresh "
+              "machine goes on from it without its replay buffer)")
+        return 0
     demos = ensure_expert(task, seed=args.seed, n_demos=args.n_demos,
                           deterministic=None if args.stochastic is None else not args.stochastic,
                           out=args.out, progress=not args.no_progress, rollout_only=args.rollout_only,
-                          work_root=args.work)
+                          work_root=args.work, force=args.force)
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
@@ -453,6 +461,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steps", type=int, default=None, help="expert training env steps (default: task spec)")
     s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
     s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
+    s.add_argument("--export-warm-start", action="store_true",
+                   help="write the unfinished SAC training's weights (no replay buffer) into envs/experts/<task>/ "
+                        "to commit; a training on a fresh machine goes on from them")
+    s.add_argument("--force", action="store_true",
+                   help="replace the task's committed expert in envs/experts/<task> (refused without it)")
     s.add_argument("--work", default=None, help="folder for the training's checkpoints (default: "
                    "$IRLBENCH_EXPERT_WORK, else results/experts); a training resumes from the checkpoint there")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from irlbench.config import build_dataclass, deep_merge
+from irlbench.config import build_dataclass, deep_merge, to_plain
 from irlbench.data import ExpertDemos, load_npz
 from irlbench.envs import TaskSpec, is_mujoco, make_env, sim_state
 from irlbench.errors import UserError, one_line
@@ -137,6 +137,63 @@ def _progress(task: TaskSpec, total: int, initial: int, enabled: bool):
                 dynamic_ncols=True, disable=not enabled, mininterval=1.0)
 
 
+WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no replay buffer (~3 MB; committable)
+
+
+def _sac_resume_state(agent: SAC, stepper: EnvStepper, history: list, best: float, wall: float, cfg: SACConfig,
+                      warm_started: dict | None) -> dict:
+    return {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
+            "history": json.dumps(history), "best_return": best, "wall_s": wall, "sac_config": json.dumps(to_plain(cfg)),
+            "warm_started": json.dumps(warm_started)}
+
+
+def _warm_start_state(full: dict, best_folder: Path) -> dict:
+    """The checkpoint without the replay buffer and env state, plus the best policy so far: what a fresh
+    machine resumes from."""
+    agent = {k: v for k, v in full["agent"].items() if k != "buffer"}
+    best = torch.load(best_folder / POLICY_FILE, weights_only=True) if (best_folder / POLICY_FILE).exists() else {}
+    return {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
+            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config")}}
+
+
+def export_warm_start(task: TaskSpec, seed: int = 0, work_root: Path | None = None) -> Path:
+    """An unfinished SAC expert training's warm start, written into the task's expert folder (to commit, so a
+    fresh machine goes on from it); `irlbench expert --export-warm-start`."""
+    work = work_dir_for(task, seed, work_root)
+    if not (work / "checkpoint.pt").exists():
+        raise UserError(f"no SAC expert checkpoint in {work} to export (train with `irlbench expert --env {task.name} "
+                        "--algo sac` first)")
+    full = torch.load(work / "checkpoint.pt", weights_only=True)
+    if "sac_config" not in full:  # checkpoints of earlier versions: the settings are the task's
+        full["sac_config"] = json.dumps(to_plain(build_dataclass(SACConfig, deep_merge(task.sac, task.expert.sac), "sac")))
+    small = _warm_start_state(full, work / "best")
+    path = task.expert_dir / WARM_START_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda f: torch.save(small, f), binary=True)
+    return path
+
+
+def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
+                     work: Path) -> tuple[list, float, float, dict]:
+    """Weights, optimisers and temperature from a committed warm start; the replay buffer starts empty and
+    is refilled by the loaded policy for learning_starts steps (no updates) before training goes on."""
+    state = torch.load(path, weights_only=True)
+    if json.loads(state["sac_config"]) != json.loads(json.dumps(to_plain(cfg))):
+        raise UserError(f"{path}: a warm start trained with other SAC settings than the task's expert.sac; "
+                        "remove it to train from scratch")
+    buffer = agent.buffer.state_dict()
+    agent.load_state_dict_full({**state["agent"], "buffer": buffer})
+    stepper.total_steps = int(state["total_steps"])
+    if state["best_actor"]:
+        best = GaussianPolicy(**{**agent.actor.arch, "hidden_sizes": tuple(agent.actor.arch["hidden_sizes"])})
+        best.load_state_dict(state["best_actor"])
+        save_policy(best, work / "best")
+    warm = {"from_steps": stepper.total_steps, "file": str(path.name),
+            "note": "resumed without the replay buffer (refilled by the loaded policy for learning_starts steps)"}
+    stepper.step(cfg.learning_starts, update=lambda: {})
+    return json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]), warm
+
+
 def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     spec = task.expert
     cfg = build_dataclass(SACConfig, deep_merge(task.sac, spec.sac), where=f"task[{task.name}].expert.sac")
@@ -144,14 +201,18 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
                 env.action_space.high, cfg, seed=seed)
     stepper = EnvStepper(env, agent, seed)
-    ckpt_path = work / "checkpoint.pt"
-    history, best, wall = [], {"return": -np.inf}, 0.0
+    ckpt_path, warm_path = work / "checkpoint.pt", task.expert_dir / WARM_START_FILE
+    history, best, wall, warm = [], {"return": -np.inf}, 0.0, None
     if ckpt_path.exists():
         state = torch.load(ckpt_path, weights_only=True)
         agent.load_state_dict_full(state["agent"])
         stepper.load_state_dict(state["stepper"])
         torch.set_rng_state(state["torch_rng"])
         history, best, wall = json.loads(state["history"]), {"return": float(state["best_return"])}, float(state["wall_s"])
+        warm = json.loads(state.get("warm_started", "null"))
+    elif warm_path.exists():
+        history, best_return, wall, warm = _load_warm_start(warm_path, agent, stepper, cfg, work)
+        best = {"return": best_return}
     start = time.perf_counter() - wall
     bar = _progress(task, spec.steps, stepper.total_steps, progress)
     while stepper.total_steps < spec.steps:
@@ -165,11 +226,13 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
             save_policy(agent.actor, work / "best")
         recent = np.mean(stepper.recent_returns) if stepper.recent_returns else float("nan")
         bar.set_postfix(recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}", best=f"{best['return']:.0f}")
-        state = {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
-                 "history": json.dumps(history), "best_return": best["return"], "wall_s": time.perf_counter() - start}
+        state = _sac_resume_state(agent, stepper, history, best["return"], time.perf_counter() - start, cfg, warm)
         atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)  # noqa: B023 (written at once)
+        small = _warm_start_state(state, work / "best")
+        atomic_write(work / WARM_START_FILE, lambda f: torch.save(small, f), binary=True)  # noqa: B023
     bar.close()
-    return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start}
+    return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start,
+            "sac": to_plain(cfg), **({"warm_started": warm} if warm else {})}
 
 
 def _ppo_policy_export(model, vec_normalize, task_env) -> GaussianPolicy:
@@ -382,7 +445,7 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
                   out: Path | None = None, progress: bool = True, rollout_only: bool = False,
-                  work_root: Path | None = None) -> ExpertDemos:
+                  work_root: Path | None = None, force: bool = False) -> ExpertDemos:
     """Cached demos if they match the request, else train/resume the expert and roll out.
     `rollout_only`: no training and no cache: roll the demos out again from the kept expert policy."""
     out = Path(out) if out else task.expert_dir
@@ -390,6 +453,7 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     deterministic = task.expert.deterministic_demos if deterministic is None else deterministic
     demos_path = out / DEMOS_FILE
     if rollout_only:
+        _refuse_overwrite(task, out, force)
         if task.expert.algo == "exact":
             return _exact_expert(task, seed, n_demos, deterministic, out)
         policy = load_policy(out)
@@ -403,6 +467,7 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         if m.get("task") == task.name and m.get("n_episodes") == n_demos and m.get("deterministic") == deterministic \
                 and m.get("seed") == seed:
             return demos
+        _refuse_overwrite(task, out, force)
     if task.expert.algo == "exact":
         return _exact_expert(task, seed, n_demos, deterministic, out)
     if task.expert.algo == "maze_walker":
@@ -416,7 +481,19 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     save_policy(policy, out)
     write_json(out / TRAINING_FILE, training)
     demos.save(demos_path)
+    if out.resolve() == task.expert_dir.resolve():
+        (out / WARM_START_FILE).unlink(missing_ok=True)  # the finished expert replaces its warm start
     return demos
+
+
+def _refuse_overwrite(task: TaskSpec, out: Path, force: bool) -> None:
+    """The task's committed expert (envs/experts/<task>) is replaced only when asked (--force)."""
+    if force or not (out / DEMOS_FILE).exists() or out.resolve() != task.expert_dir.resolve():
+        return
+    meta = load_npz(out / DEMOS_FILE).meta
+    raise UserError(f"{out} holds {task.name}'s committed expert ({meta.get('n_episodes')} demos, seed {meta.get('seed')}, "
+                    f"{meta.get('expert_training', {}).get('algo')}); this request would replace it: pass --force to "
+                    "do so, or --out <folder> to write elsewhere")
 
 
 def _maze_walker_expert(task: TaskSpec, seed: int, progress: bool):
@@ -469,7 +546,8 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "deterministic": deterministic, "expert_return_mean": float(returns.mean()),
         "expert_return_std": float(returns.std()), "random_return_mean": rand.return_mean,
         "random_return_std": rand.return_std, "versions": package_versions(),
-        "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return")},
+        "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return",
+                                                      "sac", "warm_started") if k in training},
         "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
         "source": "irlbench expert",
         # `actions` are the executed ones (mean actions when deterministic, else sampled); the policy's mean,

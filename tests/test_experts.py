@@ -204,3 +204,48 @@ def test_a_run_records_the_demo_episodes_and_actions_it_was_handed(tmp_path):
     assert handed["episodes"] == kept[:2] and handed["selection"] == {"min_return": floor}
     assert handed["actions"] == "sampled"
     assert handed["return_mean"] == pytest.approx(float(demos.episode_returns()[kept[:2]].mean()), rel=1e-5)
+
+
+def test_the_committed_expert_is_replaced_only_when_asked(monkeypatch):
+    import irlbench.experts as experts
+    from irlbench.errors import UserError
+
+    monkeypatch.setattr(experts, "train_expert", lambda *a, **k: pytest.fail("refused before any training"))
+    task = get_task("InvertedPendulum-v4")
+    before = (task.expert_dir / "demos.npz").read_bytes()
+    with pytest.raises(UserError, match="committed expert .* pass --force"):
+        ensure_expert(task, n_demos=3, progress=False)  # another demo count than the committed 25
+    with pytest.raises(UserError, match="pass --force"):
+        ensure_expert(task, progress=False, rollout_only=True)
+    assert (task.expert_dir / "demos.npz").read_bytes() == before
+    assert ensure_expert(task, progress=False).n_episodes == 25  # the committed demos, as cached
+
+
+def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fresh_machine(tmp_path, monkeypatch):
+    import irlbench.envs
+    import irlbench.experts as experts
+
+    monkeypatch.setattr(irlbench.envs, "EXPERTS_DIR", tmp_path / "experts")  # the committed experts' folder
+    task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    first = tmp_path / "machine1"
+    train_expert(task, 0, False, first)
+    (first / "training.json").unlink()  # stopped after its first checkpoint
+    monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: first)
+    path = experts.export_warm_start(task, 0)
+    assert path == tmp_path / "experts" / "Pendulum-v1" / experts.WARM_START_FILE
+    small = torch.load(path, weights_only=True)
+    assert "buffer" not in small["agent"] and small["total_steps"] == 150
+    longer = dataclasses.replace(task, expert=dataclasses.replace(task.expert, steps=300))
+    second = tmp_path / "machine2"  # no checkpoint there: the warm start is read
+    train_expert(longer, 0, False, second)
+    summary = json.loads((second / "training.json").read_text())
+    assert [h["env_steps"] for h in summary["history"]] == [150, 300]
+    assert summary["warm_started"]["from_steps"] == 150 and "without the replay buffer" in summary["warm_started"]["note"]
+    assert summary["sac"]["hidden_sizes"] == [16, 16]
+    # a warm start of other SAC settings is refused, not silently mixed in
+    other = dataclasses.replace(longer, expert=dataclasses.replace(longer.expert, sac={**longer.expert.sac, "lr": 1e-4}))
+    from irlbench.errors import UserError
+
+    with pytest.raises(UserError, match="other SAC settings"):
+        train_expert(other, 0, False, tmp_path / "machine3")

@@ -70,6 +70,8 @@ Walker2d-v4:
   eval_every: 5000
   eval_episodes: 10
   n_expert_trajs: 10
+  # the first of the 25 committed demos falls at step 342 (1357): runs are handed the ones that walk to the end
+  demo_selection: {full_length: true}
   sac: *irl_sac
   expert:
     # SB3 PPO (defaults + observation normalisation), as Hopper: a CPU-budget expert, not the paper's
@@ -112,6 +114,8 @@ Ant-v4:
   eval_every: 5000
   eval_episodes: 10
   n_expert_trajs: 10
+  # 5 of the 15 committed demos fall or stall (406-3573); the 10 that walk score 4213-4650: runs get those
+  demo_selection: {full_length: true, min_return: 4000}
   sac: *irl_sac
   expert:
     # SB3 PPO as Walker2d: a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in

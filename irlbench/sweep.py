@@ -26,6 +26,7 @@ SPEED_FILE = "measured_speed.yaml"
 
 @dataclass(frozen=True)
 class ScaleSpec:
+    algos: tuple[str, ...] | None = None  # replaces the suite's algorithms (a variant of some of them)
     tasks: tuple[str, ...] | None = None  # replaces the suite's tasks
     seeds: tuple[int, ...] | None = None
     steps: dict = field(default_factory=dict)  # algo (or "default") -> budget in the algorithm's unit
@@ -62,7 +63,7 @@ class SuiteSpec:
         sc = build_dataclass(ScaleSpec, self.scales[scale] or {}, where=f"suite[{self.name}].scales.{scale}")
         overrides = {a: deep_merge(self.overrides.get(a, {}), sc.overrides.get(a, {}))
                      for a in {*self.overrides, *sc.overrides}}
-        return replace(self, tasks=sc.tasks or self.tasks, seeds=sc.seeds or self.seeds,
+        return replace(self, algos=sc.algos or self.algos, tasks=sc.tasks or self.tasks, seeds=sc.seeds or self.seeds,
                        steps={**self.steps, **sc.steps}, overrides=overrides)
 
     def overrides_for(self, algo: str) -> dict:
@@ -179,6 +180,10 @@ def validate_suite(suite: SuiteSpec) -> None:
 
         load_paper(TABLES_DIR / suite.paper)  # a missing or malformed paper CSV fails at load, by name
     scales = [build_dataclass(ScaleSpec, spec or {}, where=f"{where}.scales.{name}") for name, spec in suite.scales.items()]
+    for sc in scales:
+        for algo in sc.algos or ():
+            get_algorithm_entry(algo)
+    algos = list(dict.fromkeys([*algos, *(a for sc in scales for a in sc.algos or ())]))
     for name, sc in zip(suite.scales, scales):
         _check_steps(sc.steps, f"{where}.scales.{name}.steps", algos)
         _check_overrides(sc.overrides, f"{where}.scales.{name}.overrides", algos)
@@ -186,7 +191,7 @@ def validate_suite(suite: SuiteSpec) -> None:
             get_task(task)
     tasks = list(dict.fromkeys([*suite.tasks, *(t for sc in scales for t in sc.tasks or ())]))
     for view, label in [(suite, where), *((suite.at_scale(n), f"{where}.scales.{n}") for n in suite.scales)]:
-        for algo in algos:
+        for algo in view.algo_names():
             values = view.overrides_for(algo)
             compatible = [t for t in tasks if _tabular_fits(algo, t)]
             try:  # resolved exactly as the runs will resolve it: unknown keys and bad values fail now

@@ -88,6 +88,18 @@ def test_suite_scales_and_every_algorithm_appears():
     assert len(expand(load_suite("table1", "full", n_seeds=5))) == len(smoke.algo_names()) * 5 * 5
 
 
+def test_a_scale_may_run_a_variant_of_some_of_the_suites_algorithms():
+    from irlbench.sweep import expand, load_suite
+
+    fidelity = load_suite("fidelity")
+    assert fidelity.algo_names() == ["airl", "dac", "f_irl", "rank_pal"]
+    terminating = load_suite("fidelity", "terminating")
+    runs = expand(terminating)
+    assert terminating.name == "fidelity-terminating" and {r.algo for r in runs} == {"f_irl", "rank_pal"}
+    assert all(r.overrides["fixed_horizon"] is False for r in runs)
+    assert "fixed_horizon" not in fidelity.overrides_for("f_irl")  # the default (fixed horizon on)
+
+
 def tiny_suite(tmp_path, monkeypatch, name="two"):
     import irlbench.sweep as sweep
 

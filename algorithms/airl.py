@@ -19,6 +19,14 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
 - Where the demos record the tanh preimage of their (mean) actions (SAC experts' demos; ExpertDemos.raw_actions),
   log pi(a_E|s) is the exact density through that preimage (GaussianPolicy.log_prob_pre_squash), no bin.
 - With absorbing states, log pi is 0 at s_abs (its zero action is not the policy's): D = sigmoid(f) there.
+- The discriminator schedule (airl.yaml: 16 steps every 1000 SAC steps on the last 10,000 agent rows) does
+  not learn Pendulum-v1 (seeds 0/1: -0.05 / 0.05 normalised at 20k). Measured cause: with SAC the policy
+  changes every step and its learned temperature falls to ~0.003, so the window's agent rows are improbable
+  under the current policy (their log pi -8..-27, fresh samples' +1), the logit f - log pi is decided by
+  log pi alone and f hardly moves. One step per SAC step on the last 1000 rows (`--set disc_every=1
+  disc_steps=1 agent_window=1000`, the 1:1 schedule of rl_swiss's off-policy AIRL) learns Pendulum-v1 on
+  seeds 0/1/2 (0.94 / 0.90 / 0.94 at 20k) but not InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a
+  gradient penalty of 10), which the YAML schedule learns on all three: no one schedule does both yet.
 """
 
 from __future__ import annotations

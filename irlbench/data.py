@@ -94,7 +94,7 @@ class ExpertDemos:
 
     def without_actions(self) -> ExpertDemos:
         """The same demos with the actions removed (learning from observation never sees them)."""
-        return dataclasses.replace(self, actions=None, **{k: None for k in ACTION_RECORDS})
+        return dataclasses.replace(self, actions=None, mean_actions=None, sampled_actions=None, raw_means=None)
 
     def with_actions(self, kind: str, source: str = "demos") -> ExpertDemos:
         """The demos with `actions` replaced by the expert's mean or sampled actions at the same states
@@ -303,7 +303,8 @@ def load_npz(path: Path) -> ExpertDemos:
         if not isinstance(meta, dict):
             raise UserError(f"{path}: metadata (meta_json) must be a JSON object, got {type(meta).__name__}")
     demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"),  # type: ignore[arg-type]
-                        meta=meta, **{k: arrays.get(k) for k in ACTION_RECORDS})  # validate() below names a missing or ill-typed array
+                        meta=meta, mean_actions=arrays.get("mean_actions"), sampled_actions=arrays.get("sampled_actions"),
+                        raw_means=arrays.get("raw_means"))  # validate() below names a missing or ill-typed array
     demos.validate(str(path))
     return demos
 

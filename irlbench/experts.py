@@ -12,6 +12,7 @@ A second call with the same settings returns the cached demos at once.
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import time
@@ -185,7 +186,7 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
     agent.load_state_dict_full({**state["agent"], "buffer": buffer})
     stepper.total_steps = int(state["total_steps"])
     if state["best_actor"]:
-        best = GaussianPolicy(**{**agent.actor.arch, "hidden_sizes": tuple(agent.actor.arch["hidden_sizes"])})
+        best = copy.deepcopy(agent.actor)
         best.load_state_dict(state["best_actor"])
         save_policy(best, work / "best")
     warm = {"from_steps": stepper.total_steps, "file": str(path.name),
@@ -440,7 +441,13 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
     return ExpertDemos(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32), np.asarray(rew_l, np.float32),
                        np.asarray(term_l, bool), np.asarray(trunc_l, bool), np.asarray(lengths, np.int64),
                        np.asarray(qpos_l) if has_state else None, np.asarray(qvel_l) if has_state else None,
-                       **{k: np.asarray(v, np.float32) for k, v in records.items()})
+                       mean_actions=_record(records, "mean_actions"), sampled_actions=_record(records, "sampled_actions"),
+                       raw_means=_record(records, "raw_means"))
+
+
+def _record(records: dict[str, list], key: str) -> np.ndarray | None:
+    """One action record of a rollout as an array (None where the policy gave none)."""
+    return np.asarray(records[key], np.float32) if key in records else None
 
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,

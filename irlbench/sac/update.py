@@ -38,7 +38,6 @@ from torch import nn
 from torch.nn import functional as F
 
 from irlbench.sac.flat import FlatParameters
-from irlbench.absorbing import is_absorbing
 from irlbench.sac.native import kernels as native_kernels
 from irlbench.networks import LOG_STD_MAX, EnsembleQ, GaussianPolicy, _LOG_2PI
 
@@ -115,19 +114,16 @@ def _critic_net(flat: FlatParameters, critic: EnsembleQ, dtype: torch.dtype) -> 
 class ManualSACUpdate:
     """Binds to one SAC agent's flat buffers; `__call__(batch, reward)` is one full SAC update."""
 
-    def __init__(self, sac, precision: str = "fp32", native: bool | None = None, absorbing: bool = False):
+    def __init__(self, sac, precision: str = "fp32", native: bool | None = None):
         """`native`: the update in C++ (irlbench/sac/native.py; ReLU agents). None: wherever the kernels are
         built (IRLBENCH_NATIVE=0 turns them off); False: Python tensor ops only. With bf16 the C++ update runs
         the hidden-to-hidden products in bf16 (first layers, biases and the rest fp32); the Python ops run
-        every hidden layer in bf16. `absorbing`: DAC's absorbing states as SAC.td_target / actor_loss treat
-        them (zero action and no entropy term in the target at s_abs; s_abs rows out of the actor and alpha
-        losses), in the Python ops (the C++ kernels have no mask)."""
+        every hidden layer in bf16."""
         cfg = sac.cfg
         self.sac, self.cfg = sac, cfg
         self.dtype = PRECISIONS[precision]
-        self.absorbing = absorbing
         self.native = None
-        if native is not False and cfg.activation == "relu" and not absorbing:
+        if native is not False and cfg.activation == "relu":
             self.native = native_kernels()
             if native and self.native is None:
                 raise RuntimeError("the C++ SAC kernels are not available on this machine (see the warning)")
@@ -221,12 +217,10 @@ class ManualSACUpdate:
         action = torch.addcmul(self.offset, t, self.scale)
         return action, log_prob, [noise, t, log_std == log_std_raw]
 
-    def _grad_heads(self, grad_act: torch.Tensor, tail: list, c: float | torch.Tensor) -> torch.Tensor:
-        """dL/d(mean, raw log-std) (B, 2A) of the actor loss from dL/d(action), c = dL/dlog pi per row (one
-        number, or a (B, 1) column where rows weigh differently)."""
+    def _grad_heads(self, grad_act: torch.Tensor, tail: list, c: float) -> torch.Tensor:
+        """dL/d(mean, raw log-std) (B, 2A) of the actor loss from dL/d(action), c = dL/dlog pi per row."""
         noise, t, free = tail
-        grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t)
-        grad_u = grad_u.add_(t, alpha=2 * c) if isinstance(c, float) else grad_u.addcmul_(t, c, value=2.0)
+        grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t).add_(t, alpha=2 * c)
         # d/dlog_std: through u = mean + exp(log_std) eps, and -1 from log pi; none where the clamp held it
         grad_log_std = (grad_u * noise).sub_(c).mul_(free)
         return torch.cat([grad_u, grad_log_std], 1)
@@ -328,10 +322,6 @@ class ManualSACUpdate:
             both_act, both_logp, both_tail = self._actor_forward(torch.cat([batch["next_obs"], batch["obs"]]), both_keep,
                                                                  parts=2)
             next_act, next_logp = both_act[:n_rows], both_logp[:n_rows]
-            if self.absorbing:  # at s_abs: Q(s_abs, 0), the action it is trained at, and no entropy bonus
-                at_abs = is_absorbing(batch["next_obs"])
-                next_act = torch.where(at_abs.unsqueeze(-1), torch.zeros_like(next_act), next_act)
-                next_logp = torch.where(at_abs, torch.zeros_like(next_logp), next_logp)
             q_next = self._critic_forward(self.target, batch["next_obs"], next_act, None).min(0).values
             discount = torch.mul(1 - batch["terminated"], cfg.gamma)
             target = torch.addcmul(reward, discount, torch.sub(q_next, next_logp, alpha=alpha))
@@ -352,25 +342,15 @@ class ManualSACUpdate:
             critic_keep: list = []
             q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
             q_min, which = q_pi.min(0)
-            c: float | torch.Tensor
-            if self.absorbing:  # s_abs rows weigh 0: the mean over the other rows
-                weight = (~is_absorbing(obs)).float()
-                weight = weight / weight.sum().clamp_min(1.0)
-                pi_loss = (weight * (alpha * logp - q_min)).sum()
-                grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -weight.unsqueeze(0))
-                c = (alpha * weight).unsqueeze(-1)
-            else:
-                pi_loss = (alpha * logp - q_min).mean()
-                grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
-                c = alpha / n_rows  # dL/dlog pi per row
+            pi_loss = (alpha * logp - q_min).mean()
+            grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
             grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
+            c = alpha / n_rows  # dL/dlog pi per row
             assert both_tail is not None and grad_act is not None  # kept by the forward; asked for (weights=False)
             self._actor_backward(self._grad_heads(grad_act, [x[n_rows:] for x in both_tail], c), actor_keep)
             sac.actor_opt.step()
 
-            if self.absorbing:
-                logp = logp[~is_absorbing(obs)]
-            if cfg.learn_alpha and logp.numel():
+            if cfg.learn_alpha:
                 torch.add(logp.mean(), sac.target_entropy, out=sac.log_alpha.grad).neg_()
                 sac.alpha_opt.step()
         return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}

@@ -33,12 +33,17 @@ class ExpertSpec:
     ppo: dict = field(default_factory=dict)  # PPO hyperparameters (ppo experts only)
     warm_start: str | None = None     # ppo: start from this task's PPO checkpoint (same observation layout)
     walker: str | None = None         # maze_walker: the task whose expert walks where the planner points
+    temperature: float | None = None  # exact only: a Boltzmann-rational demonstrator, the soft-optimal policy
+                                      # pi(a|s) = exp((Q - V)/temperature) of the true reward (None: greedy optimum)
 
     def __post_init__(self):
         if self.algo not in EXPERT_ALGOS:
             raise UserError(f"expert.algo must be one of {', '.join(EXPERT_ALGOS)}, got {self.algo!r}")
         if (self.algo == "maze_walker") != (self.walker is not None):
             raise UserError("expert.walker (the walking task) is needed by, and only by, expert.algo maze_walker")
+        if self.temperature is not None and (self.algo != "exact" or self.temperature <= 0):
+            raise UserError(f"expert.temperature (a Boltzmann demonstrator) needs expert.algo exact and a value > 0, "
+                            f"got {self.temperature!r} with algo {self.algo!r}")
         positive("expert", steps=self.steps, eval_every=self.eval_every,
                  eval_episodes=self.eval_episodes, n_demos=self.n_demos)
 

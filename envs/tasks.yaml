@@ -222,6 +222,21 @@ GridWorld-v0:
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500, gamma: 0.9}
   expert: {algo: exact, n_demos: 50}
 
+# The paper's noisy-expert case (PIRO, Fig. 5: the learned reward's policy beats the demonstrator, -8.48 vs
+# -9.24): the same grid, demos sampled from a Boltzmann-rational demonstrator, soft-optimal for the true
+# reward at temperature 0.75 (exact expected return -23.85 against the optimum's -19.47, horizon 50).
+GridWorldNoisy-v0:
+  summary: "The 7x7 grid with demos from a Boltzmann-rational (soft-optimal, temperature 0.75) demonstrator"
+  gym_id: irlbench/GridWorld-v0
+  env_kwargs: {size: 7, slip: 0.0, gamma: 0.9, observation: onehot}
+  horizon: 50
+  total_steps: 20000
+  eval_every: 2000
+  eval_episodes: 20
+  n_expert_trajs: 25
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500, gamma: 0.9}
+  expert: {algo: exact, n_demos: 50, temperature: 0.75, deterministic_demos: false}
+
 # Reward-transfer pairs: the reward is learned on the first task, a fresh policy trained on it in the second.
 PendulumHeavy-v1:
   summary: "Pendulum with gravity 15 instead of 10: the cheap reward-transfer target (no demos needed)"

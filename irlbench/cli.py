@@ -199,7 +199,7 @@ def cmd_table(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from irlbench.sweep import load_suite
-    from irlbench.tables import load_results, reoptimised_results, write_suite_table
+    from irlbench.tables import load_results, reoptimised_results, write_recovery_table, write_suite_table
 
     suite = load_suite(args.suite, args.scale)
     df = load_results(Path(args.results), suite.name)
@@ -208,8 +208,9 @@ def cmd_table(args: argparse.Namespace) -> int:
                         f"{' --scale ' + args.scale if args.scale else ''}` first")
     base = Path(args.out) if args.out else Path("tables") / suite.name
     md = write_suite_table(suite, df, base, reoptimised_results(Path(args.results), suite.name))
-    print(md, end="")
-    print(f"(written to {base}.md, .tex, .csv)")
+    recovery_md = write_recovery_table(suite, df, Path(args.results), base)
+    print(md + ("\n" + recovery_md if recovery_md else ""), end="")
+    print(f"(written to {base}.md, .tex, .csv" + (f"; {base}_recovery.md, .tex, .csv, .png, .pdf)" if recovery_md else ")"))
     return 0
 
 

@@ -121,21 +121,22 @@ def reward_recovery(learned: np.ndarray, true: np.ndarray, P: np.ndarray, gamma:
     return {"pearson": pearson, "spearman": spearman, "epic": epic_distance(learned, true, P, gamma)}
 
 
-def learned_state_reward(algo, grid) -> np.ndarray | None:
+def learned_state_reward(algo, grid, expert_pi: np.ndarray | None = None) -> np.ndarray | None:
     """The algorithm's reward on every cell: a tabular method's table, or a network reward r(s, a, s') read
     where the demos define it, under the expert's actions: r(s) = sum_a pi_E(a|s) r(s, a, s'_a), with a the
     move's action vector and s'_a its successor cell. (Reading it at the zero action, the "stay" move the
     demos never take, measured an extrapolation: Pearson 0.03 for runs whose imitation return was 0.97.)
-    For a state-only reward network this is r(s)."""
+    For a state-only reward network this is r(s). `expert_pi`: the demonstrator's policy (default: greedy on
+    the true reward, the grid's optimal expert)."""
     import torch
 
     from irlbench.envs.gridworld import ACTION_VECTORS
-    from irlbench.tabular import value_iteration
+    from irlbench.tabular import demonstrator_policy
 
     if hasattr(algo, "state_reward"):
         return algo.state_reward()
     mdp = grid.mdp
-    _, pi_expert = value_iteration(mdp, mdp.R)  # the demos' policy (irlbench expert: greedy on the true reward)
+    pi_expert = demonstrator_policy(mdp) if expert_pi is None else expert_pi
     obs = torch.as_tensor(grid.all_observations())
     reward = np.zeros(mdp.n_states)
     try:
@@ -171,24 +172,69 @@ def learned_transition_reward(algo, grid) -> np.ndarray | None:
     return r.reshape(S, A, S)
 
 
-def grid_recovery_report(algo, grid, horizon: int) -> dict[str, float] | None:
-    """Reward-recovery metrics on a tabular task: correlations, EPIC, the true return of the policy
-    optimal for the recovered reward (vs the expert's), and the expert log-likelihood."""
-    from irlbench.tabular import expected_return, log_likelihood, occupancy, soft_value_iteration, value_iteration
+# The transfers of a recovered reward (issue 24): the policy optimal for it, planned exactly, under a start
+# distribution the demos do not follow and under other dynamics. Potential shaping leaves the optimal policy
+# unchanged in any dynamics; a reward that only reproduces the expert's choices in the training MDP need not.
+TRANSFER_SLIP = 0.2
 
-    learned = learned_state_reward(algo, grid)
+
+def far_start(mdp) -> np.ndarray:
+    """The start distribution of the far-start transfer: every episode begins in the live cell farthest from
+    the goal (lowest true reward), where the demos' uniform starts put 1/48 of their weight."""
+    live_reward = np.where(mdp.terminal, np.inf, mdp.R)
+    p0 = np.zeros(mdp.n_states)
+    p0[int(np.argmin(live_reward))] = 1.0
+    return p0
+
+
+def planned_return(mdp, reward: np.ndarray, horizon: int) -> float:
+    """True return, from the MDP's start distribution, of the policy optimal (hard value iteration) for
+    `reward`, a state reward or an (S, A, S) table."""
+    from irlbench.tabular import expected_return, value_iteration
+
+    return expected_return(mdp, value_iteration(mdp, reward)[1], mdp.R, horizon)
+
+
+def transfer_scores(mdp, reward: np.ndarray, horizon: int) -> dict[str, float]:
+    """The true return of the policy optimal for `reward` in `mdp`, with the optimum's and the uniform random
+    policy's in the same MDP, and the normalised (learned - uniform) / (optimum - uniform)."""
+    from irlbench.tabular import expected_return
+
+    learned, optimum = planned_return(mdp, reward, horizon), planned_return(mdp, mdp.R, horizon)
+    uniform = expected_return(mdp, np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions), mdp.R, horizon)
+    span = optimum - uniform
+    return {"return": learned, "optimum": optimum, "uniform": uniform,
+            "normalised": (learned - uniform) / span if span > 0 else 0.0}
+
+
+def grid_recovery_report(algo, grid, horizon: int, temperature: float | None = None) -> dict[str, float] | None:
+    """Reward-recovery metrics on a tabular task: correlations and EPIC of the state projection, EPIC on the
+    reward as the method defines it (s, a, s'; the headline: invariant to potential shaping), the true return
+    of the policy optimal for the learned reward (vs the optimum's and the demonstrator's) in the training MDP,
+    from the far start and under slip 0.2, and the demonstrator's log-likelihood under the learned reward's
+    soft-optimal policy. `temperature`: the demonstrator's (expert.temperature; None: the greedy optimum)."""
+    from dataclasses import replace
+
+    from irlbench.tabular import demonstrator_policy, expected_return, log_likelihood, occupancy, soft_value_iteration
+
+    mdp = grid.mdp
+    pi_demonstrator = demonstrator_policy(mdp, temperature)
+    learned = learned_state_reward(algo, grid, pi_demonstrator)
     if learned is None:
         return None
-    mdp = grid.mdp
-    live = ~mdp.terminal
-    report = reward_recovery(learned, mdp.R, mdp.P, mdp.gamma, mask=live)
+    report = reward_recovery(learned, mdp.R, mdp.P, mdp.gamma, mask=~mdp.terminal)
     table = learned_transition_reward(algo, grid)
+    planned = learned if table is None else table  # plan on the reward as the method defines it
     if table is not None:  # shaping-invariant, on the reward as the method defines it (state, action, next state)
         truth = np.broadcast_to(np.asarray(mdp.R, float)[:, None, None], table.shape)
         report["epic_transitions"] = epic_distance_transitions(table, truth, mdp.P, mdp.gamma)
-    _, pi_learned = value_iteration(mdp, learned)
-    _, pi_expert = value_iteration(mdp, mdp.R)
-    report["return_optimal_for_learned"] = expected_return(mdp, pi_learned, mdp.R, horizon)
-    report["return_expert"] = expected_return(mdp, pi_expert, mdp.R, horizon)
-    report["expert_log_likelihood"] = log_likelihood(occupancy(mdp, pi_expert), soft_value_iteration(mdp, learned)[2])
+    slipped = type(grid)(size=grid.size, goal=grid.goal, slip=TRANSFER_SLIP, gamma=grid.gamma).mdp
+    for name, target in (("", mdp), ("far_start_", replace(mdp, p0=far_start(mdp))), ("slip_", slipped)):
+        scores = transfer_scores(target, planned, horizon)
+        report[f"{name}return_optimal_for_learned"] = scores["return"]
+        report[f"{name}normalised_optimal_for_learned"] = scores["normalised"]
+        report[f"{name}return_expert"] = scores["optimum"]
+    report["return_demonstrator"] = expected_return(mdp, pi_demonstrator, mdp.R, horizon)
+    report["expert_log_likelihood"] = log_likelihood(occupancy(mdp, pi_demonstrator),
+                                                     soft_value_iteration(mdp, planned)[2])
     return report

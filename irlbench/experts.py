@@ -448,12 +448,13 @@ def _maze_walker_expert(task: TaskSpec, seed: int, progress: bool):
 
 
 def _exact_expert(task: TaskSpec, seed: int, n_demos: int, deterministic: bool, out: Path) -> ExpertDemos:
-    """Tabular tasks: the optimal policy for the true reward (shortest paths), solved exactly."""
+    """Tabular tasks: the optimal policy for the true reward (shortest paths), solved exactly, or the task's
+    Boltzmann-rational demonstrator (expert.temperature: soft-optimal for the true reward)."""
     from irlbench.envs.gridworld import ACTION_VECTORS
-    from irlbench.tabular import value_iteration
+    from irlbench.tabular import demonstrator_policy
 
     grid = make_env(task).unwrapped
-    _, pi = value_iteration(grid.mdp, grid.mdp.R)
+    pi = demonstrator_policy(grid.mdp, task.expert.temperature)
     rng = np.random.default_rng(seed)
 
     def act(obs, det):
@@ -461,8 +462,11 @@ def _exact_expert(task: TaskSpec, seed: int, n_demos: int, deterministic: bool, 
         return ACTION_VECTORS[int(p.argmax()) if det else int(rng.choice(len(p), p=p))].copy()
 
     demos = rollout_demos(act, task, n_demos, seed, deterministic)
+    temperature = task.expert.temperature
+    method = ("hard value iteration on the true reward" if temperature is None else
+              f"Boltzmann-rational: the soft-optimal policy of the true reward at temperature {temperature}")
     training = {"algo": "exact", "steps": 0, "seed": seed, "best_return": None, "wall_s": 0.0,
-                "target_return": None, "method": "hard value iteration on the true reward"}
+                "target_return": None, "method": method, "temperature": temperature}
     _finish_demos(demos, task, seed, n_demos, deterministic, training)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "policy_table.npy", lambda f: np.save(f, pi), binary=True)

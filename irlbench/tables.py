@@ -294,3 +294,123 @@ def reoptimisation_table(df: pd.DataFrame, reopt: pd.DataFrame, algos: list[str]
                "--reoptimise`); mean over seeds; — = learns no reward (BC, DAgger, SQIL) or not re-optimised. "
                "IQM over tasks x seeds of each (rliable).")
     return table, caption
+
+
+# -- the grid table (issue 24): reward recovery, shaping-invariant EPIC first ------------------------------
+RECOVERY_FILE = "recovery.jsonl"
+# recovery.jsonl key -> column; EPIC on (s, a, s') is the headline: potential shaping leaves it (and the
+# optimal policy) unchanged, where a correlation of state rewards does not.
+RECOVERY_COLUMNS = {"epic_transitions": "EPIC", "pearson": "Pearson",
+                    "normalised_optimal_for_learned": "re-optimised",
+                    "far_start_normalised_optimal_for_learned": "far start",
+                    "slip_normalised_optimal_for_learned": "slip 0.2",
+                    "return_optimal_for_learned": "return"}
+
+
+def load_recovery(results_root: Path, suite: str) -> pd.DataFrame:
+    """The last recovery.jsonl line (the final reward's metrics) of each run of the suite that finished, one row
+    per (algo, task, seed)."""
+    import json
+
+    rows = []
+    for path in sorted(Path(results_root, suite).glob(f"*/*/seed*/{RECOVERY_FILE}")):
+        if (read_status(path.parent) or {}).get("status") != "complete":
+            continue
+        lines = [line for line in path.read_text().splitlines() if line.strip()]
+        if lines:
+            algo, task, seed = path.parts[-4], path.parts[-3], int(path.parent.name.removeprefix("seed"))
+            rows.append({"algo": algo, "task": task, "seed": seed, **json.loads(lines[-1])})
+    return pd.DataFrame(rows)
+
+
+def recovery_table(recovery: pd.DataFrame, df: pd.DataFrame, algos: list[str]) -> tuple[pd.DataFrame, str]:
+    """Rows (task, method) with mean ± std over seeds of: EPIC on (s, a, s') to the true reward, Pearson of the
+    state projection, the method's own imitation score, and the true return of the policy optimal for its final
+    reward (planned exactly) in the training MDP, from the far start and under slip 0.2, each normalised
+    (learned - uniform) / (optimum - uniform) in that MDP, and in the training MDP raw."""
+    imitation = (counted_runs(final_rows(df)).set_index(["algo", "task", "seed"])["normalised"]
+                 if not df.empty else pd.Series(dtype=float))
+    rec = recovery.set_index(["algo", "task", "seed"])
+    rec = rec.assign(imitation=imitation.reindex(rec.index))
+    columns = {"epic_transitions": "EPIC", "pearson": "Pearson", "imitation": "imitation",
+               **{k: v for k, v in RECOVERY_COLUMNS.items() if k not in ("epic_transitions", "pearson")}}
+    rows, index = [], []
+    order = {a: i for i, a in enumerate(algos)}
+    for (task, algo), group in sorted(rec.groupby(level=["task", "algo"]), key=lambda kv: (kv[0][0], order.get(kv[0][1], 99))):
+        row = {}
+        for key, name in columns.items():
+            values = group[key].dropna() if key in group else pd.Series(dtype=float)
+            digits = 1 if key == "return_optimal_for_learned" else 2
+            row[name] = (f"{values.mean():.{digits}f} ± {float(np.std(values)):.{digits}f}" if len(values) else MISSING)
+        row["seeds"] = str(len(group))
+        rows.append(row)
+        index.append((task, algo))
+    table = pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["task", "algo"]) if index else None,
+                         columns=[*columns.values(), "seeds"])
+    first = recovery.groupby("task").first()
+    references = "; ".join(
+        f"{task}: optimum {r.return_expert:.2f}, demonstrator {r.return_demonstrator:.2f}, far start optimum "
+        f"{r.far_start_return_expert:.2f}, slip 0.2 optimum {r.slip_return_expert:.2f}" for task, r in first.iterrows())
+    caption = ("Reward recovery on the grid, final reward of each run, mean ± std over seeds. EPIC: distance of the "
+               "learned r(s, a, s') to the true reward (0 = equal up to potential shaping and scale; 1 = opposite); "
+               "Pearson: of the state projection (a network read under the demonstrator's actions). imitation: the "
+               "method's own policy, normalised to the demos. re-optimised / far start / slip 0.2: the true return of "
+               "the policy optimal for the learned reward, planned exactly, in the training MDP, from the cell "
+               "farthest from the goal, and under slip 0.2 (replanned in those dynamics), each normalised (learned - "
+               "uniform) / (optimum - uniform) there; return: its raw true return in the training MDP, 50 steps. "
+               f"Exact returns: {references}.")
+    return table, caption
+
+
+def recovery_figure(recovery: pd.DataFrame, algos: list[str]):
+    """Per task: EPIC of each method's final reward (bars, mean with std over seeds, best first), and the
+    normalised true return of the policy optimal for it in the training MDP, from the far start, under slip."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = sorted(set(recovery["task"]))
+    fig, axes = plt.subplots(len(tasks), 2, figsize=(13, 3.6 * len(tasks)), squeeze=False)
+    transfers = [k for k in RECOVERY_COLUMNS if "normalised" in k]
+    for row, task in zip(axes, tasks):
+        stats = recovery[recovery["task"] == task].groupby("algo")[["epic_transitions", *transfers]].agg(["mean", "std"])
+        stats = stats.sort_values(("epic_transitions", "mean"))
+        x = np.arange(len(stats))
+        row[0].bar(x, stats[("epic_transitions", "mean")], yerr=stats[("epic_transitions", "std")].fillna(0),
+                   color="tab:blue", capsize=2)
+        row[0].set_ylabel("EPIC (lower is better)")
+        width = 0.8 / len(transfers)
+        for i, key in enumerate(transfers):
+            row[1].bar(x + (i - 1) * width, stats[(key, "mean")], width, yerr=stats[(key, "std")].fillna(0),
+                       label=RECOVERY_COLUMNS[key], capsize=1.5)
+        row[1].axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
+        row[1].set_ylabel("normalised true return")
+        row[1].legend(fontsize=8, loc="lower left")
+        for ax in row:
+            ax.set_xticks(x)
+            ax.set_xticklabels(stats.index, rotation=60, ha="right", fontsize=8)
+            ax.set_title(f"{task}: " + ("EPIC to the true reward" if ax is row[0] else
+                                        "policy optimal for the learned reward"), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_recovery_table(suite, df: pd.DataFrame, results_root: Path, base: Path) -> str | None:
+    """base_recovery.{md,tex,csv} and the figure base_recovery.{png,pdf} when the suite has finished runs with
+    recovery metrics (tasks whose true reward is known exactly); returns the Markdown, None when there are none."""
+    from irlbench.plots import save_figure
+    from irlbench.runs import write_text
+
+    recovery = load_recovery(results_root, suite.name)
+    if recovery.empty:
+        return None
+    table, caption = recovery_table(recovery, df, suite.algo_names())
+    rbase = base.with_name(base.name + "_recovery")
+    flat = table.reset_index().set_index("task")  # one index column: the method is a column beside it
+    md = caption + "\n\n" + to_markdown(flat)
+    write_text(rbase.with_suffix(".md"), md)
+    write_text(rbase.with_suffix(".tex"), to_latex(flat, caption))
+    write_text(rbase.with_suffix(".csv"), table.to_csv())
+    save_figure(recovery_figure(recovery, suite.algo_names()), rbase)
+    return md

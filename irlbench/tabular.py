@@ -1,7 +1,7 @@
 """Exact tabular solvers: soft and hard value iteration, occupancy measures, policy evaluation.
 
-Conventions: state reward R[s] is received at each step in s (the goal is absorbing with 0);
-discounted occupancy d(s, a) = sum_t gamma^t Pr(s_t = s, a_t = a) from p0 (sums to 1/(1-gamma)).
+Conventions: state reward R[s] is received at each step in s (the goal is absorbing with 0); a reward may
+also be an (S, A, S) table R[s, a, s'] (a learned r(s, a, s') tabulated), received on leaving s; discounted occupancy d(s, a) = sum_t gamma^t Pr(s_t = s, a_t = a) from p0 (sums to 1/(1-gamma)).
 """
 
 from __future__ import annotations
@@ -12,16 +12,29 @@ from scipy.special import logsumexp
 from irlbench.envs.gridworld import TabularMDP
 
 
+def step_reward(mdp: TabularMDP, reward: np.ndarray) -> np.ndarray:
+    """Expected reward r(s, a) of one step: a state reward R[s] broadcast over actions, or an (S, A, S) table
+    averaged over the next state, sum_s' P(s'|s, a) R[s, a, s']; zero at the absorbing goal."""
+    reward = np.asarray(reward, dtype=np.float64)
+    if reward.shape == (mdp.n_states,):
+        r_sa = np.broadcast_to(reward[:, None], (mdp.n_states, mdp.n_actions))
+    elif reward.shape == mdp.P.shape:
+        r_sa = (mdp.P * reward).sum(2)
+    else:
+        raise ValueError(f"a reward of shape {reward.shape}: expected ({mdp.n_states},) or {mdp.P.shape}")
+    return np.where(mdp.terminal[:, None], 0.0, r_sa)
+
+
 def soft_value_iteration(mdp: TabularMDP, reward: np.ndarray, temperature: float = 1.0, tol: float = 1e-10,
                          max_iter: int = 10_000, q_init: np.ndarray | None = None, iterations: int | None = None):
-    """Soft-optimal Q, V and policy pi(a|s) = exp((Q - V)/temperature) for a state reward.
+    """Soft-optimal Q, V and policy pi(a|s) = exp((Q - V)/temperature) for a state or (S, A, S) reward.
     `iterations` caps the number of backups (partial policy improvement, as ML-IRL uses)."""
-    r = np.where(mdp.terminal, 0.0, reward)
+    r = step_reward(mdp, reward)
     Q = np.zeros((mdp.n_states, mdp.n_actions)) if q_init is None else q_init.copy()
     for _ in range(iterations or max_iter):
         V = temperature * logsumexp(Q / temperature, axis=1)
         V = np.where(mdp.terminal, 0.0, V)  # absorbing goal: no reward, no entropy
-        Q_new = r[:, None] + mdp.gamma * mdp.P @ V
+        Q_new = r + mdp.gamma * mdp.P @ V
         done = np.max(np.abs(Q_new - Q)) < tol
         Q = Q_new
         if done and iterations is None:
@@ -32,12 +45,12 @@ def soft_value_iteration(mdp: TabularMDP, reward: np.ndarray, temperature: float
 
 
 def value_iteration(mdp: TabularMDP, reward: np.ndarray, tol: float = 1e-10, max_iter: int = 10_000):
-    """Hard-optimal Q and a deterministic greedy policy (one-hot rows)."""
-    r = np.where(mdp.terminal, 0.0, reward)
+    """Hard-optimal Q and a deterministic greedy policy (one-hot rows), for a state or (S, A, S) reward."""
+    r = step_reward(mdp, reward)
     Q = np.zeros((mdp.n_states, mdp.n_actions))
     for _ in range(max_iter):
         V = np.where(mdp.terminal, 0.0, Q.max(1))
-        Q_new = r[:, None] + mdp.gamma * mdp.P @ V
+        Q_new = r + mdp.gamma * mdp.P @ V
         if np.max(np.abs(Q_new - Q)) < tol:
             Q = Q_new
             break
@@ -45,6 +58,14 @@ def value_iteration(mdp: TabularMDP, reward: np.ndarray, tol: float = 1e-10, max
     pi = np.zeros_like(Q)
     pi[np.arange(len(Q)), Q.argmax(1)] = 1.0
     return Q, pi
+
+
+def demonstrator_policy(mdp: TabularMDP, temperature: float | None = None) -> np.ndarray:
+    """A tabular task's expert: greedy on the true reward (shortest paths), or with a temperature the
+    Boltzmann-rational demonstrator, soft-optimal for the true reward at that temperature."""
+    if temperature is None:
+        return value_iteration(mdp, mdp.R)[1]
+    return soft_value_iteration(mdp, mdp.R, temperature=temperature)[2]
 
 
 def occupancy(mdp: TabularMDP, pi: np.ndarray) -> np.ndarray:
@@ -120,8 +141,7 @@ class TabularIRL(Algorithm):
         self.grid = ctx.eval_env.unwrapped
         self.mdp: TabularMDP = self.grid.mdp
         if cfg.expert_occupancy == "exact":
-            _, expert_pi = value_iteration(self.mdp, self.mdp.R)
-            self.rho_E = occupancy(self.mdp, expert_pi)
+            self.rho_E = occupancy(self.mdp, demonstrator_policy(self.mdp, ctx.task.expert.temperature))
         else:
             self.rho_E = demo_occupancy(ctx, self.grid, self.mdp.gamma)
         self.mu_E = self.rho_E.sum(1)

@@ -255,13 +255,15 @@ class Trainer:
     def _recovery(self, algo: Algorithm, c: dict) -> None:
         """Tasks with an exactly known reward: how well the learned reward matches it."""
         from irlbench.evaluate import grid_recovery_report, learned_state_reward
+        from irlbench.tabular import demonstrator_policy
 
-        report = grid_recovery_report(algo, self.eval_env.unwrapped, self.cfg.task.horizon)
+        grid, temperature = self.eval_env.unwrapped, self.cfg.task.expert.temperature
+        report = grid_recovery_report(algo, grid, self.cfg.task.horizon, temperature)
         if report is None:
             return
         self._append_jsonl("recovery.jsonl", {"iteration": c["iteration"], "progress": c["progress"],
                                               "env_steps": c["env_steps"], **report})
-        reward = learned_state_reward(algo, self.eval_env.unwrapped)
+        reward = learned_state_reward(algo, grid, demonstrator_policy(grid.mdp, temperature))
         if reward is None:
             return
         atomic_write(self.folder / "recovered_reward.npy", lambda f: np.save(f, reward), binary=True)

@@ -1,0 +1,134 @@
+"""Issue 24, part 2: rewards as (s, a, s') tables in the exact solvers, the Boltzmann demonstrator, the transfers
+of a recovered reward (far start, slip 0.2) and the grid's recovery table."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from irlbench.envs.gridworld import GridWorld
+from irlbench.errors import UserError
+from irlbench.evaluate import TRANSFER_SLIP, far_start, grid_recovery_report, transfer_scores
+from irlbench.tabular import demonstrator_policy, expected_return, soft_value_iteration, step_reward, value_iteration
+
+
+def shaped(mdp, reward, scale=3.0, offset=0.0, seed=0):
+    """scale * R(s) + gamma phi(s') - phi(s) + offset as an (S, A, S) table: the same optimal policy in any
+    dynamics (Ng et al. 1999)."""
+    phi = np.random.default_rng(seed).normal(size=mdp.n_states) * 5
+    S, A = mdp.n_states, mdp.n_actions
+    table = scale * np.broadcast_to(reward[:, None, None], (S, A, S)) + mdp.gamma * phi[None, None, :] - phi[:, None, None]
+    return table + offset
+
+
+def test_a_state_reward_and_its_broadcast_table_give_the_same_solution():
+    mdp = GridWorld(size=4, slip=0.1).mdp
+    table = np.broadcast_to(mdp.R[:, None, None], mdp.P.shape).copy()
+    assert np.allclose(value_iteration(mdp, mdp.R)[0], value_iteration(mdp, table)[0])
+    assert np.allclose(soft_value_iteration(mdp, mdp.R)[2], soft_value_iteration(mdp, table)[2])
+    assert np.allclose(step_reward(mdp, table), step_reward(mdp, mdp.R))
+    with pytest.raises(ValueError, match="shape"):
+        step_reward(mdp, np.zeros((3, 3)))
+
+
+def test_a_shaped_reward_has_the_truths_optimal_policy_in_other_dynamics_too():
+    grid = GridWorld()
+    slipped = GridWorld(slip=TRANSFER_SLIP).mdp
+    for mdp in (grid.mdp, slipped, replace(grid.mdp, p0=far_start(grid.mdp))):
+        scores = transfer_scores(mdp, shaped(mdp, grid.mdp.R), horizon=50)
+        assert scores["normalised"] == pytest.approx(1.0, abs=1e-9)
+        assert scores["return"] == pytest.approx(scores["optimum"])
+    flipped = transfer_scores(grid.mdp, -grid.mdp.R, horizon=50)
+    assert flipped["normalised"] < 0  # the opposite reward walks away from the goal: worse than uniform
+
+
+def test_the_far_start_is_the_cell_farthest_from_the_goal():
+    grid = GridWorld()
+    p0 = far_start(grid.mdp)
+    assert p0.sum() == 1.0 and p0[grid.index(0, 0)] == 1.0  # the goal is (6, 6)
+
+
+def test_the_boltzmann_demonstrator_is_soft_optimal_and_below_the_optimum():
+    mdp = GridWorld().mdp
+    greedy, soft = demonstrator_policy(mdp), demonstrator_policy(mdp, 0.75)
+    assert np.allclose(greedy, value_iteration(mdp, mdp.R)[1])
+    assert np.allclose(soft, soft_value_iteration(mdp, mdp.R, temperature=0.75)[2])
+    assert expected_return(mdp, soft, mdp.R, 50) < expected_return(mdp, greedy, mdp.R, 50) - 1.0
+
+
+def test_a_temperature_needs_the_exact_expert():
+    from irlbench.envs import ExpertSpec
+
+    with pytest.raises(UserError, match="temperature"):
+        ExpertSpec(algo="sac", temperature=1.0)
+    with pytest.raises(UserError, match="temperature"):
+        ExpertSpec(algo="exact", temperature=0.0)
+
+
+class TableReward:
+    """A learner whose r(s, a, s') is a given table (the network path of the evaluator)."""
+
+    def __init__(self, grid, table):
+        self.grid, self.table = grid, table
+
+    def reward(self, obs, act, next_obs):
+        import torch
+
+        from irlbench.envs.gridworld import action_index
+
+        s = [self.grid.decode(o) for o in obs.numpy()]
+        n = [self.grid.decode(o) for o in next_obs.numpy()]
+        a = [action_index(x) for x in act.numpy()]
+        return torch.as_tensor(self.table[s, a, n], dtype=torch.float32)
+
+
+def test_a_shaped_truth_is_recovered_exactly_and_transfers_where_a_state_correlation_says_it_does_not():
+    grid = GridWorld()
+    report = grid_recovery_report(TableReward(grid, shaped(grid.mdp, grid.mdp.R)), grid, horizon=50)
+    assert report["epic_transitions"] == pytest.approx(0.0, abs=1e-4)
+    assert report["pearson"] < 0.9  # the state projection sees the shaping potential, EPIC on (s, a, s') does not
+    for prefix in ("", "far_start_", "slip_"):
+        assert report[f"{prefix}normalised_optimal_for_learned"] == pytest.approx(1.0, abs=1e-6)
+    assert report["return_demonstrator"] == pytest.approx(report["return_expert"])  # the optimal demonstrator
+
+
+def test_a_reward_of_the_experts_choices_imitates_exactly_but_is_far_from_the_truth():
+    """r(s, a) = 0 on the greedy expert's action, -1 elsewhere: its optimal policy is the expert's, so the
+    return metric cannot tell it from the truth; EPIC on (s, a, s') can."""
+    grid = GridWorld()
+    expert = demonstrator_policy(grid.mdp)
+    table = np.broadcast_to(expert[:, :, None] - 1.0, grid.mdp.P.shape).copy()
+    report = grid_recovery_report(TableReward(grid, table), grid, horizon=50)
+    assert report["normalised_optimal_for_learned"] == pytest.approx(1.0, abs=1e-6)
+    assert report["epic_transitions"] > 0.3
+
+
+def test_the_recovery_table_from_a_sweep_of_tabular_learners(tmp_path, monkeypatch):
+    """End to end as a user runs it: a grid suite of two tabular learners on both demonstrators, `irlbench table`
+    writes the recovery table (EPIC first) and figure, with every run's final recovery line as its cells."""
+    import json
+
+    import irlbench.sweep as sweep
+    from irlbench.cli import main
+
+    (tmp_path / "g.yaml").write_text("algos: [maxent_irl, ml_irl_tabular, bc]\ntasks: [GridWorld-v0, GridWorldNoisy-v0]\n"
+                                     "seeds: [0, 1]\nsteps: {default: 20}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    root, out = tmp_path / "res", tmp_path / "out" / "g"
+    assert main(["sweep", "--suite", "g", "--results", str(root)]) == 0
+    assert main(["table", "g", "--results", str(root), "--out", str(out)]) == 0
+    md = (tmp_path / "out" / "g_recovery.md").read_text()
+    header = next(line for line in md.splitlines() if line.startswith("| task"))
+    assert header.split(" | ")[1:3] == ["algo", "EPIC"]
+    assert "demonstrator -2" in md  # the Boltzmann demonstrator's exact return is in the caption
+    assert (tmp_path / "out" / "g_recovery.png").exists() and (tmp_path / "out" / "g_recovery.pdf").exists()
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "out" / "g_recovery.csv", index_col=[0, 1])
+    assert set(table.index) == {(t, a) for t in ("GridWorld-v0", "GridWorldNoisy-v0") for a in ("maxent_irl", "ml_irl_tabular")}
+    lines = [json.loads(x) for x in (root / "g" / "maxent_irl" / "GridWorldNoisy-v0" / "seed1" / "recovery.jsonl").read_text().splitlines()]
+    seeds = [json.loads((root / "g" / "maxent_irl" / "GridWorldNoisy-v0" / f"seed{s}" / "recovery.jsonl").read_text().splitlines()[-1])
+             for s in (0, 1)]
+    mean = np.mean([r["epic_transitions"] for r in seeds])
+    assert table.loc[("GridWorldNoisy-v0", "maxent_irl"), "EPIC"].startswith(f"{mean:.2f} ±")
+    assert lines[-1]["return_demonstrator"] < lines[-1]["return_expert"]

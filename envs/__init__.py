@@ -14,7 +14,8 @@ TASKS_FILE = Path(__file__).with_name("tasks.yaml")
 EXPERTS_DIR = Path(__file__).with_name("experts")
 
 
-EXPERT_ALGOS = ("sac", "ppo", "exact", "maze_walker")
+EXPERT_ALGOS = ("sac", "ppo", "exact", "maze_walker", "tracks")
+TABULAR_EXPERTS = ("exact", "tracks")  # tasks whose MDP is an exact table
 
 
 @dataclass(frozen=True)
@@ -22,7 +23,8 @@ class ExpertSpec:
     """How `irlbench expert` trains a task's expert with the true reward."""
 
     algo: str = "sac"                 # "sac" (irlbench's backend), "ppo" (stable-baselines3), "exact" (tabular optimum),
-                                      # "maze_walker" (AntMaze: a planner steering the `walker` task's expert)
+                                      # "maze_walker" (AntMaze: a planner steering the `walker` task's expert),
+                                      # "tracks" (the zone arena: the real animals' episodes are the demos)
     steps: int = 1_000_000            # env steps of expert training
     eval_every: int = 10_000          # env steps between evaluations; the best checkpoint is kept
     eval_episodes: int = 5            # deterministic episodes per expert evaluation
@@ -85,6 +87,11 @@ class TaskSpec:
     def expert_dir(self) -> Path:
         return EXPERTS_DIR / self.name
 
+    @property
+    def tabular(self) -> bool:
+        """An exactly known tabular MDP (the grid world, the zone arena): where tabular methods run."""
+        return self.expert.algo in TABULAR_EXPERTS
+
 
 @cache
 def _raw_tasks() -> dict[str, Any]:
@@ -111,6 +118,7 @@ def make_env(task: TaskSpec, render_mode: str | None = None):
 
     if task.env_id.startswith("irlbench/"):
         import irlbench.envs.gridworld  # noqa: F401  (registers irlbench/GridWorld-v0)
+        import irlbench.envs.arena  # noqa: F401  (registers irlbench/ZoneArena-v0)
         import irlbench.envs.maze_walker  # noqa: F401  (registers irlbench/AntHeading-v0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gymnasium's "v4 is out of date" notice: v4 is what the paper uses

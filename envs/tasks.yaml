@@ -237,6 +237,21 @@ GridWorldNoisy-v0:
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500, gamma: 0.9}
   expert: {algo: exact, n_demos: 50, temperature: 0.75, deterministic_demos: false}
 
+# Behaviour modelling on real trajectories (issue 24, part 3): 15 tracked juvenile zebrafish (trajectorytools'
+# packaged data, GPLv3; envs/arena.py) in a 6x6 zone arena, sampled every 16 frames (0.5 s at 32 fps), one
+# 60-step episode per fish (14: one track has a gap). No true reward: runs are judged by their policy's zone visitation (visitation.jsonl).
+FishArena-v0:
+  summary: "Real zebrafish tracks (trajectorytools, idtracker.ai) in a 6x6 zone arena: behaviour modelling, no true reward"
+  gym_id: irlbench/ZoneArena-v0
+  env_kwargs: {source: "trajectorytools:trajectories_with_points", zones: 6, frame_step: 16, horizon: 60, gamma: 0.9}
+  horizon: 60
+  total_steps: 20000
+  eval_every: 5000
+  eval_episodes: 5
+  n_expert_trajs: 14
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500, gamma: 0.9}
+  expert: {algo: tracks, n_demos: 14, deterministic_demos: false}
+
 # Reward-transfer pairs: the reward is learned on the first task, a fresh policy trained on it in the second.
 PendulumHeavy-v1:
   summary: "Pendulum with gravity 15 instead of 10: the cheap reward-transfer target (no demos needed)"

@@ -199,7 +199,8 @@ def cmd_table(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from irlbench.sweep import load_suite
-    from irlbench.tables import load_results, reoptimised_results, write_recovery_table, write_suite_table
+    from irlbench.tables import (load_results, reoptimised_results, write_recovery_table, write_suite_table,
+                                 write_visitation_table)
 
     suite = load_suite(args.suite, args.scale)
     df = load_results(Path(args.results), suite.name)
@@ -209,8 +210,11 @@ def cmd_table(args: argparse.Namespace) -> int:
     base = Path(args.out) if args.out else Path("tables") / suite.name
     md = write_suite_table(suite, df, base, reoptimised_results(Path(args.results), suite.name))
     recovery_md = write_recovery_table(suite, df, Path(args.results), base)
-    print(md + ("\n" + recovery_md if recovery_md else ""), end="")
-    print(f"(written to {base}.md, .tex, .csv" + (f"; {base}_recovery.md, .tex, .csv, .png, .pdf)" if recovery_md else ")"))
+    visitation_md = write_visitation_table(suite, Path(args.results), base)
+    print(md + "".join("\n" + extra for extra in (recovery_md, visitation_md) if extra), end="")
+    extras = [f"{base}_{name}.md, .tex, .csv and its figure" for name, text in (("recovery", recovery_md),
+                                                                           ("visitation", visitation_md)) if text]
+    print(f"(written to {base}.md, .tex, .csv" + "".join(f"; {e}" for e in extras) + ")")
     return 0
 
 

@@ -238,3 +238,26 @@ def grid_recovery_report(algo, grid, horizon: int, temperature: float | None = N
     report["expert_log_likelihood"] = log_likelihood(occupancy(mdp, pi_demonstrator),
                                                      soft_value_iteration(mdp, planned)[2])
     return report
+
+
+# -- behaviour modelling (issue 24, part 3): the zone arena of real trajectories ---------------------------
+VISITATION_EPISODES = 200  # Monte-Carlo episodes of a network policy's zone visitation map
+
+
+def visitation_report(algo, arena, seed: int = 0) -> dict:
+    """The zone visitation map of the algorithm's (stochastic) policy in the arena, beside the real animals',
+    and its weighted mean error: exact for a tabular policy table (`pi`), else Monte Carlo over
+    VISITATION_EPISODES episodes with the global torch RNG restored afterwards (training is not perturbed)."""
+    import torch
+
+    from irlbench.envs.arena import policy_visitation, table_visitation, visitation_error
+
+    pi = getattr(algo, "pi", None)
+    if isinstance(pi, np.ndarray) and pi.shape == (arena.mdp.n_states, arena.mdp.n_actions):
+        model = table_visitation(pi, arena)
+    else:
+        with torch.random.fork_rng():
+            model = policy_visitation(algo.act, arena, VISITATION_EPISODES, seed)
+    real = arena.real_visitation()
+    return {"visitation_error": visitation_error(model, real), "visitation": model.round(6).tolist(),
+            "real_visitation": real.round(6).tolist()}

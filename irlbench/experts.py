@@ -391,6 +391,8 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         _refuse_overwrite(task, out, force)
         if task.expert.algo == "exact":
             return _exact_expert(task, seed, n_demos, deterministic, out)
+        if task.expert.algo == "tracks":
+            return _tracks_expert(task, seed, n_demos, out)
         policy = load_policy(out)
         demos = rollout_demos(policy_step_fn(policy, seed), task, n_demos, seed, deterministic)
         _finish_demos(demos, task, seed, n_demos, deterministic, json.loads((out / TRAINING_FILE).read_text()), policy)
@@ -405,6 +407,8 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         _refuse_overwrite(task, out, force)
     if task.expert.algo == "exact":
         return _exact_expert(task, seed, n_demos, deterministic, out)
+    if task.expert.algo == "tracks":
+        return _tracks_expert(task, seed, n_demos, out)
     if task.expert.algo == "maze_walker":
         policy, training = _maze_walker_expert(task, seed, progress)
     else:
@@ -470,6 +474,38 @@ def _exact_expert(task: TaskSpec, seed: int, n_demos: int, deterministic: bool, 
     _finish_demos(demos, task, seed, n_demos, deterministic, training)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "policy_table.npy", lambda f: np.save(f, pi), binary=True)
+    write_json(out / TRAINING_FILE, training)
+    demos.save(out / DEMOS_FILE)
+    return demos
+
+
+def _tracks_expert(task: TaskSpec, seed: int, n_demos: int, out: Path) -> ExpertDemos:
+    """The zone arena: its real animals' episodes are the demos (zone observations, the move taken, reward 0,
+    truncated at the horizon); n_demos must be how many the arena cuts from its tracks."""
+    from irlbench.envs.gridworld import ACTION_VECTORS
+
+    arena = make_env(task).unwrapped
+    if n_demos != len(arena.episodes):
+        raise UserError(f"{task.name}: expert.n_demos is {n_demos} but its tracks make {len(arena.episodes)} episodes of "
+                        f"{arena.horizon} steps; set n_demos to {len(arena.episodes)}")
+    obs: list[np.ndarray] = []
+    acts: list[np.ndarray] = []
+    lengths: list[int] = []
+    for episode, moves in zip(arena.episodes, arena.demo_moves()):
+        obs.extend(arena.encode(int(s)) for s in episode)
+        acts.extend(ACTION_VECTORS[moves])
+        lengths.append(len(moves))
+    steps = int(sum(lengths))
+    truncations = np.zeros(steps, bool)
+    truncations[np.cumsum(lengths) - 1] = True
+    demos = ExpertDemos(np.asarray(obs, np.float32), np.asarray(acts, np.float32), np.zeros(steps, np.float32),
+                        np.zeros(steps, bool), truncations, np.asarray(lengths, np.int64))
+    training = {"algo": "tracks", "steps": 0, "seed": seed, "best_return": None, "wall_s": 0.0, "target_return": None,
+                "method": f"real trajectories ({arena.source}), every {arena.frame_step} frames, {arena.size}x{arena.size} zones"}
+    _finish_demos(demos, task, seed, n_demos, False, training)
+    demos.meta["source"] = arena.source
+    demos.validate("new demos")
+    out.mkdir(parents=True, exist_ok=True)
     write_json(out / TRAINING_FILE, training)
     demos.save(out / DEMOS_FILE)
     return demos

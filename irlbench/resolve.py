@@ -76,8 +76,8 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
     cls = registry.load_algorithm_class(algo)
     task = get_task(task_name)
     entry = registry.get_algorithm_entry(algo)
-    if entry.tabular and task.expert.algo != "exact":
-        tabular_tasks = [n for n in task_names() if get_task(n).expert.algo == "exact"]
+    if entry.tabular and not task.tabular:
+        tabular_tasks = [n for n in task_names() if get_task(n).tabular]
         raise UserError(f"{algo} is a tabular method: it runs only on tasks with an exact tabular MDP "
                         f"({', '.join(tabular_tasks)}), not on {task.name}")
     layers = algorithm_yaml(algo, algo_yaml)

@@ -210,7 +210,7 @@ def _tabular_fits(algo: str, task: str) -> bool:
     from irlbench.envs import get_task
     from irlbench.registry import get_algorithm_entry
 
-    return get_algorithm_entry(algo).tabular == (get_task(task).expert.algo == "exact")
+    return get_algorithm_entry(algo).tabular == get_task(task).tabular
 
 
 def expand(suite: SuiteSpec) -> list[RunSpec]:
@@ -234,7 +234,7 @@ def _compatible(algo: str, task: str) -> bool:
     from irlbench.envs import get_task
     from irlbench.registry import get_algorithm_entry
 
-    if get_algorithm_entry(algo).tabular and get_task(task).expert.algo != "exact":
+    if get_algorithm_entry(algo).tabular and not get_task(task).tabular:
         return False  # tabular solvers run only on tasks with an exact MDP
     if not get_algorithm_entry(algo).needs_sim_state:
         return True

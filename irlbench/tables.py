@@ -230,9 +230,12 @@ def write_suite_table(suite, df: pd.DataFrame, base: Path, reopt: pd.DataFrame |
 
     table, caption, aggregate = suite_table(suite, df)
     agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | [{r.ci_low:.3f}, {r.ci_high:.3f}] |\n" for r in aggregate.itertuples())
-    md = (caption + "\n\n" + to_markdown(table) + "\nIQM of expert-normalised final scores over tasks x seeds, "
-          "95% stratified bootstrap CI (rliable); methods missing a task are left out:\n\n"
-          "| algo | IQM | 95% CI |\n|---|---|---|\n" + agg_text)
+    md = caption + "\n\n" + to_markdown(table)
+    if agg_text:
+        md += ("\nIQM of expert-normalised final scores over tasks x seeds, 95% stratified bootstrap CI (rliable); "
+               "methods missing a task are left out:\n\n| algo | IQM | 95% CI |\n|---|---|---|\n" + agg_text)
+    else:  # e.g. the zone arena: no true reward, so no expert-normalised score
+        md += "\nNo expert-normalised scores (the tasks' demos define none): no IQM.\n"
     write_text(base.with_suffix(".md"), md)
     write_text(base.with_suffix(".tex"), to_latex(table, caption))
     write_text(base.with_suffix(".csv"), table.to_csv())
@@ -297,7 +300,6 @@ def reoptimisation_table(df: pd.DataFrame, reopt: pd.DataFrame, algos: list[str]
 
 
 # -- the grid table (issue 24): reward recovery, shaping-invariant EPIC first ------------------------------
-RECOVERY_FILE = "recovery.jsonl"
 # recovery.jsonl key -> column; EPIC on (s, a, s') is the headline: potential shaping leaves it (and the
 # optimal policy) unchanged, where a correlation of state rewards does not.
 RECOVERY_COLUMNS = {"epic_transitions": "EPIC", "pearson": "Pearson",
@@ -311,6 +313,8 @@ def load_recovery(results_root: Path, suite: str) -> pd.DataFrame:
     """The last recovery.jsonl line (the final reward's metrics) of each run of the suite that finished, one row
     per (algo, task, seed)."""
     import json
+
+    from irlbench.trainer import RECOVERY_FILE
 
     rows = []
     for path in sorted(Path(results_root, suite).glob(f"*/*/seed*/{RECOVERY_FILE}")):
@@ -413,4 +417,125 @@ def write_recovery_table(suite, df: pd.DataFrame, results_root: Path, base: Path
     write_text(rbase.with_suffix(".tex"), to_latex(flat, caption))
     write_text(rbase.with_suffix(".csv"), table.to_csv())
     save_figure(recovery_figure(recovery, suite.algo_names()), rbase)
+    return md
+
+
+# -- the arena table (issue 24, part 3): zone visitation of each method's policy against the real animals' ----
+def load_visitation(results_root: Path, suite: str) -> pd.DataFrame:
+    """The last visitation.jsonl line (the final policy's zone map and weighted mean error) of each finished run."""
+    import json
+
+    from irlbench.trainer import VISITATION_FILE
+
+    rows = []
+    for path in sorted(Path(results_root, suite).glob(f"*/*/seed*/{VISITATION_FILE}")):
+        if (read_status(path.parent) or {}).get("status") != "complete":
+            continue
+        lines = [line for line in path.read_text().splitlines() if line.strip()]
+        if lines:
+            rows.append({"algo": path.parts[-4], "task": path.parts[-3],
+                         "seed": int(path.parent.name.removeprefix("seed")), **json.loads(lines[-1])})
+    return pd.DataFrame(rows)
+
+
+def arena_references(task_name: str) -> dict[str, np.ndarray]:
+    """Two exact reference maps for a zone arena: the uniform random policy's and the demos' own empirical
+    policy's (each zone's observed move frequencies, uniform where no animal was), the floor any model should
+    beat and what a per-zone count model reaches."""
+    from irlbench.envs import get_task, make_env
+    from irlbench.envs.arena import table_visitation
+
+    arena = make_env(get_task(task_name)).unwrapped
+    S, A = arena.mdp.n_states, arena.mdp.n_actions
+    counts = np.zeros((S, A))
+    for episode, moves in zip(arena.episodes, arena.demo_moves()):
+        np.add.at(counts, (episode[:-1], moves), 1.0)
+    empirical = np.where(counts.sum(1, keepdims=True) > 0, counts / np.maximum(counts.sum(1, keepdims=True), 1), 1.0 / A)
+    return {"uniform policy": table_visitation(np.full((S, A), 1.0 / A), arena),
+            "empirical policy": table_visitation(empirical, arena), "real": arena.real_visitation()}
+
+
+def visitation_table(visitation: pd.DataFrame, algos: list[str]) -> tuple[pd.DataFrame, str]:
+    """Rows (task, method): the weighted mean error of the final policy's zone visitation map against the real
+    animals' (mean ± std over seeds), best first, with the two exact reference policies of each task."""
+    from irlbench.envs.arena import visitation_error
+
+    rows, index = [], []
+    for task, frame in visitation.groupby("task", sort=True):
+        stats = frame.groupby("algo")["visitation_error"].agg(["mean", "std", "count"]).sort_values("mean")
+        for algo, r in stats.iterrows():
+            rows.append({"weighted mean error": f"{100 * r['mean']:.1f}% ± {100 * np.nan_to_num(r['std']):.1f}",
+                         "seeds": str(int(r["count"]))})
+            index.append((task, algo))
+        references = arena_references(task)
+        for name in ("empirical policy", "uniform policy"):
+            rows.append({"weighted mean error": f"{100 * visitation_error(references[name], references['real']):.1f}%",
+                         "seeds": "exact"})
+            index.append((task, f"({name})"))
+    table = pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["task", "algo"]),
+                         columns=["weighted mean error", "seeds"])
+    caption = ("Behaviour modelling on real trajectories: the weighted mean error of each method's regional visitation "
+               "map (zone visitation of its final stochastic policy over the arena's horizon from the real start "
+               "zones; exact for tabular policies, 200 Monte-Carlo episodes otherwise) against the real animals' "
+               "(sum over zones of the real frequency times the relative error |model - real| / real, which is the "
+               "L1 distance of the maps); mean ± std over seeds, lowest first. References, exact: the demos' "
+               "empirical per-zone move frequencies, and the uniform random policy.")
+    return table, caption
+
+
+def visitation_figure(visitation: pd.DataFrame, task: str):
+    """The real animals' regional visitation map and each method's (mean over seeds), with their weighted mean
+    errors, as heatmaps on the arena's zones (as the talk's Figure 13)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from irlbench.envs.arena import visitation_error
+
+    frame = visitation[visitation["task"] == task]
+    references = arena_references(task)
+    real = references["real"]
+    maps = {"real animals": real}
+    order = frame.groupby("algo")["visitation_error"].mean().sort_values().index
+    for algo in order:
+        maps[algo] = np.mean(np.stack([np.asarray(v) for v in frame[frame["algo"] == algo]["visitation"]]), 0)
+    maps["(empirical policy)"] = references["empirical policy"]
+    n = int(round(np.sqrt(len(real))))
+    cols = 6
+    rows = int(np.ceil(len(maps) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(2.3 * cols, 2.8 * rows), squeeze=False)
+    top = 1.5 * float(real.max())  # the real map's scale: a policy that piles into one zone saturates, as it should
+    for ax, (name, m) in zip(axes.flat, maps.items()):
+        image = ax.imshow(np.asarray(m).reshape(n, n), cmap="magma", vmin=0, vmax=top)
+        title = name if name == "real animals" else f"{name}\n{100 * visitation_error(m, real):.1f}%"
+        ax.set_title(title, fontsize=8)
+    for ax in axes.flat:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    for ax in list(axes.flat)[len(maps):]:
+        ax.set_visible(False)
+    fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.6, label="visit frequency")
+    fig.suptitle(f"{task}: regional visitation frequency (weighted mean error to the real animals)", fontsize=9)
+    return fig
+
+
+def write_visitation_table(suite, results_root: Path, base: Path) -> str | None:
+    """base_visitation.{md,tex,csv} and one figure base_visitation_<task>.{png,pdf} per arena task when the
+    suite has finished arena runs; returns the Markdown, None when there are none."""
+    from irlbench.plots import save_figure
+    from irlbench.runs import write_text
+
+    visitation = load_visitation(results_root, suite.name)
+    if visitation.empty:
+        return None
+    table, caption = visitation_table(visitation, suite.algo_names())
+    vbase = base.with_name(base.name + "_visitation")
+    flat = table.reset_index().set_index("task")
+    md = caption + "\n\n" + to_markdown(flat)
+    write_text(vbase.with_suffix(".md"), md)
+    write_text(vbase.with_suffix(".tex"), to_latex(flat, caption))
+    write_text(vbase.with_suffix(".csv"), table.to_csv())
+    for task in sorted(set(visitation["task"])):
+        save_figure(visitation_figure(visitation, task), vbase.with_name(f"{vbase.name}_{task}"))
     return md

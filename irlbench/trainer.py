@@ -41,6 +41,9 @@ from irlbench.seeding import seed_process
 from irlbench.scalars import TENSORBOARD_DIR, ScalarLog, require_tensorboard
 
 DEFAULT_RESULTS = Path("results")
+RECOVERY_FILE = "recovery.jsonl"      # tasks with an exact reward: the learned reward against it, per evaluation
+VISITATION_FILE = "visitation.jsonl"  # the zone arena: the policy's zone visitation against the real animals'
+JSONL_LOGS = ("metrics.jsonl", RECOVERY_FILE, VISITATION_FILE)  # cut back to the checkpoint on resume
 CHECKPOINT_FILE, BEST_FILE = "checkpoint.pt", "best.pt"  # the latest state; the best evaluation's (run.keep_best)
 DIVERGENCE_BOUND, DIVERGENCE_PATIENCE = 1e10, 3  # run.divergence_bound / _patience when left at None
 
@@ -91,6 +94,12 @@ class Trainer:
         if cfg.run.tensorboard:
             require_tensorboard()
         source = cfg.run.demos or str(cfg.task.expert_dir / DEMOS_FILE)
+        if cfg.task.expert.algo == "tracks" and not cfg.run.demos and not Path(source).exists():
+            from irlbench.experts import ensure_expert
+
+            # the arena's demos are the installed package's real tracks, cut into zone episodes: built here, not
+            # committed (they derive from that package's data and its licence)
+            ensure_expert(cfg.task, progress=False)
         cls = registry.load_algorithm_class(cfg.algo)
         eval_env = make_env(cfg.task)
         demos, self.random_return, self.expert_return = None, None, None
@@ -156,7 +165,7 @@ class Trainer:
                 if mode == "resume":
                     counters = self._load_checkpoint(algo)
                 else:
-                    for stale in ("evals.csv", "metrics.jsonl", "recovery.jsonl"):
+                    for stale in ("evals.csv", *JSONL_LOGS):
                         (self.folder / stale).unlink(missing_ok=True)
                     shutil.rmtree(self.folder / TENSORBOARD_DIR, ignore_errors=True)
                     write_text(self.folder / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
@@ -253,16 +262,20 @@ class Trainer:
         bar.set_postfix(ret=f"{result.return_mean:.1f}", norm=f"{row['normalised']:.2f}")
 
     def _recovery(self, algo: Algorithm, c: dict) -> None:
-        """Tasks with an exactly known reward: how well the learned reward matches it."""
-        from irlbench.evaluate import grid_recovery_report, learned_state_reward
+        """Tasks with an exactly known reward: how well the learned reward matches it; the zone arena of real
+        trajectories (no true reward): how well the policy's zone visitation matches the animals'."""
+        from irlbench.evaluate import grid_recovery_report, learned_state_reward, visitation_report
         from irlbench.tabular import demonstrator_policy
 
         grid, temperature = self.eval_env.unwrapped, self.cfg.task.expert.temperature
+        where = {"iteration": c["iteration"], "progress": c["progress"], "env_steps": c["env_steps"]}
+        if hasattr(grid, "real_visitation"):
+            self._append_jsonl(VISITATION_FILE, {**where, **visitation_report(algo, grid, self.cfg.seed)})
+            return
         report = grid_recovery_report(algo, grid, self.cfg.task.horizon, temperature)
         if report is None:
             return
-        self._append_jsonl("recovery.jsonl", {"iteration": c["iteration"], "progress": c["progress"],
-                                              "env_steps": c["env_steps"], **report})
+        self._append_jsonl(RECOVERY_FILE, {**where, **report})
         reward = learned_state_reward(algo, grid, demonstrator_policy(grid.mdp, temperature))
         if reward is None:
             return
@@ -300,7 +313,7 @@ class Trainer:
         # rows appended after the checkpoint are recomputed by the resumed run
         read_eval_rows(self.folder / "evals.csv")  # a damaged file fails here, by name
         truncate_rows(self.folder / "evals.csv", counters["rows"])
-        for name in ("metrics.jsonl", "recovery.jsonl"):
+        for name in JSONL_LOGS:
             cut_jsonl(self.folder / name, counters["iteration"])
         return counters
 

@@ -99,8 +99,8 @@ def test_committed_demos_load_validate_and_match_their_task():
     for name in task_names():
         task = get_task(name)
         path = task.expert_dir / "demos.npz"
-        if not path.exists():
-            continue
+        if not path.exists() or task.expert.algo == "tracks":
+            continue  # the zone arena's demos: real tracks without a reward, built on first use (test_arena.py)
         found += 1
         demos = load_npz(path)
         env = make_env(task)

@@ -1,0 +1,17 @@
+# Issue 24, part 3: behaviour modelling on real trajectories (the PIRO talk's meerkat study; its data are not
+# public). FishArena-v0: 15 tracked juvenile zebrafish shipped in the `trajectorytools` package (GPLv3;
+# envs/arena.py), a 6x6 zone arena, one 60-step episode per fish (14 episodes). Each method learns from the 14
+# real episodes; `irlbench table arena` writes tables/arena_visitation.{md,tex,csv} (the weighted mean error of
+# each final policy's regional visitation map against the fish's, with two exact reference policies) and the
+# maps as a figure (tables/arena_visitation_FishArena-v0.png). The methods of the talk's Figure 13 (FILTER left
+# out: its resets need simulator states) and the tabular reward learners, which solve the arena's MDP exactly.
+# Budgets: the task spec's (20k env steps) for deep methods, each YAML's for the tabular ones.
+description: "Behaviour modelling: zone visitation of each method's policy against 14 real zebrafish episodes"
+algos: [maxent_irl, ml_irl_tabular, trro, apprenticeship, piro, ml_irl, airl, gail, f_irl, iq_learn, mm, hype,
+        p2il, bc]
+tasks: [FishArena-v0]
+seeds: [0, 1]
+scales:
+  smoke:
+    steps: {default: 1000}
+    seeds: [0]

@@ -11,6 +11,8 @@ algos: [maxent_irl, ml_irl_tabular, trro, apprenticeship, piro, ml_irl, airl, ga
         p2il, bc]
 tasks: [FishArena-v0]
 seeds: [0, 1]
+# IQ-Learn and P2IL at half the task's budget: their critic losses run ~5x slower per step than SAC here (issue 25)
+steps: {iq_learn: 10000, p2il: 10000}
 scales:
   smoke:
     steps: {default: 1000}

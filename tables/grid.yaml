@@ -10,12 +10,19 @@
 # was still in its BC and critic pretraining (10k + 5k steps, batch 256) after 13 min of CPU (2.5 GB resident),
 # where every other deep method took 1.4-11 s (issue 25).
 description: "Reward recovery on the 7x7 grid world: EPIC of the final learned reward to the truth and the true
-  return of the policy optimal for it; 25 demos of an optimal and of a Boltzmann (T 0.75) demonstrator; 2 seeds"
+  return of the policy optimal for it; 25 demos of the optimal expert (scale boltzmann: of a Boltzmann-rational
+  demonstrator, T 0.75); 2 seeds"
 algos: [maxent_irl, ml_irl_tabular, trro, apprenticeship, ml_irl, piro, piro_released, f_irl, rank_pal, rank_ral,
         airl, gail, dac, iq_learn, p2il, mm, hype]
-tasks: [GridWorld-v0, GridWorldNoisy-v0]
+tasks: [GridWorld-v0]
 seeds: [0, 1]
 scales:
+  # the paper's noisy-expert case: the Boltzmann demonstrator's demos; the tabular learners and the deep ones
+  # that run in ~1-3 min here (IQ-Learn, P2IL, DAC, rank-RAL and HyPE left out for CPU time: 5-8 min per run)
+  boltzmann:
+    tasks: [GridWorldNoisy-v0]
+    algos: [maxent_irl, ml_irl_tabular, trro, apprenticeship, ml_irl, piro, piro_released, f_irl, rank_pal, gail,
+            airl, mm]
   smoke:
     tasks: [GridWorld-v0]
     steps: {default: 1000}

@@ -1,8 +1,9 @@
 # Issue 24, part 2: what each reward learner recovers on the 7x7 grid, whose true reward (state-only, -distance
 # to the goal) is known exactly. Every method that learns a reward, tabular and deep, from the grid's committed
-# demos (25 of them): the optimal expert's (GridWorld-v0) and a Boltzmann-rational demonstrator's
-# (GridWorldNoisy-v0, temperature 0.75: the paper's noisy-expert case). `irlbench table grid` writes the
-# imitation table and tables/grid_recovery.{md,tex,csv,png,pdf}: EPIC on (s, a, s') first, then the true
+# demos (25 of them): the optimal expert's (GridWorld-v0); the scale `boltzmann` runs the paper's noisy-expert
+# case on a Boltzmann-rational demonstrator's (GridWorldNoisy-v0, temperature 0.75). `irlbench table grid
+# [--scale boltzmann]` writes the imitation table and tables/grid[-boltzmann]_recovery.{md,tex,csv,png,pdf}:
+# EPIC on (s, a, s') first, then the true
 # return of the policy optimal for each final reward, planned exactly, in the training MDP, from the far
 # start and under slip 0.2. Budgets: the task spec's (20k env steps) for deep methods, each YAML's for the
 # tabular ones. FILTER is left out: its resets to expert states need simulator states, which the grid demos

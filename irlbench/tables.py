@@ -516,7 +516,8 @@ def visitation_figure(visitation: pd.DataFrame, task: str):
     for ax in list(axes.flat)[len(maps):]:
         ax.set_visible(False)
     fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.6, label="visit frequency")
-    fig.suptitle(f"{task}: regional visitation frequency (weighted mean error to the real animals)", fontsize=9)
+    fig.suptitle(f"{task}: regional visitation frequency, mean map over seeds (its weighted mean error to the real "
+                 "animals')", fontsize=9)
     return fig
 
 

@@ -1,0 +1,85 @@
+algo: iq_learn
+task: FishArena-v0
+seed: 0
+algorithm:
+  chi_alpha: 0.5
+  use_target: true
+  loss: v0
+  regularize: true
+sac:
+  hidden_sizes:
+  - 64
+  - 64
+  activation: relu
+  lr: 0.0003
+  actor_lr: null
+  alpha_lr: null
+  batch_size: 256
+  gamma: 0.9
+  tau: 0.005
+  alpha: 0.01
+  learn_alpha: false
+  target_entropy: null
+  buffer_size: 1000000
+  learning_starts: 1280
+  random_warmup: true
+  update_every: 1
+  gradient_steps: 1
+  n_critics: 1
+  critic_layer_norm: false
+  manual_gradients: true
+  precision: fp32
+run:
+  total_steps: 10000
+  eval_every: 5000
+  eval_episodes: 5
+  n_expert_trajs: 14
+  deterministic_eval: true
+  checkpoint_every: null
+  demos: null
+  keep_best: false
+  divergence_bound: null
+  divergence_patience: null
+  tensorboard: false
+  demo_actions: null
+  chunk: 1000
+task_spec:
+  name: FishArena-v0
+  summary: 'Real zebrafish tracks (trajectorytools, idtracker.ai) in a 6x6 zone arena:
+    behaviour modelling, no true reward'
+  gym_id: irlbench/ZoneArena-v0
+  env_kwargs:
+    source: trajectorytools:trajectories_with_points
+    zones: 6
+    frame_step: 16
+    horizon: 60
+    gamma: 0.9
+  horizon: 60
+  total_steps: 20000
+  eval_every: 5000
+  eval_episodes: 5
+  n_expert_trajs: 14
+  demo_selection: {}
+  sac:
+    hidden_sizes:
+    - 64
+    - 64
+    lr: 0.001
+    batch_size: 64
+    learning_starts: 500
+    gamma: 0.9
+  expert:
+    algo: tracks
+    steps: 1000000
+    eval_every: 10000
+    eval_episodes: 5
+    n_demos: 14
+    deterministic_demos: false
+    target_return: null
+    sac: {}
+    ppo: {}
+    warm_start: null
+    walker: null
+    temperature: null
+  obs_labels: []
+  paper_expert_return: null

@@ -309,22 +309,27 @@ RECOVERY_COLUMNS = {"epic_transitions": "EPIC", "pearson": "Pearson",
                     "return_optimal_for_learned": "return"}
 
 
-def load_recovery(results_root: Path, suite: str) -> pd.DataFrame:
-    """The last recovery.jsonl line (the final reward's metrics) of each run of the suite that finished, one row
-    per (algo, task, seed)."""
+def final_log_lines(results_root: Path, suite: str, name: str) -> pd.DataFrame:
+    """The last line of the per-evaluation log `name` (recovery.jsonl, visitation.jsonl) of each finished run of
+    the suite: the final reward's or policy's metrics, one row per (algo, task, seed)."""
     import json
 
-    from irlbench.trainer import RECOVERY_FILE
-
     rows = []
-    for path in sorted(Path(results_root, suite).glob(f"*/*/seed*/{RECOVERY_FILE}")):
+    for path in sorted(Path(results_root, suite).glob(f"*/*/seed*/{name}")):
         if (read_status(path.parent) or {}).get("status") != "complete":
             continue
         lines = [line for line in path.read_text().splitlines() if line.strip()]
         if lines:
-            algo, task, seed = path.parts[-4], path.parts[-3], int(path.parent.name.removeprefix("seed"))
-            rows.append({"algo": algo, "task": task, "seed": seed, **json.loads(lines[-1])})
+            rows.append({"algo": path.parts[-4], "task": path.parts[-3],
+                         "seed": int(path.parent.name.removeprefix("seed")), **json.loads(lines[-1])})
     return pd.DataFrame(rows)
+
+
+def load_recovery(results_root: Path, suite: str) -> pd.DataFrame:
+    """The final recovery metrics of each finished run of the suite (tasks with an exactly known reward)."""
+    from irlbench.trainer import RECOVERY_FILE
+
+    return final_log_lines(results_root, suite, RECOVERY_FILE)
 
 
 def recovery_table(recovery: pd.DataFrame, df: pd.DataFrame, algos: list[str]) -> tuple[pd.DataFrame, str]:
@@ -422,20 +427,10 @@ def write_recovery_table(suite, df: pd.DataFrame, results_root: Path, base: Path
 
 # -- the arena table (issue 24, part 3): zone visitation of each method's policy against the real animals' ----
 def load_visitation(results_root: Path, suite: str) -> pd.DataFrame:
-    """The last visitation.jsonl line (the final policy's zone map and weighted mean error) of each finished run."""
-    import json
-
+    """The final zone visitation map and weighted mean error of each finished arena run of the suite."""
     from irlbench.trainer import VISITATION_FILE
 
-    rows = []
-    for path in sorted(Path(results_root, suite).glob(f"*/*/seed*/{VISITATION_FILE}")):
-        if (read_status(path.parent) or {}).get("status") != "complete":
-            continue
-        lines = [line for line in path.read_text().splitlines() if line.strip()]
-        if lines:
-            rows.append({"algo": path.parts[-4], "task": path.parts[-3],
-                         "seed": int(path.parent.name.removeprefix("seed")), **json.loads(lines[-1])})
-    return pd.DataFrame(rows)
+    return final_log_lines(results_root, suite, VISITATION_FILE)
 
 
 def arena_references(task_name: str) -> dict[str, np.ndarray]:

@@ -45,6 +45,7 @@ def bc_loss(policy: GaussianPolicy, obs: torch.Tensor, act: torch.Tensor, ent_we
 
 class BC(Algorithm):
     name = "bc"
+    batch_act = True  # the policy network acts on a batch of observations
     Config = BCConfig
     offline = True
     checkpointed: ClassVar[tuple[str, ...]] = ("policy", "opt", "generator", "updates")

@@ -53,6 +53,7 @@ def beta(cfg: DAggerConfig, round_index: int) -> float:
 
 class DAgger(Algorithm):
     name = "dagger"
+    batch_act = True  # the policy network acts on a batch of observations
     Config = DAggerConfig
     checkpointed: ClassVar[tuple[str, ...]] = ("policy", "opt", "obs", "labels", "gen", "rounds", "rng", "env_obs")
 

@@ -79,17 +79,48 @@ class SoftQImitation(OnlineSAC):
         return {k: v[idx] for k, v in self.expert.items()}
 
     def value(self, critic, obs: torch.Tensor) -> torch.Tensor:
-        """V(s) = Q(s, a) - alpha log pi(a|s), one action a ~ pi."""
-        act, logp = self.sac.actor(obs)
+        """V(s) = Q(s, a) - alpha log pi(a|s), one action a ~ pi. The sample carries no gradient to the policy:
+        the actor takes its own step (SAC's), and its grads from a critic loss were discarded anyway."""
+        with torch.no_grad():
+            act, logp = self.sac.actor(obs)
         return critic(obs, act).min(0).values - self.sac.alpha * logp
+
+    def target_value(self, next_obs: torch.Tensor) -> torch.Tensor:
+        """V(s') from the target critic, no gradient (by hand where SAC's hand-derived update runs)."""
+        if self.sac._manual is not None:
+            return self.sac._manual.soft_value(next_obs, target=True)
+        with torch.no_grad():
+            return self.value(self.sac.critic_target, next_obs)
 
     def next_value(self, next_obs: torch.Tensor) -> torch.Tensor:
         """V(s') for the target y: from the target critic without gradient (use_target), or, as the reference
         does without a target, from the online critic with its gradient (the value term then telescopes)."""
-        if self.cfg.use_target:
-            with torch.no_grad():
-                return self.value(self.sac.critic_target, next_obs)
-        return self.value(self.sac.critic, next_obs)
+        return self.target_value(next_obs) if self.cfg.use_target else self.value(self.sac.critic, next_obs)
+
+    def critic_rows(self, obs: torch.Tensor, act: torch.Tensor, value_obs: torch.Tensor):
+        """(Q(obs, act) averaged over the critics, V(value_obs) from the online critic, rows) from one critic pass
+        over both inputs. Where SAC's hand-derived update runs, q and v are leaves of that pass (`rows`, whose
+        grads `critic_step` takes back through the critics by hand), else autograd's (rows None): the same
+        values and gradients either way (tests/test_adversarial.py checks them against the plain form)."""
+        if self.sac._manual is not None and self.cfg.use_target:
+            rows = self.sac._manual.critic_rows(obs, act, value_obs)
+            return rows.q, rows.v, rows
+        with torch.no_grad():
+            pi_act, logp = self.sac.actor(value_obs)
+        q = self.sac.critic(torch.cat([obs, value_obs]), torch.cat([act, pi_act]))
+        n = len(obs)
+        return q[:, :n].mean(0), q[:, n:].min(0).values - self.sac.alpha * logp, None
+
+    def critic_step(self, loss: torch.Tensor, rows, *others) -> None:
+        """One Adam step of the critic (and of `others`, e.g. P2IL's reward) on loss."""
+        optimisers = (self.sac.critic_opt, *others)
+        for opt in optimisers:
+            opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if rows is not None:
+            rows.write_grads()
+        for opt in optimisers:
+            opt.step()
 
 
 class IQLearn(SoftQImitation):
@@ -104,13 +135,9 @@ class IQLearn(SoftQImitation):
         is_expert = torch.cat([torch.zeros(B), torch.ones(B)])
         gamma = sac.cfg.gamma
         y = (1 - b["terminated"]) * gamma * self.next_value(b["next_obs"])
-        q = sac.critic(b["obs"], b["act"]).mean(0)  # n_critics: 1 (reference SingleQCritic) or the mean
-        v = self.value(sac.critic, b["obs"])
+        q, v, rows = self.critic_rows(b["obs"], b["act"], b["obs"])  # q: n_critics 1 (reference SingleQCritic) or the mean
         loss, metrics = iq_loss(q, v, y, is_expert, gamma, self.cfg.loss, self.cfg.regularize, self.cfg.chi_alpha)
-        sac.critic_opt.zero_grad(set_to_none=True)
-        sac.actor_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        sac.critic_opt.step()  # the actor's grads from V(s) are discarded: the actor takes its own step
+        self.critic_step(loss, rows)
 
         pi_loss, _ = sac.actor_step(b["obs"])
         sac.soft_update_targets()

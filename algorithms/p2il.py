@@ -87,21 +87,22 @@ class P2IL(SoftQImitation):
         pol = sac.buffer.sample(B, sac.generator)
         exp = self.expert_batch(B)
         if self.cfg.objective == "sil_port":
-            loss, metrics = self._sil_port_loss(pol, exp)
+            loss, metrics, rows = self._sil_port_loss(pol, exp)
+            self.critic_step(loss, rows, self.r_opt)
         else:
             loss, metrics = self._official_loss(pol, exp)
-        joint_step(loss, sac.critic_opt, self.r_opt)
+            joint_step(loss, sac.critic_opt, self.r_opt)
         return metrics
 
-    def _sil_port_loss(self, pol: dict, exp: dict) -> tuple[torch.Tensor, dict]:
+    def _sil_port_loss(self, pol: dict, exp: dict):
         sac = self.sac
         c = {k: torch.cat([exp[k], pol[k]]) for k in ("obs", "act", "next_obs", "terminated")}
-        with torch.no_grad():
-            y = (1 - c["terminated"]) * sac.cfg.gamma * self.value(sac.critic_target, c["next_obs"])
+        # the port's target: V of the target critic, whatever use_target says
+        y = (1 - c["terminated"]) * sac.cfg.gamma * self.target_value(c["next_obs"])
         r_all = self.reward_value(c["obs"], c["act"])
-        q_all = sac.critic(c["obs"], c["act"]).mean(0)
-        return p2il_sil_port_loss(r_all, q_all, y, r_all[: len(exp["obs"])], self.value(sac.critic, exp["obs"]),
-                                  sac.cfg.gamma, self.cfg.tau)
+        q_all, v_exp, rows = self.critic_rows(c["obs"], c["act"], exp["obs"])
+        loss, metrics = p2il_sil_port_loss(r_all, q_all, y, r_all[: len(exp["obs"])], v_exp, sac.cfg.gamma, self.cfg.tau)
+        return loss, metrics, rows
 
     def _official_loss(self, pol: dict, exp: dict) -> tuple[torch.Tensor, dict]:
         sac, gamma = self.sac, self.sac.cfg.gamma

@@ -42,7 +42,11 @@ Hopper-v4:
   paper_expert_return: 3632.8
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  # Evaluation every 25000 (was 5000): 10 deterministic 1000-step episodes take ~4.6 s here (lock-step,
+  # `irlbench bench --evaluation`), ~16% of a SAC run's time at every 5000, <= 5% from every 25000 on
+  # (`irlbench bench --methods`). Ant's and Humanoid's physics cost 2-4x more per step: every 50000 and
+  # 100000. Tables read the final evaluation, the same 10 episodes either way; curves get fewer points.
+  eval_every: 25000
   eval_episodes: 10
   n_expert_trajs: 10
   sac: &irl_sac {lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
@@ -67,7 +71,7 @@ Walker2d-v4:
   paper_expert_return: 5524.5
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   # the first of the 25 committed demos falls at step 342 (1357): runs are handed the ones that walk to the end
@@ -91,7 +95,7 @@ HalfCheetah-v4:
   paper_expert_return: 12266.1
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -111,7 +115,7 @@ Ant-v4:
   paper_expert_return: 5926.2
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 50000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   # 5 of the 15 committed demos fall or stall (406-3573); the 10 that walk score 4213-4650: runs get those
@@ -134,7 +138,7 @@ Humanoid-v4:
   paper_expert_return: 5501.0
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 100000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -159,7 +163,7 @@ Hopper-v5:
   summary: "MuJoCo one-legged hopper (v5), 1000 steps, terminates when it falls"
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -170,7 +174,7 @@ Walker2d-v5:
   summary: "MuJoCo biped walker (v5), 1000 steps, terminates when it falls"
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -181,7 +185,7 @@ HalfCheetah-v5:
   summary: "MuJoCo cheetah (v5), 1000 steps, never terminates"
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -192,7 +196,7 @@ Ant-v5:
   summary: "MuJoCo quadruped (v5, contact forces observed), 1000 steps, terminates when unhealthy"
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 50000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -203,7 +207,7 @@ Humanoid-v5:
   summary: "MuJoCo humanoid (v5), 1000 steps, terminates when it falls"
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 100000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *irl_sac
@@ -328,7 +332,7 @@ AntMaze_UMazeDense-v4:
   paper_expert_return: 35.6
   horizon: 700
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 1
   sac: &robotics_sac {lr: 3.0e-5, batch_size: 256, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
@@ -348,7 +352,7 @@ AntMaze_MediumDense-v4:
   paper_expert_return: 26.9
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   # The paper hands 1 demo; our first Medium demo is one of the expert's four stalls (0.0), so all 10 (140.1).
   n_expert_trajs: 10
@@ -361,7 +365,7 @@ AntMaze_LargeDense-v4:
   paper_expert_return: 11.5
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   # The paper hands 1 demo; our first Large demo is one of the expert's two stalls (0.0), so all 10 (285.6).
   n_expert_trajs: 10
@@ -374,7 +378,7 @@ AdroitHandPen-v1:
   paper_expert_return: 1062.5
   horizon: 200
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 10000           # 200-step episodes: see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
   sac: *robotics_sac

@@ -148,6 +148,7 @@ class Algorithm:
     Config: ClassVar[type]
     offline: ClassVar[bool] = False  # True: budget in gradient updates and no env interaction
     needs_demos: ClassVar[bool] = True  # False: runs without demos (then no normalised score)
+    batch_act: ClassVar[bool] = False  # True: act() takes a (n, obs_dim) batch too (lock-step evaluation)
     checkpointed: ClassVar[tuple[str, ...]] = ()  # attributes saved in checkpoints (added to the bases' names)
 
     def __init__(self, cfg, ctx: Context):

@@ -14,6 +14,7 @@ from dataclasses import replace
 from typing import Any
 from collections.abc import Callable
 
+import numpy as np
 import torch
 import yaml
 
@@ -211,14 +212,14 @@ def irl_iteration_phases(algo_name: str, task_name: str = "Hopper-v4", iteration
     import tempfile
     from pathlib import Path
 
-    from irlbench.evaluate import evaluate
     from irlbench.trainer import Trainer
     from irlbench.resolve import resolve_config
 
     torch.set_num_threads(1)
     cfg = resolve_config(algo_name, task_name, seed)
     with tempfile.TemporaryDirectory() as tmp:
-        algo = Trainer(cfg, Path(tmp) / "run", progress=False)._build()
+        trainer = Trainer(cfg, Path(tmp) / "run", progress=False)
+        algo = trainer._build()
         irl: Any = algo  # a sample-based IRL method (irl.py): outer iterations of policy_steps
         for _ in range(iterations):
             phases: dict[str, float] = {}
@@ -229,7 +230,7 @@ def irl_iteration_phases(algo_name: str, task_name: str = "Hopper-v4", iteration
                     if k.startswith("time_"):
                         phases[k] = phases.get(k, 0.0) + v
         start = time.perf_counter()
-        evaluate(algo.act, algo.ctx.eval_env, cfg.run.eval_episodes)
+        trainer.evaluation(algo)
         phases["time_evaluation_s"] = time.perf_counter() - start
     row = {"algo": algo_name, "task": task_name, "policy_steps": irl.cfg.policy_steps,
            **{k[len("time_"):-len("_s")] + "_s": round(v, 2) for k, v in phases.items()}}
@@ -299,11 +300,13 @@ def _instrument(split: ExclusiveSplit, env_classes: set[Any]):
 
 
 def _built(algo_name: str, task_name: str, overrides: dict, folder, seed: int = 0):
+    """(config, built algorithm, its trainer) at the run's settings, nothing trained."""
     from irlbench.trainer import Trainer
     from irlbench.resolve import resolve_config
 
     cfg = resolve_config(algo_name, task_name, seed, overrides)
-    return cfg, Trainer(cfg, folder, progress=False)._build()
+    trainer = Trainer(cfg, folder, progress=False)
+    return cfg, trainer._build(), trainer
 
 
 def _advance(algo, steps: int, split: ExclusiveSplit | None = None) -> int:
@@ -322,13 +325,12 @@ def _advance(algo, steps: int, split: ExclusiveSplit | None = None) -> int:
     return done
 
 
-def _eval_ms_per_step(cfg, algo) -> float:
-    """Upper bound of evaluation cost per budget step at the run's schedule: ms per evaluation env step (timed
-    on 2 episodes) times full-length episodes (a trained policy's episodes run to the horizon)."""
-    from irlbench.evaluate import evaluate
-
+def _eval_ms_per_step(cfg, trainer, algo) -> float:
+    """Upper bound of evaluation cost per budget step at the run's schedule: ms per evaluation env step (one
+    evaluation as the trainer runs it, timed) times full-length episodes (a trained policy's episodes run to the
+    horizon; early-ending episodes leave fewer to share a lock-step batch, so the bound holds)."""
     start = time.perf_counter()
-    result = evaluate(algo.act, algo.ctx.eval_env, 2, deterministic=cfg.run.deterministic_eval)
+    result = trainer.evaluation(algo)
     per_env_step = (time.perf_counter() - start) / max(1, int(result.lengths.sum()))
     return 1000 * per_env_step * cfg.task.horizon * cfg.run.eval_episodes / cfg.run.eval_every
 
@@ -347,8 +349,8 @@ def method_bench(algo_name: str, task_name: str = "Hopper-v4", suite: str = "tab
     configure_process(threads=1)
     overrides = load_suite(suite).overrides_for(algo_name)
     with tempfile.TemporaryDirectory() as tmp:
-        cfg, algo = _built(algo_name, task_name, overrides, Path(tmp) / "method", seed)
-        sac_cfg, sac = _built("sac", task_name, {"sac": to_plain(cfg.sac)}, Path(tmp) / "sac", seed)
+        cfg, algo, trainer = _built(algo_name, task_name, overrides, Path(tmp) / "method", seed)
+        sac_cfg, sac, _ = _built("sac", task_name, {"sac": to_plain(cfg.sac)}, Path(tmp) / "sac", seed)
         if algo.offline:
             raise ValueError(f"{algo_name} is offline: no env steps to compare with SAC")
         window = window or int(getattr(cfg.algorithm, "policy_steps", 0) or 0) or 2000
@@ -365,7 +367,7 @@ def method_bench(algo_name: str, task_name: str = "Hopper-v4", suite: str = "tab
                     _advance(agent, window, sp)
                     seconds[name] += time.perf_counter() - start
         steps = window * rounds
-        eval_ms = _eval_ms_per_step(cfg, algo)
+        eval_ms = _eval_ms_per_step(cfg, trainer, algo)
     method_ms, sac_ms = 1000 * seconds["method"] / steps, 1000 * seconds["sac"] / steps
     row = {"algo": algo_name, "task": task_name, "suite": suite, "window": window, "rounds": rounds,
            "sac_batch_size": cfg.sac.batch_size, "sac_ms_per_step": round(sac_ms, 3), "method_ms_per_step": round(method_ms, 3),
@@ -377,6 +379,62 @@ def method_bench(algo_name: str, task_name: str = "Hopper-v4", suite: str = "tab
     # plain SAC evaluates on the same schedule with the same actor network: the same evaluation cost
     row["ratio_with_eval"] = round((method_ms + eval_ms) / (sac_ms + eval_ms), 3)
     return row
+
+
+def evaluation_side_by_side(task_name: str = "Hopper-v4", episodes: int | None = None, rounds: int = 3,
+                            seed: int = 0) -> dict:
+    """The evaluator one episode at a time beside its lock-step form (irlbench/evaluate.py), in turns, on the same
+    policy and episodes: a SAC actor at the task's shared settings. Full-length episodes, as a trained policy's
+    run to the horizon: where the task's env takes `terminate_when_unhealthy` (MuJoCo locomotion) the bench's env
+    is built with it off, so the untrained actor's episodes are not cut short. Returns ms per evaluation env
+    step of each, their ratio, and the largest difference of an episode's return between the two."""
+    import inspect
+
+    from irlbench.evaluate import evaluate, lockstep_envs
+
+    configure_process(threads=1)
+    task = get_task(task_name)
+    episodes = episodes or task.eval_episodes
+    base = make_env(task)
+    if "terminate_when_unhealthy" in inspect.signature(type(base.unwrapped).__init__).parameters:
+        task = replace(task, env_kwargs={**task.env_kwargs, "terminate_when_unhealthy": False})
+    env = make_env(task)
+    cfg = build_dataclass(SACConfig, task.sac, where="sac")
+    agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
+                env.action_space.high, cfg, seed=seed)
+    envs = lockstep_envs(env, lambda: make_env(task), episodes, batch_act=True)
+    contenders = {"one_at_a_time": lambda: evaluate(agent.act, env, episodes),
+                  "lockstep": lambda: evaluate(agent.act, env, episodes, envs=envs)}
+    results = {name: run() for name, run in contenders.items()}  # also a warm-up
+    seconds = take_turns(contenders, rounds)
+    steps = int(results["lockstep"].lengths.sum())
+    assert steps == int(results["one_at_a_time"].lengths.sum())
+    row: dict[str, Any] = {"task": task_name, "episodes": episodes, "env_steps": steps}
+    for name in contenders:
+        row[f"{name}_ms_per_env_step"] = round(1000 * seconds[name] / (rounds * steps), 4)
+    row["ratio"] = round(row["one_at_a_time_ms_per_env_step"] / row["lockstep_ms_per_env_step"], 3)
+    row["max_return_difference"] = float(np.abs(results["lockstep"].returns - results["one_at_a_time"].returns).max())
+    return row
+
+
+def write_evaluation_bench(tasks: list[str] | None, rounds: int = 3) -> Path:
+    """`irlbench bench --evaluation`: evaluation_side_by_side per task (default Hopper-v4) ->
+    results/bench/evaluation.csv, stamped with commit and machine; prints each row."""
+    import pandas as pd
+
+    from irlbench.runs import REPO_ROOT
+
+    rows = []
+    for name in tasks or ["Hopper-v4"]:
+        row = evaluation_side_by_side(name, rounds=rounds)
+        print(f"{name:<22} one at a time {row['one_at_a_time_ms_per_env_step']:.3f} ms/env step, lock-step "
+              f"{row['lockstep_ms_per_env_step']:.3f}: {row['ratio']:.2f}x ({row['episodes']} episodes, "
+              f"{row['env_steps']} steps; returns differ by <= {row['max_return_difference']:.2g})", flush=True)
+        rows.append(row)
+    out = REPO_ROOT / "results" / "bench" / "evaluation.csv"
+    frame = pd.DataFrame(rows).assign(commit=git_commit(), machine=platform.processor() or platform.machine())
+    write_text(out, frame.to_csv(index=False))
+    return out
 
 
 def sac_based_methods() -> list[str]:

@@ -304,7 +304,7 @@ def _bench_methods(args: argparse.Namespace) -> int:
             raise UserError(f"{flag} must be a positive integer, got {value}")
     rows = []
     for task in args.tasks or ["Hopper-v4"]:
-        rows += methods_bench(args.methods or None, task, window=args.window, rounds=args.rounds)
+        rows += methods_bench(args.methods or None, task, window=args.window, rounds=args.rounds or 1)
     if args.update_estimates:
         path = write_method_speeds(rows)
         print(f"method speeds written to {path} (the sweep's cost estimate reads them)")
@@ -323,6 +323,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         get_task(name)
     if args.methods is not None:
         return _bench_methods(args)
+    if args.evaluation:
+        from irlbench.bench import write_evaluation_bench
+
+        if args.rounds is not None and args.rounds <= 0:
+            raise UserError(f"--rounds must be a positive integer, got {args.rounds}")
+        print(f"written to {write_evaluation_bench(args.tasks or None, rounds=args.rounds or 3)}")
+        return 0
     if not args.speed:
         return _bench_side_by_side(args)
     out = update_speed_file(args.tasks or None, args.steps, into_tables=args.update_estimates)
@@ -464,7 +471,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "in turns, on --tasks (default Hopper-v4) at its table1 settings -> results/bench/methods.csv")
     s.add_argument("--window", type=int, default=None,
                    help="with --methods: budget steps per turn (default: the method's iteration, else 2000)")
-    s.add_argument("--rounds", type=int, default=1, help="with --methods: turns each")
+    s.add_argument("--rounds", type=int, default=None, help="with --methods (default 1) or --evaluation (default 3): turns each")
+    s.add_argument("--evaluation", action="store_true",
+                   help="instead: the evaluator one episode at a time beside lock-step, on --tasks (default Hopper-v4) "
+                        "-> results/bench/evaluation.csv")
     s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser("table", help="write tables/<suite>.md, .tex and .csv from result rows")

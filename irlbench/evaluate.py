@@ -2,12 +2,19 @@
 
 Evaluation episodes use fixed reset seeds (`EVAL_SEED_BASE + i`), so every evaluation of every
 method starts from the same states and repeated runs give identical rows.
+
+Lock-step episodes (`envs`: one env per episode run at once): a policy that acts on a batch of
+observations is called once per step for all running episodes instead of once per episode step. The
+episodes, seeds and actions are those of the one-at-a-time loop; only the matrix products' rounding
+differs (a batched product is not bit-identical to row-by-row ones: ~1e-8 in the actions, measured).
+Used for deterministic evaluation only: sampled actions would draw the noise in another order.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -32,8 +39,13 @@ class EvalResult:
         return float(self.returns.std())
 
 
-def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_base: int = EVAL_SEED_BASE) -> EvalResult:
-    """Run n episodes of `act(obs, deterministic)` in `env` on its true reward."""
+def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_base: int = EVAL_SEED_BASE,
+             envs: Sequence | None = None) -> EvalResult:
+    """Run n episodes of `act(obs, deterministic)` in `env` on its true reward. With `envs` (copies of env, e.g.
+    from `lockstep_envs`) and deterministic actions, as many episodes run at once, `act` called on their stacked
+    observations: the same episodes (seeds, order of results), ~3x cheaper per step on MuJoCo."""
+    if envs is not None and len(envs) > 1 and deterministic:
+        return _evaluate_lockstep(act, list(envs), n_episodes, seed_base)
     returns, lengths = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
     for i in range(n_episodes):
         obs, _ = env.reset(seed=seed_base + i)
@@ -45,6 +57,32 @@ def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_
             done = terminated or truncated
         returns[i], lengths[i] = total, steps
     return EvalResult(returns, lengths, deterministic)
+
+
+def _evaluate_lockstep(act: ActFn, envs: list, n_episodes: int, seed_base: int) -> EvalResult:
+    """Episodes i, i+1, ... i+len(envs)-1 at once, one batched `act` per step over those still running."""
+    returns, lengths = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
+    for first in range(0, n_episodes, len(envs)):
+        episodes = list(range(first, min(first + len(envs), n_episodes)))
+        obs = {i: env.reset(seed=seed_base + i)[0] for i, env in zip(episodes, envs)}
+        running = dict(zip(episodes, envs))
+        while running:
+            actions = act(np.stack([obs[i] for i in running]), True)
+            for (i, env), action in zip(list(running.items()), actions):
+                obs[i], reward, terminated, truncated, _ = env.step(action)
+                returns[i] += float(reward)
+                lengths[i] += 1
+                if terminated or truncated:
+                    del running[i]
+    return EvalResult(returns, lengths, True)
+
+
+def lockstep_envs(env, make: Callable[[], Any], n_episodes: int, batch_act: bool) -> list | None:
+    """The envs `evaluate` runs episodes on at once: `env` and n_episodes - 1 fresh ones from `make`, or None
+    where the policy acts on one observation at a time (`Algorithm.batch_act` false) or one episode is run."""
+    if not batch_act or n_episodes < 2:
+        return None
+    return [env] + [make() for _ in range(n_episodes - 1)]
 
 
 def normalised_score(ret: float, random_return: float | None, expert_return: float | None) -> float:

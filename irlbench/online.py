@@ -27,6 +27,7 @@ class OnlineSAC(Algorithm):
 
     checkpointed: ClassVar[tuple[str, ...]] = ("sac", "stepper")
     has_policy_reward: ClassVar[bool] = False  # True: SAC's batches are relabelled with policy_reward
+    batch_act: ClassVar[bool] = True  # SAC.act and agent_obs take a batch of observations
 
     def __init__(self, cfg, ctx: Context, obs_dim: int | None = None, env=None, absorbing: bool = False,
                  actor_factory: ActorFactory | None = None):

@@ -31,7 +31,7 @@ from irlbench.algorithm import Algorithm, Context
 from irlbench.data import DEMOS_FILE, load_demos, select_episodes
 from irlbench.envs import make_env
 from irlbench.errors import UserError, one_line
-from irlbench.evaluate import evaluate, normalised_score
+from irlbench.evaluate import EvalResult, evaluate, lockstep_envs, normalised_score
 from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, cut_jsonl, locked, read_eval_rows, read_run_config,
                            read_status, remove_stale_temp_files, run_dir, run_metadata, truncate_rows, write_json,
                            write_text)
@@ -121,6 +121,7 @@ class Trainer:
         ctx = Context(task=cfg.task, demos=demos, sac=cfg.sac, run=cfg.run, seed=cfg.seed, env=env, eval_env=eval_env)
         seed_process(cfg.seed)  # network initialisation; every sampler has its own stream (irlbench.seeding)
         self.eval_env = eval_env
+        self.eval_envs = lockstep_envs(eval_env, lambda: make_env(cfg.task), cfg.run.eval_episodes, cls.batch_act)
         return cls(cfg.algorithm, ctx)
 
     @staticmethod
@@ -241,9 +242,15 @@ class Trainer:
             raise DivergenceError(f"training diverged: {name} = {value:.3g}, above the bound {bound:g} "
                                   f"(run.divergence_bound) for {patience} iterations in a row")
 
+    def evaluation(self, algo: Algorithm) -> EvalResult:
+        """The run's evaluation episodes of the algorithm's current policy (lock-step where it acts on batches)."""
+        run = self.cfg.run
+        return evaluate(algo.act, self.eval_env, run.eval_episodes, deterministic=run.deterministic_eval,
+                        envs=self.eval_envs)
+
     def _evaluate(self, algo: Algorithm, c: dict, wall_s: float, bar) -> None:
         run = self.cfg.run
-        result = evaluate(algo.act, self.eval_env, run.eval_episodes, deterministic=run.deterministic_eval)
+        result = self.evaluation(algo)
         row = {"algo": self.cfg.algo, "task": self.cfg.task.name, "seed": self.cfg.seed, "iteration": c["iteration"],
                "env_steps": c["env_steps"], "updates": c["updates"], "wall_s": round(wall_s, 3),
                "return_mean": result.return_mean, "return_std": result.return_std,

@@ -240,3 +240,90 @@ def test_airl_reads_the_expert_preimages_when_the_demos_hold_them(tmp_path):
     sampled_run = build("airl", tmp_path / "sampled", run={**FAST.get("run", {}), "demos": str(tmp_path / "demos.npz"),
                                                          "n_expert_trajs": 1, "demo_actions": "sampled"})
     assert "raw_act" not in sampled_run.expert
+
+
+def _plain_iq_learn_update(algo) -> None:
+    """IQ-Learn's update as first written (autograd everywhere, two critic passes, the actor's V(s) sample with
+    its discarded gradient): the reference the faster form is checked against."""
+    from irlbench.algorithms.iq_learn import iq_loss
+
+    sac, B = algo.sac, algo.sac.cfg.batch_size
+    pol, exp = sac.buffer.sample(B, sac.generator), algo.expert_batch(B)
+    b = {k: torch.cat([pol[k], exp[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+    is_expert = torch.cat([torch.zeros(B), torch.ones(B)])
+    with torch.no_grad():
+        next_act, next_logp = sac.actor(b["next_obs"])
+        v_next = sac.critic_target(b["next_obs"], next_act).min(0).values - sac.alpha * next_logp
+    y = (1 - b["terminated"]) * sac.cfg.gamma * v_next
+    q = sac.critic(b["obs"], b["act"]).mean(0)
+    act, logp = sac.actor(b["obs"])
+    v = sac.critic(b["obs"], act).min(0).values - sac.alpha * logp
+    loss, _ = iq_loss(q, v, y, is_expert, sac.cfg.gamma, algo.cfg.loss, algo.cfg.regularize, algo.cfg.chi_alpha)
+    sac.critic_opt.zero_grad(set_to_none=True)
+    sac.actor_opt.zero_grad(set_to_none=True)
+    loss.backward()
+    sac.critic_opt.step()
+    sac.critic.requires_grad_(False)
+    act, logp = sac.actor(b["obs"])
+    pi_loss = (sac.alpha * logp - sac.critic(b["obs"], act).min(0).values).mean()
+    sac.actor_opt.zero_grad(set_to_none=True)
+    pi_loss.backward()
+    sac.actor_opt.step()
+    sac.critic.requires_grad_(True)
+    sac.soft_update_targets()
+
+
+def _plain_p2il_update(algo) -> None:
+    """P2IL's (sil_port) update as first written: separate critic passes, autograd actor step."""
+    from irlbench.algorithms.p2il import p2il_sil_port_loss
+    from irlbench.sac import joint_step
+
+    sac, B = algo.sac, algo.sac.cfg.batch_size
+    pol, exp = sac.buffer.sample(B, sac.generator), algo.expert_batch(B)
+    c = {k: torch.cat([exp[k], pol[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+    with torch.no_grad():
+        next_act, next_logp = sac.actor(c["next_obs"])
+        y = (1 - c["terminated"]) * sac.cfg.gamma * (
+            sac.critic_target(c["next_obs"], next_act).min(0).values - sac.alpha * next_logp)
+    r_all = algo.reward_value(c["obs"], c["act"])
+    q_all = sac.critic(c["obs"], c["act"]).mean(0)
+    act, logp = sac.actor(exp["obs"])
+    v_exp = sac.critic(exp["obs"], act).min(0).values - sac.alpha * logp
+    loss, _ = p2il_sil_port_loss(r_all, q_all, y, r_all[:B], v_exp, sac.cfg.gamma, algo.cfg.tau)
+    joint_step(loss, sac.critic_opt, algo.r_opt)
+    obs = torch.cat([sac.buffer.sample(B, sac.generator)["obs"], algo.expert_batch(B)["obs"]])
+    sac.critic.requires_grad_(False)
+    act, logp = sac.actor(obs)
+    pi_loss = (sac.alpha * logp - sac.critic(obs, act).min(0).values).mean()
+    sac.actor_opt.zero_grad(set_to_none=True)
+    pi_loss.backward()
+    sac.actor_opt.step()
+    sac.critic.requires_grad_(True)
+    sac.soft_update_targets()
+
+
+@pytest.mark.parametrize("algo,plain", [("iq_learn", _plain_iq_learn_update), ("p2il", _plain_p2il_update)])
+@pytest.mark.parametrize("n_critics", [1, 2])
+def test_soft_q_updates_equal_their_plain_autograd_form(algo, plain, n_critics, tmp_path):
+    """IQ-Learn's and P2IL's update (one critic pass over Q and V rows, no policy gradient from V's sample, SAC's
+    hand-derived actor step) against the same update written plainly through autograd: same batches and RNG,
+    then every weight of critic, target and actor (and P2IL's reward) agrees."""
+    over = {"sac": {**FAST["sac"], "n_critics": n_critics, "learning_starts": 0}}
+    fast, slow = build(algo, tmp_path / "fast", **over), build(algo, tmp_path / "slow", **over)
+    rng = np.random.default_rng(0)
+    for agent in (fast, slow):
+        for i in range(64):
+            agent.sac.buffer.add(rng.normal(size=3), rng.uniform(-2, 2, 1), rng.normal(), rng.normal(size=3), i % 9 == 0)
+        rng = np.random.default_rng(0)
+    assert fast.sac._manual is not None
+    for step in range(4):
+        torch.manual_seed(step)
+        fast.update()
+        torch.manual_seed(step)
+        plain(slow)
+    for net in ("actor", "critic", "critic_target"):
+        for (name, p), (_, q) in zip(getattr(fast.sac, net).state_dict().items(), getattr(slow.sac, net).state_dict().items()):
+            assert torch.allclose(p, q, rtol=1e-5, atol=1e-6), f"{net}.{name}"
+    if algo == "p2il":
+        for p, q in zip(fast.r.parameters(), slow.r.parameters()):
+            assert torch.allclose(p, q, rtol=1e-5, atol=1e-6)

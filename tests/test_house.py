@@ -122,6 +122,13 @@ def test_checkpoints_are_declarative_and_every_named_attribute_is_saved(algo, tm
         act = torch.as_tensor(algorithm.ctx.eval_env.action_space.sample()[None].repeat(4, 0), dtype=torch.float32)
         r = algorithm.reward(obs, act, obs)
         assert r.shape == (4,) and torch.isfinite(r).all(), f"{algo}.reward gave {r}"
+    if cls.batch_act:  # the lock-step evaluator hands it a batch: each row's action as when asked alone
+        import numpy as np
+
+        rows = np.stack([algorithm.ctx.eval_env.observation_space.sample() for _ in range(5)])
+        batched = algorithm.act(rows, True)
+        assert batched.shape == (5, algorithm.ctx.eval_env.action_space.shape[0])
+        np.testing.assert_allclose(batched, np.stack([algorithm.act(o, True) for o in rows]), rtol=0, atol=1e-5)
 
 
 def test_the_readme_table_of_methods_is_the_registry_s():

@@ -300,6 +300,31 @@ def test_hand_derived_update_equals_the_autograd_update(cfg):
     _assert_updates_alike(fast, slow)
 
 
+@pytest.mark.parametrize("cfg", [dict(), dict(n_critics=1, learn_alpha=False, alpha=0.01, actor_lr=3e-5),
+                                 dict(activation="elu", n_critics=3, hidden_sizes=(16, 8, 12))])
+def test_hand_derived_actor_step_equals_the_autograd_actor_step(cfg):
+    """SAC.actor_step, which IQ-Learn and P2IL take after their own critic step: the hand-derived form against
+    autograd's on the same observations and RNG, over several steps (loss, log pi, weights, Adam moments)."""
+    fast, slow = _filled_sac(**cfg), _filled_sac(manual_gradients=False, **cfg)
+    assert fast._manual is not None and slow._manual is None
+    for step in range(4):
+        obs = torch.as_tensor(np.random.default_rng(step).normal(size=(12, 5)), dtype=torch.float32)
+        torch.manual_seed(step)
+        loss_fast, logp_fast = fast.actor_step(obs)
+        torch.manual_seed(step)
+        loss_slow, logp_slow = slow.actor_step(obs)
+        assert torch.allclose(loss_fast, loss_slow, rtol=1e-5, atol=1e-6)
+        assert torch.allclose(logp_fast, logp_slow.detach(), rtol=1e-5, atol=1e-5)
+    for (name, p), (_, q) in zip(fast.actor.state_dict().items(), slow.actor.state_dict().items()):
+        assert torch.allclose(p, q, rtol=1e-5, atol=1e-6), name
+    for (name, p), (_, q) in zip(fast.critic.state_dict().items(), slow.critic.state_dict().items()):
+        assert torch.equal(p, q), name  # frozen in the actor step
+    a, b = fast.actor_opt.state_dict()["state"], slow.actor_opt.state_dict()["state"]
+    for i in b:
+        assert float(a[i]["step"]) == float(b[i]["step"]) == 4.0
+        assert torch.allclose(a[i]["exp_avg"], b[i]["exp_avg"], rtol=1e-4, atol=1e-9)
+
+
 def _assert_updates_alike(fast, ref, steps: int = 5):
     """`steps` updates of both agents on the same batches and RNG; then metrics, every weight, target and
     Adam moment agree."""

@@ -60,3 +60,41 @@ def test_locked_folder_refuses_a_second_runner(results):
     with locked(folder):
         with pytest.raises(UserError, match="in use by another process"):
             Trainer(cfg, folder, progress=False).run()
+
+
+def test_lockstep_evaluation_runs_the_same_episodes_as_one_at_a_time():
+    """evaluate(envs=...) steps the episodes side by side with one batched act per step: same seeds, lengths and
+    returns (to rounding: a batched matrix product is not bit-identical to one row's) and the same order."""
+    for name in ("Pendulum-v1", "InvertedPendulum-v4"):
+        _check_lockstep_evaluation(name)
+
+
+def _check_lockstep_evaluation(name: str) -> None:
+    import numpy as np
+
+    from irlbench.envs import get_task, make_env
+    from irlbench.evaluate import evaluate, lockstep_envs
+    from irlbench.sac import SAC, SACConfig
+
+    task = get_task(name)
+    env = make_env(task)
+    agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
+                env.action_space.high, SACConfig(hidden_sizes=(32, 32)), seed=1)
+    calls: list[int] = []
+
+    def act(obs, det):
+        calls.append(1 if obs.ndim == 1 else len(obs))
+        return agent.act(obs, det)
+
+    alone = evaluate(act, env, 4)
+    n_alone = len(calls)
+    envs = lockstep_envs(env, lambda: make_env(task), 4, batch_act=True)
+    assert envs is not None and len(envs) == 4 and envs[0] is env
+    together = evaluate(act, env, 4, envs=envs)
+    assert (together.lengths == alone.lengths).all()
+    np.testing.assert_allclose(together.returns, alone.returns, rtol=1e-5, atol=1e-4)
+    assert len(calls) - n_alone == together.lengths.max() < n_alone  # one call per step for all episodes
+    # three envs for four episodes: two rounds, the same episodes in the same order
+    np.testing.assert_allclose(evaluate(act, env, 4, envs=envs[:3]).returns, alone.returns, rtol=1e-5, atol=1e-4)
+    assert lockstep_envs(env, lambda: make_env(task), 4, batch_act=False) is None  # tabular policies: one at a time
+    assert evaluate(act, env, 2, deterministic=False, envs=envs).deterministic is False  # sampled: one at a time

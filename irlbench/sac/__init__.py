@@ -172,7 +172,10 @@ class SAC(nn.Module):
         return (self.alpha * reg - q).mean(), logp
 
     def actor_step(self, obs: torch.Tensor, log_prior: LogPrior | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """One actor step on (alpha log pi - min Q); the critics are frozen meanwhile (no weight grads)."""
+        """One actor step on (alpha log pi - min Q); the critics are frozen meanwhile (no weight grads). Through the
+        hand-derived update where it runs (no prior, no absorbing rows), else autograd: the same step."""
+        if self._manual is not None and log_prior is None and not self.absorbing:
+            return self._manual.actor_step(obs)
         self.critic.requires_grad_(False)
         pi_loss, logp = self.actor_loss(obs, log_prior)
         self.actor_opt.zero_grad(set_to_none=True)

@@ -272,7 +272,66 @@ class ManualSACUpdate:
                 g = torch.mm(g, net.w[i])
         net.commit_grads()
 
+    # -- pieces for methods with critic losses of their own (IQ-Learn, P2IL) ------------------------
+    def soft_value(self, obs: torch.Tensor, target: bool) -> torch.Tensor:
+        """V(s) = min_i Q_i(s, a) - alpha log pi(a|s), a ~ pi (the policy's RNG draw), from the target critics or
+        the online ones; no gradient."""
+        self._prepare(self.target if target else self.critic)
+        with torch.no_grad():
+            act, logp, _ = self._actor_forward(obs, None)
+            q = self._critic_forward(self.target if target else self.critic, obs, act, None)
+            return q.min(0).values - float(self.sac.log_alpha.detach().exp()) * logp
+
+    def critic_rows(self, obs: torch.Tensor, act: torch.Tensor, value_obs: torch.Tensor) -> CriticRows:
+        """One pass of the online critics over (obs, act) and (value_obs, a ~ pi): q = mean_i Q_i(obs, act) and
+        v = V(value_obs) as leaves that a loss's backward fills with grads; `CriticRows.write_grads` then
+        takes them back through the critics into their flat grads (no autograd graph through the networks)."""
+        self._prepare(self.critic)
+        with torch.no_grad():
+            pi_act, logp, _ = self._actor_forward(value_obs, None)
+            keep: list = []
+            q_all = self._critic_forward(self.critic, torch.cat([obs, value_obs]), torch.cat([act, pi_act]), keep)
+        n = obs.shape[0]
+        q_min, which = q_all[:, n:].min(0)
+        alpha = float(self.sac.log_alpha.detach().exp())
+        return CriticRows(self, q_all[:, :n].mean(0).requires_grad_(), (q_min - alpha * logp).requires_grad_(),
+                          which, q_all.shape, keep)
+
+    def _prepare(self, net: _Net) -> None:
+        self._squash_constants()
+        for each in (self.actor, net):
+            each.refresh()
+
     # -- the update -------------------------------------------------------------------------------
+    def _actor_step_from(self, obs: torch.Tensor, act: torch.Tensor, logp: torch.Tensor, actor_keep: list,
+                         tail: list, alpha: float) -> torch.Tensor:
+        """The actor's Adam step on mean_b (alpha log pi - min_i Q_i)(s_b, a_b) from its policy pass (`act`,
+        `logp`, the layers' inputs `actor_keep`, the distribution's `tail`); the critics get no grads."""
+        n_rows = obs.shape[0]
+        critic_keep: list = []
+        q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
+        q_min, which = q_pi.min(0)
+        pi_loss = (alpha * logp - q_min).mean()
+        grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
+        grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
+        assert grad_act is not None  # asked for (weights=False)
+        self._actor_backward(self._grad_heads(grad_act, tail, alpha / n_rows), actor_keep)  # alpha/B: dL/dlog pi
+        self.sac.actor_opt.step()
+        return pi_loss
+
+    def actor_step(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """`SAC.actor_step(obs)` (no prior, no absorbing rows) in hand-derived form: the same policy sample (RNG
+        draws), loss and Adam step; returns (loss, log pi of the sampled actions). For methods that take SAC's
+        actor step after a critic step of their own (IQ-Learn, P2IL)."""
+        self._squash_constants()
+        for net in (self.actor, self.critic):
+            net.refresh()
+        alpha = float(self.sac.log_alpha.detach().exp())
+        with torch.no_grad():
+            keep: list = []
+            act, logp, tail = self._actor_forward(obs, keep)
+            return self._actor_step_from(obs, act, logp, keep, tail, alpha), logp
+
     def _refreshed_shadows(self, net: _Net) -> list[torch.Tensor]:
         """The bf16 copies of `net`'s weights, re-cast from the fp32 ones; [] in fp32."""
         shadows = self.shadows.get(id(net), [])
@@ -336,21 +395,33 @@ class ManualSACUpdate:
             self.critic.refresh()
 
             # actor step (critics frozen: no weight grads)
-            obs = batch["obs"]
-            act, logp = both_act[n_rows:], both_logp[n_rows:]
-            actor_keep = [x[n_rows:] for x in both_keep]
-            critic_keep: list = []
-            q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
-            q_min, which = q_pi.min(0)
-            pi_loss = (alpha * logp - q_min).mean()
-            grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
-            grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
-            c = alpha / n_rows  # dL/dlog pi per row
-            assert both_tail is not None and grad_act is not None  # kept by the forward; asked for (weights=False)
-            self._actor_backward(self._grad_heads(grad_act, [x[n_rows:] for x in both_tail], c), actor_keep)
-            sac.actor_opt.step()
+            logp = both_logp[n_rows:]
+            pi_loss = self._actor_step_from(batch["obs"], both_act[n_rows:], logp, [x[n_rows:] for x in both_keep],
+                                            [x[n_rows:] for x in both_tail], alpha)
 
             if cfg.learn_alpha:
                 torch.add(logp.mean(), sac.target_entropy, out=sac.log_alpha.grad).neg_()
                 sac.alpha_opt.step()
         return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}
+
+
+class CriticRows:
+    """q (mean over the critics at the given actions) and v (V at the value rows) of one critic pass, as grad-
+    requiring leaves; `write_grads()` after the loss's backward: dL/dQ_i = dL/dq / n_critics on the q rows and
+    dL/dv at the minimising critic on the v rows, back through the critics (weights written, not added)."""
+
+    def __init__(self, update: ManualSACUpdate, q: torch.Tensor, v: torch.Tensor, which: torch.Tensor,
+                 shape: torch.Size, keep: list):
+        self.update, self.q, self.v, self.which, self.shape, self.keep = update, q, v, which, shape, keep
+
+    def write_grads(self) -> None:
+        """Take the leaves' grads back through the critics into their flat grads (zero where a leaf got none)."""
+        n_critics, rows = self.shape
+        n = self.q.shape[0]
+        grad = torch.zeros(n_critics, rows)
+        if self.q.grad is not None:
+            grad[:, :n] = self.q.grad / n_critics
+        if self.v.grad is not None:
+            grad[:, n:].scatter_(0, self.which.unsqueeze(0), self.v.grad.unsqueeze(0))
+        with torch.no_grad():
+            self.update._critic_backward(grad, self.keep, weights=True)

@@ -20,7 +20,8 @@ has only just reached the expert, or where it oscillates, other rounding lands e
 0.94 -> 0.61, rank_pal at 3000 0.90 -> 0.14), so budgets sit where every run has settled and a test checks
 that each default-tier pin holds in spread.json (and every entry there, slow ones included). Slow tier:
 measured for iq_learn, f_irl, ml_irl, piro, rank_ral, hype (largest, 0.034), p2il, filter; not yet for airl
-and csil; dac runs SAC's autograd update anyway (absorbing states), so the switch changes nothing there.
+and csil; dac's and airl's absorbing-state agents run the hand-derived update as Python ops (no C++ kernel has
+their masks), which the switch also turns to autograd.
 """
 
 from __future__ import annotations

@@ -159,11 +159,34 @@ def test_dac_actor_loss_ignores_absorbing_rows():
     assert logp.shape == (2,)  # nor the entropy weight
 
 
-def test_absorbing_agents_run_the_autograd_update():
-    agent = _absorbing_agent()
-    assert agent._manual is None
-    out = agent.update({**_batch_with_absorbing_rows(), "env_reward": torch.ones(3)})
-    assert np.isfinite(float(out["critic_loss"])) and np.isfinite(float(out["actor_loss"]))
+@pytest.mark.parametrize("learn_alpha", [True, False])
+def test_absorbing_agents_hand_derived_update_equals_the_autograd_one(learn_alpha):
+    """The hand-derived update with DAC's absorbing-state masks (Python ops; the C++ kernels have none)
+    against SAC's autograd update (td_target / actor_loss, tested above) on batches with absorbing rows:
+    same weights, targets, Adam moments and metrics after several steps."""
+    from irlbench.absorbing import absorbing_state
+    from irlbench.sac import SAC, SACConfig
+
+    def agent(manual):
+        cfg = SACConfig(hidden_sizes=(16, 16), batch_size=12, learning_starts=0, manual_gradients=manual,
+                        learn_alpha=learn_alpha)
+        return SAC(3, 2, -np.ones(2), 2 * np.ones(2), cfg, seed=0, absorbing=True)
+
+    fast, ref = agent(True), agent(False)
+    assert fast._manual is not None and fast._manual.native is None and fast._manual.absorbing and ref._manual is None
+    rng = np.random.default_rng(0)
+    s_abs = absorbing_state(3)
+    for i in range(40):
+        real, act = np.append(rng.normal(size=2), 0.0), rng.uniform(-1, 2, 2)
+        rows = [(real, act, float(rng.normal()), np.append(rng.normal(size=2), 0.0))]
+        if i % 4 == 0:  # a termination into s_abs, which then loops on itself with the zero action
+            rows = [(real, act, float(rng.normal()), s_abs), (s_abs, np.zeros(2), 0.0, s_abs)]
+        for sac in (fast, ref):
+            for obs, a, r, nxt in rows:
+                sac.buffer.add(obs, a, r, nxt, False)
+    from tests.test_sac import _assert_updates_alike
+
+    _assert_updates_alike(fast, ref, steps=6)
 
 
 def test_airl_log_pi_of_actions_at_the_bound_is_finite_and_honest():
@@ -327,3 +350,17 @@ def test_soft_q_updates_equal_their_plain_autograd_form(algo, plain, n_critics, 
     if algo == "p2il":
         for p, q in zip(fast.r.parameters(), slow.r.parameters()):
             assert torch.allclose(p, q, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("algo", ["gail", "airl", "dac"])
+def test_one_discriminator_pass_over_expert_and_agent_rows_gives_the_same_logits(algo, tmp_path):
+    """disc_update's single pass over the stacked expert and agent batches: each side's logits as from its own pass."""
+    a = build(algo, tmp_path)
+    rng = np.random.default_rng(0)
+    for i in range(64):
+        obs = rng.normal(size=a.obs_dim)
+        a.sac.buffer.add(obs, rng.uniform(-2, 2, 1), rng.normal(), rng.normal(size=a.obs_dim), False)
+    exp, ag = a.expert_batch(32), a.agent_batch(32)
+    e_logits, a_logits = a.pair_logits(exp, ag)
+    assert torch.allclose(e_logits, a.logits(exp), atol=1e-6) and torch.allclose(a_logits, a.logits(ag), atol=1e-6)
+    assert e_logits.shape == a_logits.shape == (32,)

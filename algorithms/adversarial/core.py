@@ -87,7 +87,8 @@ class AdversarialImitation(OnlineSAC):
             **{k: expert[k] for k in ("act", "raw_act") if k in expert}}
         self.expert = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in expert.items()}
         self.build_discriminator()
-        self.disc_opt = torch.optim.Adam(self.disc_parameters(), lr=cfg.disc_lr)
+        # fused: one kernel for all the discriminator's tensors (a resumed run keeps the kind its checkpoint saved)
+        self.disc_opt = torch.optim.Adam(self.disc_parameters(), lr=cfg.disc_lr, fused=True)
         self.gen = torch_generator(ctx.seed, "discriminator")
         self.sac_updates = 0
         self.last_disc: dict[str, float] = {}
@@ -126,10 +127,19 @@ class AdversarialImitation(OnlineSAC):
         idx = torch.randint(0, len(self.expert["obs"]), (n,), generator=self.gen)
         return {k: v[idx] for k, v in self.expert.items()}
 
+    def pair_logits(self, exp: dict, ag: dict) -> tuple[torch.Tensor, torch.Tensor]:
+        """Expert and agent logits, from one discriminator pass over both batches where they hold the same fields
+        (AIRL's expert rows may carry raw actions the agent's lack: then one pass each)."""
+        if exp.keys() != ag.keys():
+            return self.logits(exp), self.logits(ag)
+        n = len(exp["obs"])
+        both = self.logits({k: torch.cat([exp[k], ag[k]]) for k in exp})
+        return both[:n], both[n:]
+
     def disc_update(self) -> dict[str, float]:
         b = self.cfg.disc_batch_size
         exp, ag = self.expert_batch(b), self.agent_batch(b)
-        e_logits, a_logits = self.logits(exp), self.logits(ag)
+        e_logits, a_logits = self.pair_logits(exp, ag)
         loss = discriminator_loss(e_logits, a_logits)
         gp = torch.zeros(())
         if self.cfg.grad_penalty > 0:

@@ -96,8 +96,8 @@ class SAC(nn.Module):
         self.cfg = cfg
         # DAC's absorbing states (irlbench/absorbing.py: the last observation entry flags s_abs): the target
         # at s_abs takes the zero action with no entropy term, and s_abs rows stay out of the actor and alpha
-        # losses, as the reference (google-research dac, ddpg_td3.py). That masking lives in the autograd
-        # update only, so absorbing agents run it instead of the hand-derived / C++ one.
+        # losses, as the reference (google-research dac, ddpg_td3.py). The C++ kernels have no such mask, so
+        # absorbing agents run the hand-derived update as Python tensor ops (sac_update, absorbing=True).
         self.absorbing = absorbing
         self.act_dim = act_dim
         torch.manual_seed(seed)  # the agent's initial weights are a function of its seed, wherever it is built
@@ -121,7 +121,7 @@ class SAC(nn.Module):
         self.actor_opt = FlatAdam(self.actor_flat, lr=cfg.actor_lr or cfg.lr, param_order=list(self.actor.parameters()))
         self.critic_opt = FlatAdam(self.critic_flat, lr=cfg.lr)
         self.alpha_opt = FlatAdam(FlatParameters([self.log_alpha]), lr=cfg.alpha_lr or cfg.lr)
-        self._manual = (sac_update.ManualSACUpdate(self, cfg.precision) if cfg.manual_gradients and not absorbing
+        self._manual = (sac_update.ManualSACUpdate(self, cfg.precision, absorbing=absorbing) if cfg.manual_gradients
                         and sac_update.supports(self.actor, self.critic, cfg.activation, cfg.critic_layer_norm)
                         else None)
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size)

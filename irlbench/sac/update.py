@@ -38,6 +38,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from irlbench.sac.flat import FlatParameters
+from irlbench.absorbing import is_absorbing
 from irlbench.sac.native import kernels as native_kernels
 from irlbench.networks import LOG_STD_MAX, EnsembleQ, GaussianPolicy, _LOG_2PI
 
@@ -114,16 +115,19 @@ def _critic_net(flat: FlatParameters, critic: EnsembleQ, dtype: torch.dtype) -> 
 class ManualSACUpdate:
     """Binds to one SAC agent's flat buffers; `__call__(batch, reward)` is one full SAC update."""
 
-    def __init__(self, sac, precision: str = "fp32", native: bool | None = None):
+    def __init__(self, sac, precision: str = "fp32", native: bool | None = None, absorbing: bool = False):
         """`native`: the update in C++ (irlbench/sac/native.py; ReLU agents). None: wherever the kernels are
         built (IRLBENCH_NATIVE=0 turns them off); False: Python tensor ops only. With bf16 the C++ update runs
         the hidden-to-hidden products in bf16 (first layers, biases and the rest fp32); the Python ops run
-        every hidden layer in bf16."""
+        every hidden layer in bf16. `absorbing`: DAC's absorbing states as SAC.td_target / actor_loss treat
+        them (zero action and no entropy term in the target at s_abs; s_abs rows out of the actor and alpha
+        losses), in the Python ops (the C++ kernels have no mask)."""
         cfg = sac.cfg
         self.sac, self.cfg = sac, cfg
         self.dtype = PRECISIONS[precision]
+        self.absorbing = absorbing
         self.native = None
-        if native is not False and cfg.activation == "relu":
+        if native is not False and cfg.activation == "relu" and not absorbing:
             self.native = native_kernels()
             if native and self.native is None:
                 raise RuntimeError("the C++ SAC kernels are not available on this machine (see the warning)")
@@ -217,10 +221,12 @@ class ManualSACUpdate:
         action = torch.addcmul(self.offset, t, self.scale)
         return action, log_prob, [noise, t, log_std == log_std_raw]
 
-    def _grad_heads(self, grad_act: torch.Tensor, tail: list, c: float) -> torch.Tensor:
-        """dL/d(mean, raw log-std) (B, 2A) of the actor loss from dL/d(action), c = dL/dlog pi per row."""
+    def _grad_heads(self, grad_act: torch.Tensor, tail: list, c: float | torch.Tensor) -> torch.Tensor:
+        """dL/d(mean, raw log-std) (B, 2A) of the actor loss from dL/d(action), c = dL/dlog pi per row (one
+        number, or a (B, 1) column where rows weigh differently)."""
         noise, t, free = tail
-        grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t).add_(t, alpha=2 * c)
+        grad_u = torch.ops.aten.tanh_backward(grad_act * self.scale, t)
+        grad_u = grad_u.add_(t, alpha=2 * c) if isinstance(c, float) else grad_u.addcmul_(t, c, value=2.0)
         # d/dlog_std: through u = mean + exp(log_std) eps, and -1 from log pi; none where the clamp held it
         grad_log_std = (grad_u * noise).sub_(c).mul_(free)
         return torch.cat([grad_u, grad_log_std], 1)
@@ -311,11 +317,20 @@ class ManualSACUpdate:
         critic_keep: list = []
         q_pi = self._critic_forward(self.critic, obs, act, critic_keep)
         q_min, which = q_pi.min(0)
-        pi_loss = (alpha * logp - q_min).mean()
-        grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
+        c: float | torch.Tensor  # dL/dlog pi per row
+        if self.absorbing:  # s_abs rows weigh 0: the mean over the other rows
+            weight = (~is_absorbing(obs)).float()
+            weight = weight / weight.sum().clamp_min(1.0)
+            pi_loss = (weight * (alpha * logp - q_min)).sum()
+            grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -weight.unsqueeze(0))
+            c = (alpha * weight).unsqueeze(-1)
+        else:
+            pi_loss = (alpha * logp - q_min).mean()
+            grad_q = torch.zeros_like(q_pi).scatter_(0, which.unsqueeze(0), -1.0 / n_rows)
+            c = alpha / n_rows
         grad_act = self._critic_backward(grad_q, critic_keep, weights=False)
         assert grad_act is not None  # asked for (weights=False)
-        self._actor_backward(self._grad_heads(grad_act, tail, alpha / n_rows), actor_keep)  # alpha/B: dL/dlog pi
+        self._actor_backward(self._grad_heads(grad_act, tail, c), actor_keep)
         self.sac.actor_opt.step()
         return pi_loss
 
@@ -381,6 +396,10 @@ class ManualSACUpdate:
             both_act, both_logp, both_tail = self._actor_forward(torch.cat([batch["next_obs"], batch["obs"]]), both_keep,
                                                                  parts=2)
             next_act, next_logp = both_act[:n_rows], both_logp[:n_rows]
+            if self.absorbing:  # at s_abs: Q(s_abs, 0), the action it is trained at, and no entropy bonus
+                at_abs = is_absorbing(batch["next_obs"])
+                next_act = torch.where(at_abs.unsqueeze(-1), torch.zeros_like(next_act), next_act)
+                next_logp = torch.where(at_abs, torch.zeros_like(next_logp), next_logp)
             q_next = self._critic_forward(self.target, batch["next_obs"], next_act, None).min(0).values
             discount = torch.mul(1 - batch["terminated"], cfg.gamma)
             target = torch.addcmul(reward, discount, torch.sub(q_next, next_logp, alpha=alpha))
@@ -399,7 +418,9 @@ class ManualSACUpdate:
             pi_loss = self._actor_step_from(batch["obs"], both_act[n_rows:], logp, [x[n_rows:] for x in both_keep],
                                             [x[n_rows:] for x in both_tail], alpha)
 
-            if cfg.learn_alpha:
+            if self.absorbing:
+                logp = logp[~is_absorbing(batch["obs"])]
+            if cfg.learn_alpha and logp.numel():
                 torch.add(logp.mean(), sac.target_entropy, out=sac.log_alpha.grad).neg_()
                 sac.alpha_opt.step()
         return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}

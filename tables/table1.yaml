@@ -44,6 +44,10 @@ scales:
     overrides: {default: {run: {n_expert_trajs: 10}}}
     steps: {default: 30000, bc: 10000}
     seeds: [0, 1]
+  cpu:                         # the MuJoCo evidence 2 CPU cores can afford (issue 26): 200k env steps, 3 seeds
+    tasks: [Hopper-v4, Walker2d-v4]
+    steps: {default: 200000, bc: 50000}  # BC: its Hopper budget in updates (algorithms/bc.yaml)
+    seeds: [0, 1, 2]
   smoke:
     tasks: [Pendulum-v1, InvertedPendulum-v4]
     steps: {default: 2000, bc: 1000}

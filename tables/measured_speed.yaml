@@ -30,35 +30,35 @@ versions:
   minari: 0.5.4
 method_env_steps_per_s:
   airl:
-    Hopper-v4: 71.7
+    Hopper-v4: 62.6
   csil:
     Hopper-v4: 5.1
   dac:
-    Hopper-v4: 47.1
+    Hopper-v4: 22.8
   dagger:
-    Hopper-v4: 121.7
+    Hopper-v4: 132.9
   f_irl:
-    Hopper-v4: 93.0
+    Hopper-v4: 55.3
   filter:
-    Hopper-v4: 106.5
+    Hopper-v4: 86.9
   gail:
-    Hopper-v4: 76.1
+    Hopper-v4: 92.9
   hype:
-    Hopper-v4: 91.4
+    Hopper-v4: 86.1
   iq_learn:
-    Hopper-v4: 27.1
+    Hopper-v4: 15.8
   ml_irl:
-    Hopper-v4: 126.1
+    Hopper-v4: 79.9
   mm:
-    Hopper-v4: 130.7
+    Hopper-v4: 90.2
   p2il:
-    Hopper-v4: 27.0
+    Hopper-v4: 13.7
   piro:
-    Hopper-v4: 132.0
+    Hopper-v4: 70.7
   piro_released:
-    Hopper-v4: 109.9
+    Hopper-v4: 105.8
   rank_pal:
-    Hopper-v4: 113.5
+    Hopper-v4: 102.5
   rank_ral:
-    Hopper-v4: 123.4
-method_speeds_commit: 376ce2b240b6fba8ec5dafd61955729e7256254d
+    Hopper-v4: 101.1
+method_speeds_commit: efbb281c28618cf6de0f8142f0faf77fc1e73eed-dirty

@@ -30,11 +30,11 @@ versions:
   minari: 0.5.4
 method_env_steps_per_s:
   airl:
-    Hopper-v4: 62.6
+    Hopper-v4: 88.6
   csil:
     Hopper-v4: 5.1
   dac:
-    Hopper-v4: 22.8
+    Hopper-v4: 45.1
   dagger:
     Hopper-v4: 132.9
   f_irl:
@@ -42,7 +42,7 @@ method_env_steps_per_s:
   filter:
     Hopper-v4: 86.9
   gail:
-    Hopper-v4: 92.9
+    Hopper-v4: 110.8
   hype:
     Hopper-v4: 86.1
   iq_learn:
@@ -61,4 +61,4 @@ method_env_steps_per_s:
     Hopper-v4: 102.5
   rank_ral:
     Hopper-v4: 101.1
-method_speeds_commit: efbb281c28618cf6de0f8142f0faf77fc1e73eed-dirty
+method_speeds_commit: cdaecfb92de7da9c694607faacd8f830bc1cdc4f-dirty

@@ -357,7 +357,7 @@ def test_one_discriminator_pass_over_expert_and_agent_rows_gives_the_same_logits
     """disc_update's single pass over the stacked expert and agent batches: each side's logits as from its own pass."""
     a = build(algo, tmp_path)
     rng = np.random.default_rng(0)
-    for i in range(64):
+    for _ in range(64):
         obs = rng.normal(size=a.obs_dim)
         a.sac.buffer.add(obs, rng.uniform(-2, 2, 1), rng.normal(), rng.normal(size=a.obs_dim), False)
     exp, ag = a.expert_batch(32), a.agent_batch(32)

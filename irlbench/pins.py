@@ -39,6 +39,7 @@ PINS_FILE = REPO_ROOT / "results" / "pinned" / "scores.json"
 SEEDS = (0, 1)
 FLOOR = 0.8         # every pin's method has learned: normalised >= FLOOR at the pinned budget, every seed
 TOLERANCE = 0.05    # absolute, on the normalised score; see the module docstring
+NOT_CODE = ("results/pinned", "results/bench")  # files a pin's commit may differ in: the pins, bench measurements
 
 EVAL_EPISODES = 3
 EVAL_EVERY = {"GridWorld-v0": 20}  # the pin is the last evaluation; the ones before it are kept as its curve
@@ -200,7 +201,7 @@ def update(progress: bool = True, only: list[str] | None = None, workers: int = 
     """Re-run the pinned set (or only the named algorithms, keeping the other pins) and rewrite the file.
     Refuses to write a pin below FLOOR: a budget where the method has not learned is no regression pin."""
     specs = _select(only)
-    commit, versions = git_commit(ignore=("results/pinned",)), package_versions()
+    commit, versions = git_commit(ignore=NOT_CODE), package_versions()
     fresh = {pin_id(g): {**g, "commit": commit, "versions": versions} for g in run_all(specs, workers, progress=progress)}
     low = {k: v for k, v in fresh.items() if v["normalised"] < FLOOR}
     current = {pin_id(s): s for s in pinned_runs()}
@@ -250,7 +251,7 @@ def spread(workers: int = 1, only: list[str] | None = None, progress: bool = Tru
     by_algo: dict[str, list[float]] = {}
     for s in pinned.values():
         by_algo.setdefault(s["algo"], []).append(s["normalised"])
-    data = {"commit": git_commit(ignore=("results/pinned",)), "tolerance_normalised": TOLERANCE,
+    data = {"commit": git_commit(ignore=NOT_CODE), "tolerance_normalised": TOLERANCE,
             "pins": {k: entries[k] for k in pinned if k in entries},
             "seed_to_seed": {a: max(v) - min(v) for a, v in by_algo.items()}}
     write_json(SPREAD_FILE, data)

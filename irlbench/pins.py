@@ -59,8 +59,11 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     # SAC on the true reward, adversarial, Q-based
     "sac": (PEND, 6000, {}),              # seeds 0-4 swung up by 6000 (tests/test_sac_learns.py); 0.93 at 4000
     "gail": (PEND, 4000, {}),             # s0 -0.10 0.94 at 3000/4000; s1 0.93 0.94
-    "dac": (PEND, 4000, {}),              # s0 0.85 0.93 at 3000/4000; s1 0.80 0.94
-    "airl": (IP, 20000, {}),              # not Pendulum-v1, which it does not learn (issue 20); IP at 10k: 0.09
+    # s0 0.85 0.93 at 3000/4000, s1 0.80 0.94; re-pinned at c8ff8ed (hand-derived absorbing update): s0 0.67 0.90
+    "dac": (PEND, 4000, {}),
+    # not Pendulum-v1, which it does not learn (issue 20); IP at 10k: 0.09. Since c8ff8ed s1 is 0.28 at 19000 and
+    # 1.00 at 20000: a pin at the edge (AIRL on IP learns 4-5 of 6 seeds at 20k, issue 20's note)
+    "airl": (IP, 20000, {}),
     "iq_learn": (PEND, 6000, {}),         # s0 0.94 from 4000; s1 0.17 0.90 0.94 at 4000..6000
     "p2il": (PEND, 10000, {}),
     # BC pre-training (10000 steps, ~5 min) reaches 0.94 alone; online updates from 1000 env steps on. Since its

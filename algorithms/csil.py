@@ -77,6 +77,59 @@ def refine_loss(r_expert: torch.Tensor, r_policy: torch.Tensor, scale: float) ->
     return -r_expert.mean() + scale * (torch.exp(-rp) - 1 + r_policy).mean()
 
 
+Params = tuple[torch.Tensor, torch.Tensor]  # a Gaussian policy's (mean, log_std) per row
+
+
+def _cat_params(a: Params, b: Params) -> Params:
+    return torch.cat([a[0], b[0]]), torch.cat([a[1], b[1]])
+
+
+class FrozenPriorRows:
+    """pi_BC's Gaussian parameters at each expert and replay row's obs and next_obs, computed once per row:
+    the prior is frozen, so recomputing them in every update (two passes of the stationary policy over 512
+    rows, 15% of an update's arithmetic on Hopper) repeats the same numbers. Replay rows are filled as the
+    buffer grows (the rows added since the last update); nothing here is checkpointed, it is recomputed."""
+
+    CHUNK = 4096
+
+    def __init__(self, policy, expert: dict[str, torch.Tensor]):
+        self.policy = policy
+        self.expert = {"prior_obs": self._params(expert["obs"]), "prior_next": self._params(expert["next_obs"])}
+        self.replay: dict[str, torch.Tensor] | None = None  # (capacity, 2, act_dim) each, allocated on first use
+        self.pos, self.size = 0, 0  # the buffer's pos and size when last filled
+
+    def _params(self, obs: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            parts = [torch.stack(self.policy.distribution_params(chunk), 1) for chunk in obs.split(self.CHUNK)]
+        return torch.cat(parts) if parts else torch.zeros(0, 2, self.policy.arch["act_dim"])
+
+    def expert_rows(self, idx: torch.Tensor) -> dict[str, Params]:
+        return {k: _unstack(v[idx]) for k, v in self.expert.items()}
+
+    def replay_rows(self, buffer, idx: torch.Tensor) -> dict[str, Params]:
+        self._fill(buffer)
+        assert self.replay is not None
+        return {k: _unstack(v[idx]) for k, v in self.replay.items()}
+
+    def _fill(self, buffer) -> None:
+        if self.replay is None:
+            shape = (buffer.capacity, 2, buffer.act_dim)
+            self.replay = {"prior_obs": torch.zeros(shape), "prior_next": torch.zeros(shape)}
+        if (buffer.pos, buffer.size) == (self.pos, self.size):
+            return
+        if self.size == 0:
+            rows = torch.arange(buffer.size)
+        else:  # the rows written since the last fill (fewer than a capacity's worth between two updates)
+            rows = (self.pos + torch.arange((buffer.pos - self.pos) % buffer.capacity)) % buffer.capacity
+        self.replay["prior_obs"][rows] = self._params(buffer.obs[rows])
+        self.replay["prior_next"][rows] = self._params(buffer.next_obs[rows])
+        self.pos, self.size = buffer.pos, buffer.size
+
+
+def _unstack(params: torch.Tensor) -> Params:
+    return params[:, 0], params[:, 1]
+
+
 class CSIL(OnlineSAC):
     name = "csil"
     Config = CSILConfig
@@ -100,6 +153,7 @@ class CSIL(OnlineSAC):
             self.sac.actor.log_std_min = 0.5 * math.log(MIN_VAR)
         self.pretrain_metrics = self._pretrain()
         self.bc_policy = copy.deepcopy(self.sac.actor).requires_grad_(False)  # the frozen prior pi_BC
+        self.prior = FrozenPriorRows(self.bc_policy, self.expert)
         self.reward_policy = copy.deepcopy(self.sac.actor)  # pi_psi, refined online
         self.reward_opt = torch.optim.Adam(self.reward_policy.parameters(), lr=cfg.reward_lr)
         self._critic_pretrain()
@@ -112,9 +166,12 @@ class CSIL(OnlineSAC):
         return {**{k: v[keep] for k, v in self.expert.items()},
                 "next_act": torch.as_tensor(next_act, dtype=torch.float32)[keep]}
 
+    def _expert_indices(self, n: int, data: dict | None = None) -> torch.Tensor:
+        return torch.randint(0, len((self.expert if data is None else data)["obs"]), (n,), generator=self.gen)
+
     def _expert_batch(self, n: int, data: dict | None = None) -> dict:
         data = self.expert if data is None else data
-        idx = torch.randint(0, len(data["obs"]), (n,), generator=self.gen)
+        idx = self._expert_indices(n, data)
         return {k: v[idx] for k, v in data.items()}
 
     def _pretrain(self) -> dict:
@@ -134,16 +191,18 @@ class CSIL(OnlineSAC):
             nll = -self.sac.actor.log_prob(self.expert["obs"], self.expert["act"]).mean()
         return {"bc_nll": nll.item()}
 
-    def _prior_log_prob(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self.bc_policy.log_prob(obs, act)
+    def _prior_log_prob(self, params: tuple[torch.Tensor, torch.Tensor]):
+        """log pi_BC(a|s) at the rows whose prior parameters are given (the actor step's log_prior)."""
+        return lambda _obs, act: self.bc_policy.log_prob_given(*params, act)
 
-    def soft_value(self, critic, obs: torch.Tensor) -> torch.Tensor:
+    def soft_value(self, critic, obs: torch.Tensor, prior: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
         act, logp = self.sac.actor(obs)
-        return critic(obs, act).min(0).values - self.sac.alpha * (logp - self._prior_log_prob(obs, act))
+        return critic(obs, act).min(0).values - self.sac.alpha * (logp - self.bc_policy.log_prob_given(*prior, act))
 
     def _bellman_error(self, batch: dict, reward: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
-            v_next = self.soft_value(self.sac.critic_target, batch["next_obs"]).clamp(max=self.max_value)
+            v_next = self.soft_value(self.sac.critic_target, batch["next_obs"], batch["prior_next"])
+            v_next = v_next.clamp(max=self.max_value)
             target = reward + self.sac.cfg.gamma * (1 - batch["terminated"]) * v_next
         return ((self.sac.critic(batch["obs"], batch["act"]).min(0).values - target) ** 2).mean()
 
@@ -177,7 +236,8 @@ class CSIL(OnlineSAC):
         return torch.sqrt((grad ** 2).sum(-1).mean() + 1e-12)
 
     def critic_objective(self, exp: dict, pol: dict) -> tuple[torch.Tensor, dict]:
-        batch = {k: torch.cat([exp[k], pol[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+        batch: dict = {k: torch.cat([exp[k], pol[k]]) for k in ("obs", "act", "next_obs", "terminated")}
+        batch["prior_next"] = _cat_params(exp["prior_next"], pol["prior_next"])
         r = self._relabel(batch)
         sbe = self._bellman_error(batch, r.detach())
         loss = sbe
@@ -196,13 +256,21 @@ class CSIL(OnlineSAC):
 
     def update(self) -> dict:
         sac, B = self.sac, self.sac.cfg.batch_size
-        exp, pol = self._expert_batch(B), sac.buffer.sample(B, sac.generator)
+        exp_idx = self._expert_indices(B)
+        exp: dict = {**{k: v[exp_idx] for k, v in self.expert.items()}, **self.prior.expert_rows(exp_idx)}
+        pol_idx = sac.buffer.sample_indices(B, sac.generator)
+        pol: dict = {**sac.buffer.rows(pol_idx), **self.prior.replay_rows(sac.buffer, pol_idx)}
         loss, metrics = self.critic_objective(exp, pol)
         joint_step(loss, sac.critic_opt, self.reward_opt)
         sac.soft_update_targets()
-        pi_loss, _ = sac.actor_step(torch.cat([exp["obs"], pol["obs"]]), log_prior=self._prior_log_prob)
+        prior_obs = _cat_params(exp["prior_obs"], pol["prior_obs"])
+        pi_loss, _ = sac.actor_step(torch.cat([exp["obs"], pol["obs"]]), log_prior=self._prior_log_prob(prior_obs))
         sac.n_updates += 1
         return {**metrics, "critic_loss": loss.detach(), "actor_loss": pi_loss.detach()}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.prior = FrozenPriorRows(self.bc_policy, self.expert)  # the restored pi_BC's, recomputed
 
     def iteration_metrics(self) -> dict[str, float]:
         return self.pretrain_metrics

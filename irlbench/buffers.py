@@ -71,7 +71,10 @@ class ReplayBuffer:
 
     def sample(self, batch_size: int, generator: torch.Generator) -> dict[str, torch.Tensor]:
         """batch_size transitions drawn uniformly (with replacement), as tensors."""
-        idx = self.sample_indices(batch_size, generator)
+        return self.rows(self.sample_indices(batch_size, generator))
+
+    def rows(self, idx: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The transitions at the given indices, as tensors."""
         return {name: getattr(self, name)[idx] for name in FIELDS}
 
     def recent(self, n: int) -> dict[str, torch.Tensor]:

@@ -107,7 +107,10 @@ class GaussianPolicy(nn.Module):
         policy's mass in that edge bin divided by the bin's width, i.e. the density averaged over the bin.
         It stays finite and tells how likely the policy is to act at the bound, where the density at
         +-(1 - 1e-6) (the earlier clamp) was about -100 per saturated dimension for any policy."""
-        mean, log_std = self.distribution_params(obs)
+        return self.log_prob_given(*self.distribution_params(obs), action)
+
+    def log_prob_given(self, mean: torch.Tensor, log_std: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """log_prob from the Gaussian's parameters at the observations (a frozen policy's, computed once)."""
         if not self.arch["squash"]:
             return (-0.5 * ((action - mean) / log_std.exp()) ** 2 - log_std - 0.5 * _LOG_2PI).sum(-1)
         y = (action - self._bias) / self._scale

@@ -168,6 +168,41 @@ def test_csil_critic_pretraining_is_sarsa_on_the_demos_next_actions(tmp_path):
     assert penalty.item() > 0
 
 
+def test_csil_cached_prior_equals_pi_bc_recomputed_in_every_update(tmp_path):
+    """pi_BC's parameters are kept per expert and replay row (filled as the buffer grows, wrapping round):
+    they equal the frozen prior's own outputs, and training that reads them takes the steps that the
+    recomputing form (pi_BC on every batch's obs and next_obs) takes."""
+    cfg = resolve_config("csil", "Pendulum-v1", 0, {
+        "bc_steps": 5, "critic_pretrain_steps": 3, "refine_reward": True,
+        "sac": {"hidden_sizes": [16, 16], "learning_starts": 40, "batch_size": 16, "buffer_size": 70}})
+    def trained(name: str, recompute: bool):  # one after the other: each build seeds the global RNG
+        run = Trainer(cfg, tmp_path / name, progress=False)._build()
+        if recompute:
+            bc = run.bc_policy
+
+            def recomputed(data: dict, idx: torch.Tensor) -> dict:
+                return {"prior_obs": bc.distribution_params(data["obs"][idx]),
+                        "prior_next": bc.distribution_params(data["next_obs"][idx])}
+
+            run.prior.replay_rows = lambda buffer, idx: recomputed({"obs": buffer.obs, "next_obs": buffer.next_obs}, idx)
+            run.prior.expert_rows = lambda idx: recomputed(run.expert, idx)
+        done = 0
+        while done < 150:  # past the buffer's capacity: the cache is refilled where the buffer wrapped round
+            done += run.train_iteration(150 - done).steps
+        return run
+
+    algo, twin = trained("cached", False), trained("recomputed", True)
+    buf = algo.sac.buffer
+    assert buf.size == buf.capacity and buf.pos != 0 and algo.sac.n_updates > 100
+    every = torch.arange(buf.size)
+    for key, obs in (("prior_obs", buf.obs), ("prior_next", buf.next_obs)):
+        for got, want in zip(algo.prior.replay_rows(buf, every)[key], algo.bc_policy.distribution_params(obs)):
+            torch.testing.assert_close(got, want, rtol=1e-5, atol=1e-6)
+    for mine, theirs in zip([*algo.sac.actor.parameters(), *algo.sac.critic.parameters()],
+                            [*twin.sac.actor.parameters(), *twin.sac.critic.parameters()]):
+        torch.testing.assert_close(mine, theirs, rtol=1e-4, atol=1e-5)
+
+
 @pytest.mark.parametrize("algo", ["p2il", "csil"])
 def test_smoke_p2il_csil(algo, results):
     over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},

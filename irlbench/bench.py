@@ -437,6 +437,57 @@ def write_evaluation_bench(tasks: list[str] | None, rounds: int = 3) -> Path:
     return out
 
 
+def sweep_throughput(algo: str = "gail", task_name: str = "Pendulum-v1", runs: int = 4, steps: int = 30000,
+                     workers: int = 2) -> dict:
+    """`irlbench bench --sweep`: one suite of `runs` seeds swept with one worker, then with `workers`, into fresh
+    folders; the ratio of the walls, each run's own wall time (status.json) under both, and what the pool adds
+    (spawning workers, imports, the last round's wait): wall - sum(in-run walls) / workers."""
+    import tempfile
+
+    from irlbench.runs import read_status, run_dir
+    from irlbench.sweep import SuiteSpec, run_suite, summarise
+
+    suite = SuiteSpec(name="bench-sweep", algos=(algo,), tasks=(task_name,), seeds=tuple(range(runs)),
+                      steps={"default": steps},
+                      overrides={"default": {"run": {"eval_every": max(1, steps // 2), "eval_episodes": 3}}})
+    row: dict[str, Any] = {"algo": algo, "task": task_name, "runs": runs, "steps": steps, "workers": workers}
+    for n in (1, workers):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            outcomes = run_suite(suite, Path(tmp), workers=n)
+            wall = time.perf_counter() - start
+            if summarise(outcomes)["ok"] != runs:
+                raise RuntimeError(f"bench --sweep: not every run finished with {n} worker(s): {outcomes}")
+            in_run = [float((read_status(run_dir(Path(tmp), suite.name, algo, task_name, seed)) or {})["wall_s"])
+                      for seed in suite.seeds]
+        tag = "1_worker" if n == 1 else f"{n}_workers"
+        row[f"wall_s_{tag}"] = wall
+        row[f"run_wall_s_mean_{tag}"] = float(np.mean(in_run))
+        row[f"pool_overhead_s_{tag}"] = wall - sum(in_run) / n
+    row["throughput_ratio"] = row["wall_s_1_worker"] / row[f"wall_s_{workers}_workers"]
+    row["per_run_slowdown"] = row[f"run_wall_s_mean_{workers}_workers"] / row["run_wall_s_mean_1_worker"]
+    return row
+
+
+def write_sweep_bench(runs: int, steps: int, workers: int = 2) -> Path:
+    """sweep_throughput's row appended to results/bench/sweep.csv, stamped with commit and machine; printed."""
+    import pandas as pd
+
+    from irlbench.runs import REPO_ROOT
+
+    row = {**sweep_throughput(runs=runs, steps=steps, workers=workers), "commit": git_commit(),
+           "machine": platform.processor() or platform.machine()}
+    tag = f"{workers}_workers"
+    print(f"{row['runs']} {row['algo']} runs on {row['task']}, {row['steps']} steps each: 1 worker "
+          f"{row['wall_s_1_worker']:.1f} s, {workers} workers {row[f'wall_s_{tag}']:.1f} s: "
+          f"{row['throughput_ratio']:.2f}x throughput (each run {row['per_run_slowdown']:.3f}x slower beside another; "
+          f"the pool adds {row[f'pool_overhead_s_{tag}']:.1f} s)", flush=True)
+    out = REPO_ROOT / "results" / "bench" / "sweep.csv"
+    old = pd.read_csv(out) if out.exists() else pd.DataFrame()
+    write_text(out, pd.concat([old, pd.DataFrame([row])], ignore_index=True).to_csv(index=False))
+    return out
+
+
 def sac_based_methods() -> list[str]:
     """Every online, non-tabular registered method but plain SAC (the reference)."""
     from irlbench.registry import ALGORITHMS, load_algorithm_class

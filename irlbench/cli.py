@@ -323,6 +323,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
         get_task(name)
     if args.methods is not None:
         return _bench_methods(args)
+    if args.sweep:
+        from irlbench.bench import write_sweep_bench
+
+        runs = args.runs if args.runs is not None else 4
+        if runs <= 0 or args.steps <= 0 or args.workers < 2:
+            raise UserError(f"bench --sweep needs --runs >= 1, --steps >= 1 and --workers >= 2; got --runs {runs}, "
+                            f"--steps {args.steps}, --workers {args.workers}")
+        steps = args.steps if args.steps != 1000 else 30000  # --steps' default is the SAC bench's
+        print(f"written to {write_sweep_bench(runs, steps, args.workers)}")
+        return 0
     if args.evaluation:
         from irlbench.bench import write_evaluation_bench
 
@@ -475,6 +485,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--evaluation", action="store_true",
                    help="instead: the evaluator one episode at a time beside lock-step, on --tasks (default Hopper-v4) "
                         "-> results/bench/evaluation.csv")
+    s.add_argument("--sweep", action="store_true",
+                   help="instead: a suite of --runs GAIL runs on Pendulum-v1 (--steps each, default 30000) swept with one "
+                        "worker, then --workers; prints the throughput ratio -> results/bench/sweep.csv")
+    s.add_argument("--runs", type=int, default=None, help="with --sweep: runs in the suite (default 4)")
+    s.add_argument("--workers", type=int, default=2, help="with --sweep: workers of the second sweep (default 2)")
     s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser("table", help="write tables/<suite>.md, .tex and .csv from result rows")

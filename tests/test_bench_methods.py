@@ -74,3 +74,28 @@ def test_bench_methods_bad_input(argv, fragment, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and fragment in err
+
+
+def test_bench_sweep_times_one_worker_then_two_and_accounts_for_the_pool(tmp_path, monkeypatch):
+    from irlbench import bench
+
+    monkeypatch.setattr(bench, "git_commit", lambda: "test")
+    monkeypatch.setattr("irlbench.runs.REPO_ROOT", tmp_path)
+    out = bench.write_sweep_bench(runs=2, steps=100, workers=2)
+    row = __import__("pandas").read_csv(out).iloc[-1]
+    assert row["throughput_ratio"] == pytest.approx(row["wall_s_1_worker"] / row["wall_s_2_workers"])
+    for tag, n in (("1_worker", 1), ("2_workers", 2)):
+        assert row[f"run_wall_s_mean_{tag}"] > 0
+        # the pool's share: the sweep's wall beyond its runs' own time shared among the workers
+        assert row[f"pool_overhead_s_{tag}"] == pytest.approx(row[f"wall_s_{tag}"] - 2 * row[f"run_wall_s_mean_{tag}"] / n)
+    assert row["commit"] == "test" and len(__import__("pandas").read_csv(out)) == 1
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["bench", "--sweep", "--runs", "0"], "bench --sweep needs --runs >= 1"),
+    (["bench", "--sweep", "--workers", "1"], "--workers >= 2"),
+])
+def test_bench_sweep_bad_input(argv, fragment, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and fragment in err

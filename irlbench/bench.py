@@ -488,6 +488,81 @@ def write_sweep_bench(runs: int, steps: int, workers: int = 2) -> Path:
     return out
 
 
+def update_flops(agent) -> int:
+    """Matrix-product FLOPs of one agent.update() (forward and backward), by torch's FLOP formulas, counted at
+    dispatch: the arithmetic floor that a faster form of the same maths cannot go under. The C++ kernels' own
+    products are invisible at dispatch; count with IRLBENCH_NATIVE=0."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+    from torch.utils._pytree import tree_map
+    from torch.utils.flop_counter import flop_registry
+
+    def shapes(tree):
+        return tree_map(lambda x: x.shape if isinstance(x, torch.Tensor) else x, tree)
+
+    class Counter(TorchDispatchMode):
+        total = 0
+
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            out = func(*args, **(kwargs or {}))
+            formula = flop_registry.get(func._overloadpacket)
+            if formula is not None:
+                self.total += formula(*shapes(args), **shapes(kwargs or {}), out_val=shapes(out))
+            return out
+
+    with Counter() as counter:
+        agent.update()
+    return counter.total
+
+
+def method_flops(algo_name: str, task_name: str = "Hopper-v4", overrides: dict | None = None) -> dict:
+    """`irlbench bench --flops`: update_flops of the method at its table1 settings beside plain SAC's at the
+    method's own SAC settings (as bench --methods compares them), after both have passed learning_starts."""
+    import tempfile
+
+    from irlbench.config import to_plain
+    from irlbench.sweep import load_suite
+
+    import os
+
+    over = {**load_suite("table1").overrides_for(algo_name), **(overrides or {})}
+    native = os.environ.get("IRLBENCH_NATIVE")
+    os.environ["IRLBENCH_NATIVE"] = "0"  # every product through torch's dispatcher, where it is counted
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg, algo, _ = _built(algo_name, task_name, over, Path(tmp) / "method")
+            sac_cfg, sac, _ = _built("sac", task_name, {"sac": to_plain(cfg.sac)}, Path(tmp) / "sac")
+            flops = {}
+            for name, agent, agent_cfg in (("method", algo, cfg), ("sac", sac, sac_cfg)):
+                _advance(agent, agent_cfg.sac.learning_starts + 100)
+                agent.update()  # first-call allocations aside
+                flops[name] = update_flops(agent)
+    finally:
+        if native is None:
+            os.environ.pop("IRLBENCH_NATIVE", None)
+        else:
+            os.environ["IRLBENCH_NATIVE"] = native
+    return {"algo": algo_name, "task": task_name, "sac_batch_size": cfg.sac.batch_size, "n_critics": cfg.sac.n_critics,
+            "method_mflop_per_update": flops["method"] / 1e6, "sac_mflop_per_update": flops["sac"] / 1e6,
+            "flop_ratio": flops["method"] / flops["sac"]}
+
+
+def write_flops_bench(methods: list[str] | None, task_name: str = "Hopper-v4") -> Path:
+    """method_flops of each method (default: every per-env-step SAC-based one) -> results/bench/flops.csv."""
+    import pandas as pd
+
+    from irlbench.runs import REPO_ROOT
+
+    rows = []
+    for name in methods or ["gail", "airl", "dac", "iq_learn", "p2il", "csil"]:
+        row = method_flops(name, task_name)
+        print(f"{name:<10} {row['method_mflop_per_update']:8.1f} MFLOP per update, SAC at its settings "
+              f"{row['sac_mflop_per_update']:.1f}: {row['flop_ratio']:.2f}x", flush=True)
+        rows.append(row)
+    out = REPO_ROOT / "results" / "bench" / "flops.csv"
+    write_text(out, pd.DataFrame(rows).assign(commit=git_commit()).to_csv(index=False))
+    return out
+
+
 def sac_based_methods() -> list[str]:
     """Every online, non-tabular registered method but plain SAC (the reference)."""
     from irlbench.registry import ALGORITHMS, load_algorithm_class

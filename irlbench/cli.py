@@ -323,6 +323,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
         get_task(name)
     if args.methods is not None:
         return _bench_methods(args)
+    if args.flops is not None:
+        from irlbench.bench import sac_based_methods, write_flops_bench
+
+        for name in args.flops:
+            if name not in sac_based_methods():
+                raise UserError(f"bench --flops: {name!r} is not an online SAC-based method; accepted: "
+                                f"{', '.join(sac_based_methods())}")
+        print(f"written to {write_flops_bench(args.flops or None, (args.tasks or ['Hopper-v4'])[0])}")
+        return 0
     if args.sweep:
         from irlbench.bench import write_sweep_bench
 
@@ -485,6 +494,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--evaluation", action="store_true",
                    help="instead: the evaluator one episode at a time beside lock-step, on --tasks (default Hopper-v4) "
                         "-> results/bench/evaluation.csv")
+    s.add_argument("--flops", nargs="*", default=None, metavar="ALGO",
+                   help="instead: matrix-product FLOPs of one update of each method (default: the per-env-step ones) "
+                        "beside plain SAC's at its settings, on the first of --tasks -> results/bench/flops.csv")
     s.add_argument("--sweep", action="store_true",
                    help="instead: a suite of --runs GAIL runs on Pendulum-v1 (--steps each, default 30000) swept with one "
                         "worker, then --workers; prints the throughput ratio -> results/bench/sweep.csv")

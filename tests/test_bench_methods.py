@@ -99,3 +99,31 @@ def test_bench_sweep_bad_input(argv, fragment, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and fragment in err
+
+
+def test_update_flops_counts_a_product_forward_and_backward_by_hand():
+    import torch
+
+    from irlbench.bench import update_flops
+
+    class OneLayer:
+        w = torch.randn(8, 3, requires_grad=True)
+        x = torch.randn(5, 8)
+
+        def update(self):
+            (self.x @ self.w).sum().backward()  # forward 2*5*8*3, the weight's gradient as many again
+
+    assert update_flops(OneLayer()) == 4 * 5 * 8 * 3
+
+
+def test_bench_flops_sets_a_method_beside_sac_at_its_settings(monkeypatch):
+    import os
+
+    from irlbench import bench
+
+    monkeypatch.setenv("IRLBENCH_NATIVE", "1")
+    row = bench.method_flops("gail", "Pendulum-v1", {"sac": {"learning_starts": 50, "hidden_sizes": [16, 16]},
+                                                    "disc_hidden_sizes": [16, 16]})
+    # GAIL's update is SAC's on the discriminator's reward: the same products plus the reward's forward pass
+    assert row["sac_mflop_per_update"] > 0 and 1.0 < row["flop_ratio"] < 1.5
+    assert os.environ["IRLBENCH_NATIVE"] == "1"  # counted without the C++ kernels, then put back

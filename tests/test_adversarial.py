@@ -159,13 +159,19 @@ def test_dac_actor_loss_ignores_absorbing_rows():
     assert logp.shape == (2,)  # nor the entropy weight
 
 
+@pytest.mark.parametrize("native", [False, True])
 @pytest.mark.parametrize("learn_alpha", [True, False])
-def test_absorbing_agents_hand_derived_update_equals_the_autograd_one(learn_alpha):
-    """The hand-derived update with DAC's absorbing-state masks (Python ops; the C++ kernels have none)
-    against SAC's autograd update (td_target / actor_loss, tested above) on batches with absorbing rows:
-    same weights, targets, Adam moments and metrics after several steps."""
+def test_absorbing_agents_hand_derived_update_equals_the_autograd_one(learn_alpha, native):
+    """The hand-derived update with DAC's absorbing-state masks, as Python ops and as the C++ kernels, against
+    SAC's autograd update (td_target / actor_loss, tested above) on batches with absorbing rows: same weights,
+    targets, Adam moments and metrics after several steps. The C++ case needs the kernels built (as CI has)."""
     from irlbench.absorbing import absorbing_state
     from irlbench.sac import SAC, SACConfig
+    from irlbench.sac import native as native_module
+    from irlbench.sac.update import ManualSACUpdate
+
+    if native and not native_module.enabled():
+        pytest.skip("IRLBENCH_NATIVE=0")
 
     def agent(manual):
         cfg = SACConfig(hidden_sizes=(16, 16), batch_size=12, learning_starts=0, manual_gradients=manual,
@@ -173,7 +179,8 @@ def test_absorbing_agents_hand_derived_update_equals_the_autograd_one(learn_alph
         return SAC(3, 2, -np.ones(2), 2 * np.ones(2), cfg, seed=0, absorbing=True)
 
     fast, ref = agent(True), agent(False)
-    assert fast._manual is not None and fast._manual.native is None and fast._manual.absorbing and ref._manual is None
+    fast._manual = ManualSACUpdate(fast, native=native, absorbing=True)
+    assert (fast._manual.native is not None) == native and fast._manual.absorbing and ref._manual is None
     rng = np.random.default_rng(0)
     s_abs = absorbing_state(3)
     for i in range(40):

@@ -307,16 +307,18 @@ TensorList actor_sample(const Tensor& heads, const Tensor& eps, double log_std_m
 
 // dL/d(heads) (B, 2A) of the actor loss mean_b(alpha log pi - min Q) from dL/d(action) (B, A), with
 // c = alpha / B: dL/du = dL/da scale (1 - t^2) + 2 c t; dL/dlog_std = (dL/du noise - c) where free, else 0.
+// `row_weight` (B,) scales c per row (absorbing rows weigh 0); empty: every row weighs 1.
 Tensor actor_grad_heads(const Tensor& grad_act, const Tensor& noise, const Tensor& t, const Tensor& free,
-                        const Tensor& scale, double c) {
+                        const Tensor& scale, double c, const Tensor& row_weight) {
   check_float_contiguous(grad_act, "dL/d(action)");
   const int64_t rows = grad_act.size(0), A = grad_act.size(1);
   Tensor out = at::empty({rows, 2 * A}, grad_act.options());
   const float *gp = grad_act.data_ptr<float>(), *np = noise.data_ptr<float>(), *tp = t.data_ptr<float>();
   const float *fp = free.data_ptr<float>(), *sp = scale.data_ptr<float>();
   float* o = out.data_ptr<float>();
-  const float cf = static_cast<float>(c);
+  const float* wp = row_weight.numel() > 0 ? row_weight.data_ptr<float>() : nullptr;
   for (int64_t r = 0; r < rows; ++r) {
+    const float cf = static_cast<float>(c) * (wp != nullptr ? wp[r] : 1.f);
     for (int64_t d = 0; d < A; ++d) {
       const int64_t i = r * A + d;
       const float th = tp[i];
@@ -334,6 +336,8 @@ Tensor actor_grad_heads(const Tensor& grad_act, const Tensor& noise, const Tenso
 // The critic step's gradients: y = r + gamma (1 - done) (min_i Q'_i(s', a') - alpha log pi(a'|s')),
 // L = sum_i mean_b (Q_i(s, a) - y)^2, written into the critic's grads. One policy pass over [s'; s] serves
 // the target and the actor step (noise drawn as two (B, A) blocks, as two policy calls would).
+// `next_abs` (B,) fp32, 1 where s' is the absorbing state: there a' = 0 and no entropy term (DAC's target;
+// SAC.td_target); empty: no absorbing states.
 // Returns {L, then for the actor step: a ~ pi(.|s), log pi, noise, tanh(u), free, the policy's layer inputs}.
 TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_obs, const Tensor& terminated,
                        const Tensor& reward, const Tensor& obs_mean, const Tensor& obs_std, double obs_clip,
@@ -343,8 +347,12 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
                        const Tensor& cb_out, const TensorList& cgw, const TensorList& cgb, Tensor cgw_out,
                        Tensor cgb_out, const TensorList& tw, const TensorList& tb, const Tensor& tw_out,
                        const Tensor& tb_out, double alpha, double gamma, const TensorList& a_low,
-                       const TensorList& c_low, const TensorList& t_low) {
+                       const TensorList& c_low, const TensorList& t_low, const Tensor& next_abs) {
   const int64_t rows = obs.size(0), A = act.size(1);
+  const bool masked = next_abs.numel() > 0;
+  TORCH_CHECK(!masked || (next_abs.numel() == rows && next_abs.is_contiguous() &&
+                          next_abs.scalar_type() == at::kFloat),
+              "sac_native: next_abs must be contiguous fp32 with one value per batch row (", rows, ")");
   TORCH_CHECK(reward.numel() == rows && terminated.numel() == rows && reward.is_contiguous() &&
                   terminated.is_contiguous() && reward.scalar_type() == at::kFloat &&
                   terminated.scalar_type() == at::kFloat,
@@ -357,7 +365,9 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
   const Tensor& action = sample[0];
   const Tensor& log_prob = sample[1];
 
-  Tensor q_next = critic_forward(at::cat({next_obs, action.narrow(0, 0, rows)}, 1), tw, tb, tw_out, tb_out, false, t_low)[0];
+  Tensor next_action = action.narrow(0, 0, rows);
+  if (masked) next_action = next_action.mul(next_abs.neg().add_(1.f).unsqueeze(1));  // the zero action at s_abs
+  Tensor q_next = critic_forward(at::cat({next_obs, next_action}, 1), tw, tb, tw_out, tb_out, false, t_low)[0];
   Tensor x_c = at::cat({obs, act}, 1);
   TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true, c_low);
   const Tensor& q = critic[0];
@@ -365,13 +375,15 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
   Tensor dq = at::empty_like(q);
   const float *qn = q_next.data_ptr<float>(), *qp = q.data_ptr<float>(), *rp = reward.data_ptr<float>();
   const float *dp = terminated.data_ptr<float>(), *lp = log_prob.data_ptr<float>();
+  const float* mp = masked ? next_abs.data_ptr<float>() : nullptr;
   float* gp = dq.data_ptr<float>();
   const float a = static_cast<float>(alpha), g = static_cast<float>(gamma), scale_dq = 2.f / rows;
   double loss = 0.0;
   for (int64_t r = 0; r < rows; ++r) {
     float q_min = qn[r];
     for (int64_t c = 1; c < n; ++c) q_min = qn[c * rows + r] < q_min ? qn[c * rows + r] : q_min;
-    const float y = rp[r] + (1.f - dp[r]) * g * (q_min - a * lp[r]);
+    const float next_log_prob = mp != nullptr && mp[r] != 0.f ? 0.f : lp[r];
+    const float y = rp[r] + (1.f - dp[r]) * g * (q_min - a * next_log_prob);
     for (int64_t c = 0; c < n; ++c) {
       const float diff = qp[c * rows + r] - y;
       loss += static_cast<double>(diff) * diff;
@@ -389,13 +401,26 @@ TensorList critic_step(const Tensor& obs, const Tensor& act, const Tensor& next_
 
 // The actor step's gradients of L = mean_b (alpha log pi(a|s) - min_i Q_i(s, a)), a ~ pi(.|s) from critic_step
 // (`from_critic_step`: its outputs after L), through the updated critics (no critic weight grads), into the
-// policy's grads. Returns {L, mean_b log pi} (the second for the entropy weight's step).
+// policy's grads. `keep` (B,) fp32 row weights (0 at s_abs rows: out of the actor and alpha losses, the
+// mean over the rest, as SAC.actor_loss); empty: every row. Returns {L, the kept rows' mean log pi (for the
+// entropy weight's step), the number of kept rows}.
 TensorList actor_step(const Tensor& obs, const TensorList& from_critic_step, const TensorList& cw, const TensorList& cb,
                       const Tensor& cw_out, const Tensor& cb_out, const TensorList& aw, const Tensor& aw_out,
                       const TensorList& agw, const TensorList& agb, Tensor agw_out, Tensor agb_out,
-                      const Tensor& scale, double alpha, const TensorList& c_low, const TensorList& a_low) {
+                      const Tensor& scale, double alpha, const TensorList& c_low, const TensorList& a_low,
+                      const Tensor& keep) {
   const Tensor &act = from_critic_step[0], &log_prob = from_critic_step[1];
   const int64_t rows = obs.size(0);
+  const bool masked = keep.numel() > 0;
+  TORCH_CHECK(!masked || (keep.numel() == rows && keep.is_contiguous() && keep.scalar_type() == at::kFloat),
+              "sac_native: keep must be contiguous fp32 with one value per batch row (", rows, ")");
+  const float* kp = masked ? keep.data_ptr<float>() : nullptr;
+  double kept_rows = rows;
+  if (masked) {
+    kept_rows = 0.0;
+    for (int64_t r = 0; r < rows; ++r) kept_rows += kp[r];
+  }
+  const double denom = kept_rows > 1.0 ? kept_rows : 1.0;  // SAC.actor_loss: weight.sum().clamp_min(1)
   Tensor x_c = at::cat({obs, act}, 1);
   TensorList critic = critic_forward(x_c, cw, cb, cw_out, cb_out, true, c_low);
   const Tensor& q = critic[0];
@@ -408,17 +433,19 @@ TensorList actor_step(const Tensor& obs, const TensorList& from_critic_step, con
   for (int64_t r = 0; r < rows; ++r) {
     int64_t which = 0;  // the first critic of the smallest value, as torch.min
     for (int64_t c = 1; c < n; ++c) which = qp[c * rows + r] < qp[which * rows + r] ? c : which;
-    gp[which * rows + r] = -1.f / rows;
-    loss += static_cast<double>(alpha) * lp[r] - qp[which * rows + r];
-    log_prob_sum += lp[r];
+    const float w = kp != nullptr ? kp[r] : 1.f;
+    gp[which * rows + r] = static_cast<float>(-w / denom);
+    loss += w * (static_cast<double>(alpha) * lp[r] - qp[which * rows + r]);
+    log_prob_sum += w * lp[r];
   }
   TensorList kept(critic.begin() + 1, critic.end());
   Tensor grad_act = critic_backward(grad_q, x_c, kept, cw, cw_out, {}, {}, Tensor(), Tensor(), obs.size(1), c_low);
   Tensor grad_heads = actor_grad_heads(grad_act, from_critic_step[2], from_critic_step[3], from_critic_step[4], scale,
-                                       alpha / rows);
+                                       alpha / denom, keep);
   TensorList policy_kept(from_critic_step.begin() + 5, from_critic_step.end());
   mlp_backward(grad_heads, policy_kept, aw, aw_out, agw, agb, agw_out, agb_out, a_low);
-  return {at::scalar_tensor(loss / rows, obs.options()), at::scalar_tensor(log_prob_sum / rows, obs.options())};
+  return {at::scalar_tensor(loss / denom, obs.options()), at::scalar_tensor(log_prob_sum / denom, obs.options()),
+          at::scalar_tensor(kept_rows, obs.options())};
 }
 
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {

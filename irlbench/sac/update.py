@@ -121,13 +121,13 @@ class ManualSACUpdate:
         the hidden-to-hidden products in bf16 (first layers, biases and the rest fp32); the Python ops run
         every hidden layer in bf16. `absorbing`: DAC's absorbing states as SAC.td_target / actor_loss treat
         them (zero action and no entropy term in the target at s_abs; s_abs rows out of the actor and alpha
-        losses), in the Python ops (the C++ kernels have no mask)."""
+        losses), in the C++ kernels as in the Python ops (both take the masks)."""
         cfg = sac.cfg
         self.sac, self.cfg = sac, cfg
         self.dtype = PRECISIONS[precision]
         self.absorbing = absorbing
         self.native = None
-        if native is not False and cfg.activation == "relu" and not absorbing:
+        if native is not False and cfg.activation == "relu":
             self.native = native_kernels()
             if native and self.native is None:
                 raise RuntimeError("the C++ SAC kernels are not available on this machine (see the warning)")
@@ -360,21 +360,24 @@ class ManualSACUpdate:
         a_low, c_low, t_low = (self._refreshed_shadows(net) for net in (actor, critic, target))
         native = self.native
         assert native is not None  # called only where the kernels were built
+        no_mask = torch.empty(0)
         with torch.no_grad():
+            next_abs = is_absorbing(batch["next_obs"]).float() if self.absorbing else no_mask
+            keep = (~is_absorbing(batch["obs"])).float() if self.absorbing else no_mask
             q_loss, *for_actor = native.critic_step(
                 batch["obs"], batch["act"], batch["next_obs"], batch["terminated"].float().contiguous(),
                 reward.float().contiguous(), policy.obs_mean, policy.obs_std, self.obs_clip, actor.w, actor.b,
                 actor.w_out, actor.b_out, policy.log_std_min, LOG_STD_MAX, self.scale, self.offset, self.log_prob_const,
                 critic.w, critic.b, critic.w_out, critic.b_out, critic.gw, critic.gb, critic.gw_out, critic.gb_out,
-                target.w, target.b, target.w_out, target.b_out, alpha, cfg.gamma, a_low, c_low, t_low)
+                target.w, target.b, target.w_out, target.b_out, alpha, cfg.gamma, a_low, c_low, t_low, next_abs)
             sac.critic_opt.step()
             sac.target_flat.data.lerp_(sac.critic_flat.data, cfg.tau)
-            pi_loss, logp_mean = native.actor_step(
+            pi_loss, logp_mean, kept_rows = native.actor_step(
                 batch["obs"], for_actor, critic.w, critic.b, critic.w_out, critic.b_out, actor.w, actor.w_out,
                 actor.gw, actor.gb, actor.gw_out, actor.gb_out, self.scale, alpha, self._refreshed_shadows(critic),
-                a_low)
+                a_low, keep)
             sac.actor_opt.step()
-            if cfg.learn_alpha:
+            if cfg.learn_alpha and kept_rows > 0:  # no alpha step on a batch of s_abs rows only, as the Python ops
                 torch.add(logp_mean, sac.target_entropy, out=sac.log_alpha.grad).neg_()
                 sac.alpha_opt.step()
         return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": sac.alpha, "reward_mean": reward.mean()}

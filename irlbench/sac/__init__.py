@@ -96,8 +96,8 @@ class SAC(nn.Module):
         self.cfg = cfg
         # DAC's absorbing states (irlbench/absorbing.py: the last observation entry flags s_abs): the target
         # at s_abs takes the zero action with no entropy term, and s_abs rows stay out of the actor and alpha
-        # losses, as the reference (google-research dac, ddpg_td3.py). The C++ kernels have no such mask, so
-        # absorbing agents run the hand-derived update as Python tensor ops (sac_update, absorbing=True).
+        # losses, as the reference (google-research dac, ddpg_td3.py). The hand-derived update takes the same
+        # masks (sac_update, absorbing=True), in the C++ kernels where they are built, else as Python ops.
         self.absorbing = absorbing
         self.act_dim = act_dim
         torch.manual_seed(seed)  # the agent's initial weights are a function of its seed, wherever it is built

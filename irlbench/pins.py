@@ -19,9 +19,9 @@ passes while an unlearned score fails. The rounding re-run also tests the budget
 has only just reached the expert, or where it oscillates, other rounding lands elsewhere (f_irl at 11000 went
 0.94 -> 0.61, rank_pal at 3000 0.90 -> 0.14), so budgets sit where every run has settled and a test checks
 that each default-tier pin holds in spread.json (and every entry there, slow ones included). Slow tier:
-measured for iq_learn, f_irl, ml_irl, piro, rank_ral, hype (largest, 0.034), p2il, filter; not yet for airl
-and csil; dac's and airl's absorbing-state agents run the hand-derived update as Python ops (no C++ kernel has
-their masks), which the switch also turns to autograd.
+measured for every slow pin (csil's update is autograd on both paths, so its re-run is the same run); dac's
+and airl's absorbing-state agents run the C++ update with the absorbing masks, which the switch turns to
+autograd.
 """
 
 from __future__ import annotations
@@ -61,9 +61,12 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     "gail": (PEND, 4000, {}),             # s0 -0.10 0.94 at 3000/4000; s1 0.93 0.94
     # s0 0.85 0.93 at 3000/4000, s1 0.80 0.94; re-pinned at c8ff8ed (hand-derived absorbing update): s0 0.67 0.90
     "dac": (PEND, 4000, {}),
-    # not Pendulum-v1, which it does not learn (issue 20); IP at 10k: 0.09. Since c8ff8ed s1 is 0.28 at 19000 and
-    # 1.00 at 20000: a pin at the edge (AIRL on IP learns 4-5 of 6 seeds at 20k, issue 20's note)
-    "airl": (IP, 20000, {}),
+    # Pendulum-v1 with the 1:1 schedule (one discriminator step per SAC step on the last 1000 agent rows; the
+    # YAML's 16 steps every 1000 do not learn Pendulum, issue 20). Not InvertedPendulum-v4 at 20000, where it was
+    # pinned until the rounding spread showed it unsettled: s1 1.00 with the C++ update, 0.46 under autograd
+    # rounding (0.12-1.00 swings from 11000 on in both). 1:1 on Pendulum, 10 episodes: >= 0.9 from 26000 on,
+    # seeds 0-2, at 8042cd8 (issue 20's note)
+    "airl": (PEND, 30000, {"disc_every": 1, "disc_steps": 1, "agent_window": 1000}),
     "iq_learn": (PEND, 6000, {}),         # s0 0.94 from 4000; s1 0.17 0.90 0.94 at 4000..6000
     "p2il": (PEND, 10000, {}),
     # BC pre-training (10000 steps, ~5 min) reaches 0.94 alone; online updates from 1000 env steps on. Since its

@@ -25,8 +25,9 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
   under the current policy (their log pi -8..-27, fresh samples' +1), the logit f - log pi is decided by
   log pi alone and f hardly moves. One step per SAC step on the last 1000 rows (`--set disc_every=1
   disc_steps=1 agent_window=1000`, the 1:1 schedule of rl_swiss's off-policy AIRL) learns Pendulum-v1 on
-  seeds 0/1/2 (0.94 / 0.90 / 0.94 at 20k) but not InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a
-  gradient penalty of 10), which the YAML schedule learns on all three: no one schedule does both yet.
+  seeds 0/1/2 (10 episodes: 0.89 / 0.92 / 0.95 at 20k, >= 0.9 from 26k on; AIRL's pin runs it there, at
+  30k) but not InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a gradient penalty of 10), which the YAML
+  schedule learns on most seeds (4-5 of 6 at 20k, with swings): no one schedule does both yet.
 """
 
 from __future__ import annotations

@@ -170,7 +170,7 @@ def test_absorbing_agents_hand_derived_update_equals_the_autograd_one(learn_alph
     from irlbench.sac import native as native_module
     from irlbench.sac.update import ManualSACUpdate
 
-    if native and not native_module.enabled():
+    if native and not native_module.enabled():  # the user switched the C++ path off (as test_sac's native tests)
         pytest.skip("IRLBENCH_NATIVE=0")
 
     def agent(manual):

@@ -318,12 +318,20 @@ def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Pat
     work.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     done_path = work / TRAINING_FILE
+    if done_path.exists() and _extends(json.loads(done_path.read_text()), task):
+        done_path.unlink()  # a longer budget than the finished training's: go on from its checkpoint
     if not done_path.exists():
         trainer = _train_sac if task.expert.algo == "sac" else _train_ppo
         summary = trainer(task, seed, work, progress)
         write_json(done_path, {"algo": task.expert.algo, "steps": task.expert.steps, "seed": seed,
                                "target_return": task.expert.target_return, **summary})
     return load_policy(work / "best")
+
+
+def _extends(done: dict, task: TaskSpec) -> bool:
+    """Whether this request asks a finished SAC training in the same folder for more steps (it resumes from the
+    checkpoint beside it; a PPO training's budget also sets its schedules, so it is never extended)."""
+    return done.get("algo") == task.expert.algo == "sac" and int(done.get("steps", 0)) < task.expert.steps
 
 
 # -- demonstrations --------------------------------------------------------------------------

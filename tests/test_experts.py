@@ -32,6 +32,20 @@ def test_sac_expert_training_resumes_where_it_stopped(tmp_path):
     assert (work / "best" / "policy.pt").exists()
 
 
+def test_a_finished_sac_expert_goes_on_from_its_checkpoint_when_asked_for_more_steps(tmp_path):
+    task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    work = tmp_path / "work"
+    train_expert(dataclasses.replace(task, expert=dataclasses.replace(task.expert, steps=150)), 0, False, work)
+    assert json.loads((work / "training.json").read_text())["steps"] == 150  # finished at its budget
+    train_expert(task, 0, False, work)  # `irlbench expert --steps 300` on the same folder
+    summary = json.loads((work / "training.json").read_text())
+    assert summary["steps"] == 300 and [h["env_steps"] for h in summary["history"]] == [150, 300]
+    before = (work / "training.json").stat().st_mtime_ns
+    train_expert(dataclasses.replace(task, expert=dataclasses.replace(task.expert, steps=200)), 0, False, work)
+    assert (work / "training.json").stat().st_mtime_ns == before  # a shorter budget: the finished one stands
+
+
 def test_ppo_export_matches_sb3_deterministic_actions(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize

@@ -607,7 +607,8 @@ def write_method_speeds(rows: list[dict]) -> Path:
         per_step_ms = row["method_ms_per_step"] + row["eval_ms_per_step_max"]
         speeds.setdefault(row["algo"], {})[row["task"]] = round(1000.0 / per_step_ms, 1)
     data["method_env_steps_per_s"] = speeds
-    data["method_speeds_commit"] = git_commit()
+    # the code the rows measured (taken before the bench wrote its own rows, which dirty the tree)
+    data["method_speeds_commit"] = ",".join(sorted({str(r["commit"]) for r in rows if "commit" in r})) or git_commit()
     write_speed(path, data)
     return path
 

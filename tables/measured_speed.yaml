@@ -30,35 +30,37 @@ versions:
   minari: 0.5.4
 method_env_steps_per_s:
   airl:
-    Hopper-v4: 88.6
+    Hopper-v4: 113.5
   csil:
-    Hopper-v4: 5.1
-  dac:
-    Hopper-v4: 45.1
-  dagger:
-    Hopper-v4: 132.9
-  f_irl:
-    Hopper-v4: 55.3
-  filter:
-    Hopper-v4: 86.9
-  gail:
-    Hopper-v4: 110.8
-  hype:
-    Hopper-v4: 86.1
-  iq_learn:
-    Hopper-v4: 15.8
-  ml_irl:
-    Hopper-v4: 79.9
-  mm:
-    Hopper-v4: 90.2
-  p2il:
     Hopper-v4: 13.7
+  dac:
+    Hopper-v4: 85.8
+  dagger:
+    Hopper-v4: 398.9
+  f_irl:
+    Hopper-v4: 165.1
+  filter:
+    Hopper-v4: 179.8
+  gail:
+    Hopper-v4: 160.1
+  hype:
+    Hopper-v4: 219.6
+  iq_learn:
+    Hopper-v4: 52.5
+  ml_irl:
+    Hopper-v4: 190.4
+  mm:
+    Hopper-v4: 181.3
+  p2il:
+    Hopper-v4: 45.3
   piro:
-    Hopper-v4: 70.7
+    Hopper-v4: 183.0
   piro_released:
-    Hopper-v4: 105.8
+    Hopper-v4: 140.9
   rank_pal:
-    Hopper-v4: 102.5
+    Hopper-v4: 130.8
   rank_ral:
-    Hopper-v4: 101.1
-method_speeds_commit: cdaecfb92de7da9c694607faacd8f830bc1cdc4f-dirty
+    Hopper-v4: 151.3
+  sqil:
+    Hopper-v4: 177.5
+method_speeds_commit: c16bd5f07aaaf7bfe1ed60a03f041cbe81d2ec88

@@ -36,6 +36,7 @@ def test_a_method_beside_sac_splits_its_time_into_phases_that_sum_to_it():
 
 
 def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypatch, capsys):
+    import irlbench.bench as bench
     import irlbench.runs as runs
     import irlbench.sweep as sweep
 
@@ -49,6 +50,8 @@ def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypa
     (tables / "measured_speed.yaml").write_text(yaml.safe_dump({"env_steps_per_s": speeds["env_steps_per_s"]}))
     monkeypatch.setattr(sweep, "TABLES_DIR", tables)
     monkeypatch.setattr(runs, "REPO_ROOT", tmp_path)
+    commits = iter(["abc123", "abc123-dirty"])  # HEAD as the bench starts, then as its own rows left the tree
+    monkeypatch.setattr(bench, "git_commit", lambda: next(commits, "abc123-dirty"))
     before = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
     assert before["methods_at_sac_speed"] == ["gail"]
     assert main(["bench", "--methods", "gail", "--tasks", "Pendulum-v1", "--window", "300", "--update-estimates"]) == 0
@@ -58,6 +61,9 @@ def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypa
     after = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
     assert after["methods_at_sac_speed"] == [] and after["hours"] > 0
     rate = sweep.measured_method_speed()["gail"]["Pendulum-v1"]
+    # the estimate names the code its rows measured, not the tree the bench's own rows then dirtied
+    assert (tmp_path / "results" / "bench" / "methods.csv").read_text().splitlines()[-1].split(",")[-2] == "abc123"
+    assert yaml.safe_load((tables / "measured_speed.yaml").read_text())["method_speeds_commit"] == "abc123"
     assert after["hours"] == pytest.approx(10_000 / rate / 3600)
     # another task of the same method: its slowdown against SAC carried over to that task's SAC speed
     hop = sweep.estimate([sweep.RunSpec("gail", "Hopper-v4", 0, 10_000, {})])

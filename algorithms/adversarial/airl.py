@@ -28,6 +28,13 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
   seeds 0/1/2 (10 episodes: 0.89 / 0.92 / 0.95 at 20k, >= 0.9 from 26k on; AIRL's pin runs it there, at
   30k) but not InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a gradient penalty of 10), which the YAML
   schedule learns on most seeds (4-5 of 6 at 20k, with swings): no one schedule does both yet.
+- InvertedPendulum-v4 (airl.yaml) runs at the SAC-based reference's temperature 1 with a gradient penalty of 4
+  (f-IRL's rl_swiss AIRL: reward scale 1): 1.00 on seeds 0/1/2 from 16k / 14k / 12k to the task's 20k, where the
+  default temperature swings. Temperature 1 does not learn Pendulum-v1 (-0.24 / -0.38 / -0.04 at 20k).
+- The 1:1 schedule runs away on Hopper-v4 at temperature 0.2 (batch reward -918 at 9k, -3429 at 17k), with a
+  gradient penalty of 4 too (-15575 at 36k; the penalty bounds g's input gradient, not the potential h): once
+  the reward's scale outgrows the temperature, SAC's std collapses, log pi of off-policy actions reaches -1e5
+  and the discriminator pushes f down after it. It is not a MuJoCo setting. Issue 20's note has the readings.
 """
 
 from __future__ import annotations

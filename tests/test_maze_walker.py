@@ -127,8 +127,13 @@ def test_committed_maze_demos_replay_from_the_committed_walker(name):
     m = demos.meta
     assert m["task"] == name and m["expert_training"]["algo"] == "maze_walker"
     assert m["expert_return_mean"] > 5 * max(m["random_return_mean"], 1.0)
-    expert = load_policy(task.expert_dir)
-    again = rollout_demos(policy_act_fn(expert, m["seed"]), task, 1, m["seed"], m["deterministic"])
-    n = min(200, int(again.episode_lengths[0]))
-    # the first steps agree closely; later the ant's contact dynamics may amplify last-bit differences
-    assert np.allclose(again.observations[:n], demos.observations[:n], atol=1e-3)
+    act = policy_act_fn(load_policy(task.expert_dir), m["seed"])
+    first = int(demos.episode_lengths[0])
+    # the walker gives every recorded action at its recorded observation: no simulator involved, so no machine's
+    # last bits grow (measured: 3e-7 at most)
+    again_actions = np.stack([act(o, m["deterministic"]) for o in demos.observations[:first]])
+    assert np.allclose(again_actions, demos.actions[:first], atol=1e-5)
+    # and the simulator replays the episode's start. Only its start: the ant's contacts amplify last-bit
+    # differences between CPUs (on an AMD EPYC, demos recorded elsewhere part by 1e-3 at steps 31-59)
+    again = rollout_demos(act, task, 1, m["seed"], m["deterministic"])
+    assert np.allclose(again.observations[:20], demos.observations[:20], atol=1e-3)

@@ -6,7 +6,7 @@ Measured here (irlbench run --algo A --env InvertedPendulum-v4 --seed k --steps 
 return over 10 deterministic episodes; expert 1000): after the fixes AIRL 1000 / 1000 / 1000 and DAC
 1000 / 1000 / 1000 at 20k. Before (code at 431f4b5): AIRL 3.0 / 3.0 / 4.0, DAC 1000 / 1000 / 1000 (DAC's
 absorbing-state bug did not show on this task at this budget). Since airl.yaml's InvertedPendulum-v4 block
-(SAC temperature 1, gradient penalty 4): AIRL 1.00 / 1.00 / 1.00 at 20k, at 1.00 from 16k / 14k / 12k on.
+(SAC temperature 1, gradient penalty 4): AIRL 1.00 / 1.00 / 1.00 at 20k, at 1.00 from 14k / 12k / 10k on.
 """
 
 import pytest

@@ -29,7 +29,7 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
   30k) but not InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a gradient penalty of 10), which the YAML
   schedule learns on most seeds (4-5 of 6 at 20k, with swings): no one schedule does both yet.
 - InvertedPendulum-v4 (airl.yaml) runs at the SAC-based reference's temperature 1 with a gradient penalty of 4
-  (f-IRL's rl_swiss AIRL: reward scale 1): 1.00 on seeds 0/1/2 from 16k / 14k / 12k to the task's 20k, where the
+  (f-IRL's rl_swiss AIRL: reward scale 1): 1.00 on seeds 0/1/2 from 14k / 12k / 10k to the task's 20k, where the
   default temperature swings. Temperature 1 does not learn Pendulum-v1 (-0.24 / -0.38 / -0.04 at 20k).
 - The 1:1 schedule runs away on Hopper-v4 at temperature 0.2 (batch reward -918 at 9k, -3429 at 17k), with a
   gradient penalty of 4 too (-15575 at 36k; the penalty bounds g's input gradient, not the potential h): once

@@ -81,7 +81,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
     demos = ensure_expert(task, seed=args.seed, n_demos=args.n_demos,
                           deterministic=None if args.stochastic is None else not args.stochastic,
                           out=args.out, progress=not args.no_progress, rollout_only=args.rollout_only,
-                          work_root=args.work, force=args.force)
+                          work_root=args.work, force=args.force,
+                          match_recipe=args.algo is not None or args.steps is not None)
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")

@@ -388,9 +388,11 @@ def _record(records: dict[str, list], key: str) -> np.ndarray | None:
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
                   out: Path | None = None, progress: bool = True, rollout_only: bool = False,
-                  work_root: Path | None = None, force: bool = False) -> ExpertDemos:
+                  work_root: Path | None = None, force: bool = False, match_recipe: bool = False) -> ExpertDemos:
     """Cached demos if they match the request, else train/resume the expert and roll out.
-    `rollout_only`: no training and no cache: roll the demos out again from the kept expert policy."""
+    `rollout_only`: no training and no cache: roll the demos out again from the kept expert policy.
+    `match_recipe`: cached demos count only if their expert was trained by the task's expert algo for its
+    steps (`irlbench expert --algo/--steps` asked for a recipe; a run takes whatever expert is kept)."""
     out = Path(out) if out else task.expert_dir
     n_demos = n_demos or task.expert.n_demos
     deterministic = task.expert.deterministic_demos if deterministic is None else deterministic
@@ -409,8 +411,10 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     if demos_path.exists():
         demos = load_npz(demos_path)
         m = demos.meta
+        trained = m.get("expert_training", {})
+        same_recipe = not match_recipe or (trained.get("algo"), trained.get("steps")) == (task.expert.algo, task.expert.steps)
         if m.get("task") == task.name and m.get("n_episodes") == n_demos and m.get("deterministic") == deterministic \
-                and m.get("seed") == seed:
+                and m.get("seed") == seed and same_recipe:
             return demos
         _refuse_overwrite(task, out, force)
     if task.expert.algo == "exact":

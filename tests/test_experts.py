@@ -46,6 +46,25 @@ def test_a_finished_sac_expert_goes_on_from_its_checkpoint_when_asked_for_more_s
     assert (work / "training.json").stat().st_mtime_ns == before  # a shorter budget: the finished one stands
 
 
+def test_cached_demos_of_a_shorter_training_are_not_returned_for_a_longer_recipe(tmp_path, monkeypatch):
+    import irlbench.experts as experts
+
+    task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1, n_demos=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    short = dataclasses.replace(task, expert=dataclasses.replace(task.expert, steps=150))
+    out, work = tmp_path / "out", tmp_path / "work"
+    first = ensure_expert(short, out=out, work_root=work, progress=False, match_recipe=True)
+    assert first.meta["expert_training"]["steps"] == 150
+    # a run (no recipe asked) takes the kept demos whatever trained them
+    monkeypatch.setattr(experts, "train_expert", lambda *a, **k: pytest.fail("a run must not retrain"))
+    assert ensure_expert(task, out=out, work_root=work, progress=False).meta["expert_training"]["steps"] == 150
+    monkeypatch.undo()
+    # `irlbench expert --steps 300` on the same --out: goes on training, then rolls out again
+    longer = ensure_expert(task, out=out, work_root=work, progress=False, match_recipe=True)
+    assert longer.meta["expert_training"]["steps"] == 300
+    assert json.loads((out / "training.json").read_text())["steps"] == 300
+
+
 def test_ppo_export_matches_sb3_deterministic_actions(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize

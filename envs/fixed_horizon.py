@@ -4,8 +4,11 @@ After the first true termination every further step returns the terminal observa
 termination, until the horizon truncates the episode: the terminal state becomes an absorbing state
 whose *learned* reward decides what ending early is worth, instead of an implicit 0 that a reward loss
 leaving a constant offset free (f-IRL's covariance loss, rank-game's regression) cannot pin down.
-Used for the policy's training env and the agent-sample collection only; evaluation stays on the
-task's own terminating env and true reward.
+Used for the agent samples handed to the reward step only. The policy's SAC trains on the task's own
+terminating env, as the references' SAC does: their wrapper returns done at the true termination, and
+their spinning-up SAC stores it (no bootstrap) and resets, so the padded terminal state never enters its
+replay buffer (f-IRL common/sac.py `learn_mujoco`, rank-game policy_agent/sac.py). Evaluation stays on
+the task's own terminating env and true reward.
 """
 
 from __future__ import annotations

@@ -208,7 +208,9 @@ def test_fixed_horizon_wrapper_repeats_the_terminal_state_to_the_horizon():
     assert t == 300 and not any(flags) and terminal is not None
 
 
-def test_f_irl_and_rank_game_train_in_fixed_horizon_episodes(tmp_path):
+def test_f_irl_and_rank_game_hand_the_reward_step_fixed_horizon_samples_and_train_sac_on_terminations(tmp_path):
+    # the references' SAC stores done at the true termination and resets (f-IRL common/sac.py, rank-game
+    # policy_agent/sac.py): only the reward step's samples are fixed-horizon ones
     from irlbench.envs.fixed_horizon import FixedHorizon
     from irlbench.trainer import Trainer
     from irlbench.resolve import resolve_config
@@ -218,10 +220,13 @@ def test_f_irl_and_rank_game_train_in_fixed_horizon_episodes(tmp_path):
 
     for algo in ("f_irl", "rank_pal", "rank_ral"):
         a = build(algo)
-        assert isinstance(a.stepper.env, FixedHorizon) and isinstance(a.collect_env, FixedHorizon), algo
+        assert isinstance(a.collect_env, FixedHorizon) and not isinstance(a.stepper.env, FixedHorizon), algo
+        a.stepper.step(300)  # uniform-random warm-up actions: the hopper falls within a few dozen steps
+        terminated = a.sac.buffer.terminated[: len(a.sac.buffer)]
+        assert terminated.sum() >= 2, algo  # each fall is stored as a termination, and the episode restarts
     for algo, over in (("ml_irl", {}), ("piro", {}), ("f_irl", {"fixed_horizon": False})):
         a = build(algo, **over)
-        assert not isinstance(a.stepper.env, FixedHorizon), algo
+        assert not isinstance(a.stepper.env, FixedHorizon) and not isinstance(a.collect_env, FixedHorizon), algo
 
 
 def test_expert_trajectories_count_an_early_terminal_state_to_the_horizon_in_fixed_horizon_mode():

@@ -44,8 +44,8 @@ class IRLConfig:
     policy_steps: int = 5000           # SAC env steps per outer iteration (reference: 5 x T)
     agent_trajs: int = 10              # fresh agent episodes collected per iteration for the reward step
     collect_ignore_done: bool = False  # reference: keep stepping to T after termination
-    fixed_horizon: bool = False        # train and collect in fixed-horizon episodes (envs/fixed_horizon.py):
-                                       # f-IRL's and rank-game's references; ML-IRL/PIRO ran the raw env
+    fixed_horizon: bool = False        # reward-step samples in fixed-horizon episodes (envs/fixed_horizon.py), SAC on
+                                       # the terminating env: f-IRL's and rank-game's references; ML-IRL/PIRO: raw env
     agent_pair_offbyone: bool = False  # reference ML-IRL/PIRO quirk: agent pairs (s_{t+1}, a_t)
     lfo: bool = False                  # learning from observation: demos without actions, state-only reward
 
@@ -151,15 +151,18 @@ class SampleBasedIRL(OnlineSAC):
 
     def __init__(self, cfg: IRLConfig, ctx: Context, env=None):
         """`env`: the policy's training env in place of the task's (FILTER's expert-state resets)."""
-        horizon = ctx.task.horizon
-        fixed = (lambda env: FixedHorizon(env, horizon)) if cfg.fixed_horizon else (lambda env: env)
-        super().__init__(cfg, ctx, env=fixed(ctx.env if env is None else env))
+        # The policy's SAC trains on the task's own terminating env even with `fixed_horizon`: the references'
+        # SAC (f-IRL's and rank-game's spinning-up copies) stores done at the true termination and resets, so
+        # no padded terminal state enters its buffer; only the trajectories handed to the reward step are
+        # fixed-horizon ones (the collection env below, and the expert trajectories).
+        super().__init__(cfg, ctx, env=ctx.env if env is None else env)
         self.reward_net = RewardNet(ctx.obs_dim, ctx.act_dim, cfg)
         self.reward_opt = torch.optim.Adam(self.reward_net.parameters(), lr=cfg.reward_lr,
                                            betas=(cfg.reward_beta1, 0.999), weight_decay=cfg.reward_weight_decay)
         self.expert = expert_trajectories(ctx, fixed_horizon=cfg.fixed_horizon)
         self.expert_flat = self.expert.flat()
-        self.collect_env = fixed(ctx.new_env())  # its own env: collection never disturbs the SAC episode
+        collect_env = ctx.new_env()  # its own env: collection never disturbs the SAC episode
+        self.collect_env = FixedHorizon(collect_env, ctx.task.horizon) if cfg.fixed_horizon else collect_env
         self.steps_in_iteration = 0
         self.outer_iterations = 0
 

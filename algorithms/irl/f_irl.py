@@ -8,12 +8,12 @@ Per outer iteration, after the shared policy phase and agent-sample collection:
        t1_i = -sum_t h_f(l(s_t)),  t2_i = sum_t r_theta(s_t)
        loss = (mean_i t1_i t2_i - mean_i t1_i * mean_i t2_i) / T
      with h_fkl(l) = exp(l), h_rkl(l) = l, h_js(l) = softplus(l).
-Fixed-horizon episodes by default (`fixed_horizon: true`, envs/fixed_horizon.py), as the reference's
-`*FH-v0` envs: after a termination the terminal state repeats, with its learned reward, until the
-horizon, in the SAC training env and in the agent samples (expert demos that end early count their
-terminal state likewise), so dying early shows up in the state marginal and is worth what the learned
-reward says. The covariance loss leaves a constant reward offset free; in a terminating env that
-offset alone decided whether falling paid. `--set fixed_horizon=false` runs the raw env.
+Fixed-horizon reward samples by default (`fixed_horizon: true`, envs/fixed_horizon.py), as the
+reference's `*FH-v0` envs: in the agent samples handed to the reward step the terminal state repeats
+until the horizon (expert demos that end early count their terminal state likewise), so dying early
+shows up in the state marginal. The policy's SAC trains on the terminating env, with done at the true
+termination, as the reference's SAC (common/sac.py) does: the padded terminal state never enters its
+buffer. `--set fixed_horizon=false` hands the reward step the raw, variable-length episodes.
 
 Deviations from the reference (twni2016/f-IRL): SAC from the shared backend; the discriminator is a
 plain MLP (the reference's ResNetAIRLDisc has a linear first layer and residual tanh blocks).

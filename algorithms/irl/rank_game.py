@@ -12,9 +12,11 @@ Two Stackelberg solutions share everything but the reward player's data and stop
        stopping on a held-out split;
   RAL (reward as leader): reward updated slowly on all agent data gathered so far.
 State-only rewards (learning from observation) are the reference setting (`reward_input: s`).
-Fixed-horizon episodes by default (`fixed_horizon: true`, envs/fixed_horizon.py), as the reference's
-`*FH-v0` envs: agent states are regressed towards -R, so in a terminating env ending early was the way
-to collect fewer of them; now the terminal state repeats to the horizon with its learned reward.
+Fixed-horizon reward samples by default (`fixed_horizon: true`, envs/fixed_horizon.py), as the
+reference's `*FH-v0` envs and its trajectory buffer (update_and_collect pads an episode that ended early
+with its terminal state to T): agent states are regressed towards -R, the padded terminal state with
+them. The policy's SAC trains on the terminating env with done at the true termination, as the
+reference's SAC (policy_agent/sac.py) does.
 
 Deviations from the reference (hari-sikchi/rank-game): SAC from the shared backend; PAL's patience is 10
 epochs (the reference's CLI default gives 1: tables/table1.yaml sets that); RAL caps its reward updates

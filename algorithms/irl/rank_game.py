@@ -21,7 +21,10 @@ reference's SAC (policy_agent/sac.py) does.
 Deviations from the reference (hari-sikchi/rank-game): SAC from the shared backend; PAL's patience is 10
 epochs (the reference's CLI default gives 1: tables/table1.yaml sets that); RAL caps its reward updates
 at `max_reward_updates` 2000 per iteration (the reference makes one full pass over all past data:
-`max_reward_updates: null`, as table1 sets).
+`max_reward_updates: null`, as table1 sets); the reward step's agent data is `agent_trajs` fresh
+stochastic episodes of the policy after its phase (the family's shared collection), where the reference
+hands the episodes its SAC completed during the phase (update_and_collect: the changing policy, as many
+episodes as ended within T steps).
 """
 
 from __future__ import annotations

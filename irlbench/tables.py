@@ -81,8 +81,10 @@ def runtime_per_iteration(final: pd.DataFrame, steps_per_iteration: int = 5000) 
 
 def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: dict[str, float],
                 highlight: str | None = None, paper: pd.DataFrame | None = None,
-                paper_columns: dict | None = None, gain_excludes: tuple[str, ...] = ()) -> pd.DataFrame:
-    """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain."""
+                paper_columns: dict | None = None, gain_excludes: tuple[str, ...] = (),
+                n_seeds: int | None = None) -> pd.DataFrame:
+    """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain.
+    `n_seeds`: the seeds the suite asks for; a cell with fewer counted runs says how many it has."""
     final = final_rows(df) if not df.empty else df
     unfinished = {}  # (task, algo) -> "1 diverged, 2 failed": such runs have no final score and are not counted
     if not df.empty and "status" in final.columns:
@@ -101,6 +103,8 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
         for algo in algos:
             r = lookup.get((task, algo))
             row[algo] = f"{r.mean:.1f} ± {r.std:.1f}" if r is not None else MISSING
+            if r is not None and n_seeds is not None and r.n < n_seeds:
+                row[algo] += f" ({r.n} of {n_seeds} seeds)"  # a partial cell is no mean over the suite's seeds
             if (task, algo) in unfinished:
                 row[algo] += f" ({unfinished[(task, algo)]}, not counted)"
             if r is not None:
@@ -199,7 +203,7 @@ def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFram
     algos, tasks = suite.algo_names(), list(suite.tasks)
     paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
     table = build_table(df, algos, tasks, expert_returns(tasks), suite.highlight, paper, suite.paper_columns,
-                        suite.gain_excludes)
+                        suite.gain_excludes, n_seeds=len(suite.seeds))
     excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
     gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
     caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "

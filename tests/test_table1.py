@@ -52,6 +52,13 @@ def test_diverged_and_failed_runs_are_named_and_not_counted(synthetic):
     assert "gail" not in set(iqm_aggregate(df, ["gail", "piro"], ["Ant-v4"], reps=50)["algo"])
 
 
+def test_a_cell_with_fewer_seeds_than_the_suite_asks_says_how_many_it_has(synthetic):
+    df = synthetic[~((synthetic["algo"] == "gail") & (synthetic["task"] == "Ant-v4") & (synthetic["seed"] == 1))]
+    table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro", n_seeds=2)
+    assert table.loc["Ant-v4", "gail"] == "900.0 ± 0.0 (1 of 2 seeds)"  # one run: its std is no spread
+    assert table.loc["Ant-v4", "piro"] == "5500.0 ± 500.0"
+
+
 def test_paper_rows_interleaved(synthetic, tmp_path):
     from irlbench.sweep import TABLES_DIR
 

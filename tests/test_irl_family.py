@@ -208,6 +208,19 @@ def test_fixed_horizon_wrapper_repeats_the_terminal_state_to_the_horizon():
     assert t == 300 and not any(flags) and terminal is not None
 
 
+def test_fixed_horizon_samples_count_only_the_steps_that_stepped_the_simulator():
+    import numpy as np
+
+    from irlbench.algorithms.irl.core import collect_trajectories
+    from irlbench.envs import get_task, make_env
+    from irlbench.envs.fixed_horizon import FixedHorizon
+
+    falls = type("FullTorque", (), {"act": lambda self, obs: np.ones(3)})()  # the hopper falls within ~100 steps
+    samples = collect_trajectories(FixedHorizon(make_env(get_task("Hopper-v4")), 300), falls, 2, 300, False, seed=0)
+    assert samples.n_steps == 600  # the reward step sees every episode to the horizon
+    assert 0 < samples.simulator_steps < 300  # but the budget counts only the steps before each fall
+
+
 def test_f_irl_and_rank_game_hand_the_reward_step_fixed_horizon_samples_and_train_sac_on_terminations(tmp_path):
     # the references' SAC stores done at the true termination and resets (f-IRL common/sac.py, rank-game
     # policy_agent/sac.py): only the reward step's samples are fixed-horizon ones

@@ -86,6 +86,8 @@ class Trajectories:
     next_obs: torch.Tensor
     mask: torch.Tensor            # 1 for real steps, 0 for padding after an episode ended
     returns: np.ndarray           # true-reward return of each episode (diagnostics)
+    simulator_steps: int | None = None  # env steps the collection took (a fixed horizon's absorbing steps
+                                        # are masked in but step no simulator); None: the masked-in steps
 
     def flat(self) -> dict[str, torch.Tensor]:
         keep = self.mask.reshape(-1) > 0
@@ -104,11 +106,13 @@ def collect_trajectories(env, agent: SAC, n: int, horizon: int, ignore_done: boo
     O, A, N2 = np.zeros((n, horizon, obs_dim), np.float32), np.zeros((n, horizon, act_dim), np.float32), \
         np.zeros((n, horizon, obs_dim), np.float32)
     M, R = np.zeros((n, horizon), np.float32), np.zeros(n)
+    simulator_steps = 0
     for i in range(n):
         obs, _ = env.reset(seed=seed + i)
         for t in range(horizon):
             action = agent.act(obs)
-            nxt, r, terminated, truncated, _ = env.step(action)
+            nxt, r, terminated, truncated, info = env.step(action)
+            simulator_steps += not info.get("absorbing", False)
             O[i, t], A[i, t], N2[i, t], M[i, t] = obs, action, nxt, 1.0
             R[i] += r
             obs = nxt
@@ -116,7 +120,8 @@ def collect_trajectories(env, agent: SAC, n: int, horizon: int, ignore_done: boo
                 # pad with the last state, as the fixed-horizon wrappers of the reference do
                 O[i, t + 1:], N2[i, t + 1:], A[i, t + 1:] = nxt, nxt, 0.0
                 break
-    return Trajectories(torch.from_numpy(O), torch.from_numpy(A), torch.from_numpy(N2), torch.from_numpy(M), R)
+    return Trajectories(torch.from_numpy(O), torch.from_numpy(A), torch.from_numpy(N2), torch.from_numpy(M), R,
+                        simulator_steps)
 
 
 def expert_trajectories(ctx: Context, fixed_horizon: bool = False) -> Trajectories:
@@ -195,7 +200,7 @@ class SampleBasedIRL(OnlineSAC):
             with times.phase("reward_step"):
                 metrics.update(self.update_reward(agent, self.expert))
             metrics["agent_return"] = float(agent.returns.mean())
-            env_steps += int(agent.mask.numel()) if self.cfg.collect_ignore_done else agent.n_steps
+            env_steps += agent.n_steps if agent.simulator_steps is None else agent.simulator_steps
             self.steps_in_iteration = 0
             self.outer_iterations += 1
         phases = times.pop()

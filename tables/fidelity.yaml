@@ -4,6 +4,8 @@
 # steps on Hopper-v4 with the task's 10 committed demos. The `terminating` scale runs f-IRL and rank-PAL on
 # the raw terminating env only (`fixed_horizon: false`), the form before the fix. The first fixed-horizon
 # form (SAC in padded episodes too) is in results/diagnosis/fidelity-fh-sac-padded.
+# Methods run at irlbench's defaults (algorithms/*.yaml), not table1's paper settings: e.g. rank-PAL's patience
+# is 10 epochs here, 1 in table1 (the reference CLI's --irl_epochs).
 # `irlbench sweep --suite tables/fidelity.yaml`.
 description: "Termination handling on Hopper-v4: final deterministic return (10 episodes), 100k env steps,
   10 demos, 3 seeds"

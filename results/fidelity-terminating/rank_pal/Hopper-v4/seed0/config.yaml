@@ -70,6 +70,7 @@ run:
   divergence_patience: null
   tensorboard: false
   demo_actions: null
+  chunk: 1000
 task_spec:
   name: Hopper-v4
   summary: MuJoCo one-legged hopper, 1000 steps, terminates when it falls
@@ -77,7 +78,7 @@ task_spec:
   env_kwargs: {}
   horizon: 1000
   total_steps: 1000000
-  eval_every: 5000
+  eval_every: 25000
   eval_episodes: 10
   n_expert_trajs: 10
   demo_selection: {}
@@ -108,5 +109,6 @@ task_spec:
       normalize_obs: true
     warm_start: null
     walker: null
+    temperature: null
   obs_labels: []
   paper_expert_return: 3632.8

@@ -31,6 +31,7 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     tasks = sorted(df["task"].unique())
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
@@ -39,13 +40,14 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
         # online methods are drawn against env steps; purely offline ones against updates
         for algo, group in sorted(sub.groupby("algo")):
             x_col = "env_steps" if group["env_steps"].max() > 0 else "updates"
-            curve = group.groupby(x_col)["return_mean"].agg(["mean", "std", "count"]).reset_index()
+            curve = on_common_points(group, x_col).groupby(x_col)["return_mean"].agg(["mean", "std", "count"]).reset_index()
             std = curve["std"].fillna(0.0)
             label = f"{algo} (x: {x_col.replace('_', ' ')})" if x_col == "updates" else algo
             ax.plot(curve[x_col], curve["mean"], label=label)
             ax.fill_between(curve[x_col], curve["mean"] - std, curve["mean"] + std, alpha=0.2)
         if expert_returns and task in expert_returns and np.isfinite(expert_returns[task]):
             ax.axhline(expert_returns[task], color="k", linestyle="--", linewidth=1, label="expert")
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))  # env-step labels of 6 digits overlap
         ax.set_title(task)
         ax.set_xlabel("training steps")
         ax.set_ylabel("return (true reward, deterministic)")
@@ -130,18 +132,28 @@ def _last_known(x: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
     return np.where(idx >= 0, y[np.clip(idx, 0, None)], np.nan)
 
 
+def on_common_points(group: pd.DataFrame, x_col: str, points: int = 60) -> pd.DataFrame:
+    """One algorithm on one task: rows (x_col, seed, return_mean) whose x points every seed shares. Seeds
+    evaluated at the same points are returned as they are. Otherwise (wall time; env steps of a sample-based
+    IRL method, whose reward-step rollouts vary in length) each seed's curve is read, as its most recent
+    evaluation, on a common grid up to the shortest seed's end, so a mean over seeds never mixes seeds
+    evaluated at different points, nor seeds that have stopped with ones still going."""
+    seeds = [g.sort_values(x_col) for _, g in group.groupby("seed")]
+    shared = set.intersection(*(set(g[x_col]) for g in seeds))
+    if x_col != "wall_s" and all(set(g[x_col]) == shared for g in seeds):
+        return group[[x_col, "seed", "return_mean"]]
+    grid = np.linspace(0.0, min(float(g[x_col].max()) for g in seeds), points)
+    rows = [pd.DataFrame({x_col: grid, "seed": seed, "return_mean": _last_known(g[x_col].to_numpy(),
+                                                                                  g["return_mean"].to_numpy(), grid)})
+            for seed, g in zip(sorted(group["seed"].unique()), seeds)]
+    return pd.concat(rows).dropna(subset=["return_mean"])
+
+
 def band_curves(group: pd.DataFrame, x_col: str, points: int = 60) -> pd.DataFrame:
-    """One algorithm on one task: x, mean, CI low and high of the return over seeds. Against env steps or
-    updates the seeds share their evaluation points; against wall time each seed's curve is read on a common
-    grid up to the shortest seed's end (a band never mixes seeds that have stopped with ones still going)."""
-    if x_col != "wall_s":
-        rows = [(x, *seed_band(g["return_mean"].to_numpy())) for x, g in group.groupby(x_col)]
-        return pd.DataFrame(rows, columns=[x_col, "mean", "low", "high"])
-    seeds = [g.sort_values("wall_s") for _, g in group.groupby("seed")]
-    end = min(float(g["wall_s"].max()) for g in seeds)
-    grid = np.linspace(0.0, end, points)
-    stacked = np.stack([_last_known(g["wall_s"].to_numpy(), g["return_mean"].to_numpy(), grid) for g in seeds])
-    rows = [(t, *seed_band(col[~np.isnan(col)])) for t, col in zip(grid, stacked.T) if (~np.isnan(col)).any()]
+    """One algorithm on one task: x, mean, CI low and high of the return over seeds, on points every seed
+    shares (`on_common_points`)."""
+    aligned = on_common_points(group, x_col, points)
+    rows = [(x, *seed_band(g["return_mean"].to_numpy())) for x, g in aligned.groupby(x_col)]
     return pd.DataFrame(rows, columns=[x_col, "mean", "low", "high"])
 
 

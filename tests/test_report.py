@@ -157,3 +157,22 @@ def test_the_page_renders_in_headless_chromium_and_loads_nothing_external(suite_
         assert width == 1280 and height > 2000  # the whole page, figures included
         pixels = np.asarray(img.convert("L"))
         assert pixels.std() > 20  # not a blank page
+
+
+def test_curves_average_seeds_only_on_points_every_seed_has():
+    import pandas as pd
+
+    from irlbench.plots import band_curves, on_common_points
+
+    # seeds evaluated at the same env steps are averaged point by point
+    same = pd.DataFrame({"seed": [0, 0, 1, 1], "env_steps": [0, 100, 0, 100], "return_mean": [0.0, 10.0, 2.0, 30.0]})
+    assert band_curves(same, "env_steps")["mean"].tolist() == [1.0, 20.0]
+    # a sample-based IRL run's env steps include its variable-length reward-step rollouts: the seeds' points
+    # differ, so each is read at its most recent evaluation on a common grid up to the shortest seed's end
+    apart = pd.DataFrame({"seed": [0, 0, 0, 1, 1], "env_steps": [0, 120, 240, 0, 150],
+                          "return_mean": [0.0, 10.0, 20.0, 2.0, 30.0]})
+    aligned = on_common_points(apart, "env_steps", points=4)  # grid 0, 50, 100, 150
+    assert sorted(aligned["env_steps"].unique().tolist()) == [0.0, 50.0, 100.0, 150.0]
+    assert aligned.groupby("env_steps")["seed"].nunique().eq(2).all()  # no point stands for one seed only
+    at = {x: g.set_index("seed")["return_mean"].to_dict() for x, g in aligned.groupby("env_steps")}
+    assert at[100.0] == {0: 0.0, 1: 2.0} and at[150.0] == {0: 10.0, 1: 30.0}

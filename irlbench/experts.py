@@ -82,7 +82,13 @@ def _warm_start_state(full: dict, best_folder: Path) -> dict:
     agent = {k: v for k, v in full["agent"].items() if k != "buffer"}
     best = torch.load(best_folder / POLICY_FILE, weights_only=True) if (best_folder / POLICY_FILE).exists() else {}
     return {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
-            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config")}}
+            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed") if k in full}}
+
+
+def warm_start_seed(path: Path) -> int:
+    """The training seed a warm start continues (files written before seeds were recorded: seed 0, the only
+    seed exported then)."""
+    return int(torch.load(path, weights_only=True).get("seed", 0))
 
 
 def export_warm_start(task: TaskSpec, seed: int = 0, work_root: Path | None = None) -> Path:
@@ -95,7 +101,7 @@ def export_warm_start(task: TaskSpec, seed: int = 0, work_root: Path | None = No
     full = torch.load(work / "checkpoint.pt", weights_only=True)
     if "sac_config" not in full:  # checkpoints of earlier versions: the settings are the task's
         full["sac_config"] = json.dumps(to_plain(build_dataclass(SACConfig, deep_merge(task.sac, task.expert.sac), "sac")))
-    small = _warm_start_state(full, work / "best")
+    small = {**_warm_start_state(full, work / "best"), "seed": seed}
     path = task.expert_dir / WARM_START_FILE
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, lambda f: torch.save(small, f), binary=True)
@@ -139,7 +145,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         torch.set_rng_state(state["torch_rng"])
         history, best, wall = json.loads(state["history"]), {"return": float(state["best_return"])}, float(state["wall_s"])
         warm = json.loads(state.get("warm_started", "null"))
-    elif warm_path.exists():
+    elif warm_path.exists() and warm_start_seed(warm_path) == seed:  # another seed's weights are no start for this one
         history, best_return, wall, warm = _load_warm_start(warm_path, agent, stepper, cfg, work)
         best = {"return": best_return}
     start = time.perf_counter() - wall
@@ -157,7 +163,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         bar.set_postfix(recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}", best=f"{best['return']:.0f}")
         state = _sac_resume_state(agent, stepper, history, best["return"], time.perf_counter() - start, cfg, warm)
         atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)  # noqa: B023 (written at once)
-        small = _warm_start_state(state, work / "best")
+        small = {**_warm_start_state(state, work / "best"), "seed": seed}
         atomic_write(work / WARM_START_FILE, lambda f: torch.save(small, f), binary=True)  # noqa: B023
     bar.close()
     return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start,

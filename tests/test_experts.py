@@ -287,3 +287,8 @@ def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fre
 
     with pytest.raises(UserError, match="other SAC settings"):
         train_expert(other, 0, False, tmp_path / "machine3")
+    # another seed's training does not start from this seed's weights: it trains from scratch
+    train_expert(longer, 1, False, tmp_path / "machine4")
+    other_seed = json.loads((tmp_path / "machine4" / "training.json").read_text())
+    assert "warm_started" not in other_seed and [h["env_steps"] for h in other_seed["history"]] == [150, 300]
+    assert experts.warm_start_seed(path) == 0

@@ -65,7 +65,8 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
     # YAML's 16 steps every 1000 do not learn Pendulum, issue 20). Not InvertedPendulum-v4 at 20000, where it was
     # pinned until the rounding spread showed it unsettled: s1 1.00 with the C++ update, 0.46 under autograd
     # rounding (0.12-1.00 swings from 11000 on in both). 1:1 on Pendulum, 10 episodes: >= 0.9 from 26000 on,
-    # seeds 0-2, at 8042cd8 (issue 20's note)
+    # seeds 0-2, at 8042cd8 (issue 20's note). airl.yaml's Pendulum-v1 block has since made this schedule the
+    # task's default; the overrides stay, so the pin's recorded spec is unchanged.
     "airl": (PEND, 30000, {"disc_every": 1, "disc_steps": 1, "agent_window": 1000}),
     "iq_learn": (PEND, 6000, {}),         # s0 0.94 from 4000; s1 0.17 0.90 0.94 at 4000..6000
     "p2il": (PEND, 10000, {}),

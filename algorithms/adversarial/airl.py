@@ -19,15 +19,14 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
 - Where the demos record the tanh preimage of their (mean) actions (SAC experts' demos; ExpertDemos.raw_actions),
   log pi(a_E|s) is the exact density through that preimage (GaussianPolicy.log_prob_pre_squash), no bin.
 - With absorbing states, log pi is 0 at s_abs (its zero action is not the policy's): D = sigmoid(f) there.
-- The discriminator schedule (airl.yaml: 16 steps every 1000 SAC steps on the last 10,000 agent rows) does
-  not learn Pendulum-v1 (seeds 0/1: -0.05 / 0.05 normalised at 20k). Measured cause: with SAC the policy
-  changes every step and its learned temperature falls to ~0.003, so the window's agent rows are improbable
-  under the current policy (their log pi -8..-27, fresh samples' +1), the logit f - log pi is decided by
-  log pi alone and f hardly moves. One step per SAC step on the last 1000 rows (`--set disc_every=1
-  disc_steps=1 agent_window=1000`, the 1:1 schedule of rl_swiss's off-policy AIRL) learns Pendulum-v1 on
-  seeds 0/1/2 (10 episodes: 0.89 / 0.92 / 0.95 at 20k, >= 0.9 from 26k on; AIRL's pin runs it there, at
-  30k) but not InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a gradient penalty of 10), which the YAML
-  schedule learns on most seeds (4-5 of 6 at 20k, with swings): no one schedule does both yet.
+- The discriminator schedule is per task (airl.yaml). The default, 16 steps every 1000 SAC steps on the last
+  10,000 agent rows, does not learn Pendulum-v1 (seeds 0/1: -0.05 / 0.05 normalised at 20k). Measured cause:
+  with SAC the policy changes every step and its learned temperature falls to ~0.003, so the window's agent rows
+  are improbable under the current policy (their log pi -8..-27, fresh samples' +1), the logit f - log pi is
+  decided by log pi alone and f hardly moves. Pendulum-v1 therefore runs one step per SAC step (rl_swiss's
+  off-policy AIRL alternates them 1:1) on the last 1000 rows: 0.95 / 0.93 / 0.93 at the task's 20k (seeds 0-2,
+  9356948), >= 0.81 to 40k. That schedule does not learn InvertedPendulum-v4 seed 0 (0.08 at 20k; 0.39 with a
+  gradient penalty of 10), which the default schedule at temperature 1 does (next item).
 - InvertedPendulum-v4 (airl.yaml) runs at the SAC-based reference's temperature 1 with a gradient penalty of 4
   (f-IRL's rl_swiss AIRL: reward scale 1): 1.00 on seeds 0/1/2 from 14k / 12k / 10k to the task's 20k, where the
   default temperature swings. Temperature 1 does not learn Pendulum-v1 (-0.24 / -0.38 / -0.04 at 20k).

@@ -4,7 +4,8 @@ description: "Table 1: final deterministic return on the true reward, mean ± st
   trajectory per task (as the PIRO authors re-ran every baseline; the robotics scales hand 10); budget: the
   task spec's (1M env steps on MuJoCo) unless a scale says otherwise; baselines at the settings of the PIRO
   authors' runs (IQ-Learn actor lr 3e-5; MM/FILTER/HyPE lr 3e-4, an f-step every 1000 steps on 1 sampled
-  trajectory, batch 100; BC [64, 64], lr 1e-4; rank-game as its reference's CLI). piro is PIRO as intended
+  trajectory, batch 100; BC [64, 64], lr 1e-4, 500k updates on MuJoCo; rank-game as its reference's
+  CLI). piro is PIRO as intended
   (5 reward steps on expert and agent pairs, 1 agent trajectory, the adaptive penalty); piro_released is the
   code behind the paper's PIRO numbers (penalty identically 0, 1 reward step on agent pairs, the reference's
   quirks); ml_irl takes 1 reward step on 10 agent trajectories"
@@ -25,9 +26,13 @@ overrides:
   mm: &hype_overrides {f_lr: 3.0e-4, policy_steps: 1000, agent_trajs: 1, f_batch_size: 100}  # baselines/HyPE overrides
   filter: *hype_overrides
   hype: *hype_overrides
-  bc: {hidden_sizes: [64, 64], lr: 1.0e-4, l2_weight: 5.0e-4, batch_size: 100}  # baselines/BC (wd 1e-3 = l2 5e-4: no 1/2 in our L2)
+  # baselines/BC (wd 1e-3 = l2 5e-4: no 1/2 in our L2); an evaluation every 10k of its 500k updates (steps: below)
+  bc: {hidden_sizes: [64, 64], lr: 1.0e-4, l2_weight: 5.0e-4, batch_size: 100, run: {eval_every: 10000}}
   rank_pal: {patience: 1}                      # the reference CLI's --irl_epochs default
   rank_ral: {max_reward_updates: null}         # one full pass over all past data per iteration
+# BC's budget, in gradient updates: the PIRO authors' BC ran 50000 epochs over its 1 demo (1000 transitions,
+# batch 100), i.e. 500k updates (bc.yaml's MuJoCo budgets are 10k, Hopper 50k). The robotics scales keep 10k.
+steps: {bc: 500000}
 highlight: piro                # the Gain column: this algorithm minus the best other one
 gain_excludes: [piro_released] # ... other than PIRO's own released form
 scales:
@@ -35,20 +40,23 @@ scales:
   small:                       # ~3 h with 2 workers here (irlbench sweep --suite table1 --scale small --dry-run)
     steps: {default: 30000, bc: 10000}
     seeds: [0, 1]
+    overrides: {bc: {run: {eval_every: 1000}}}  # bc.yaml's interval at this scale's 10k updates
   robotics:                    # the table's lower half: AntMaze and pen at the task-spec budgets
     tasks: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1]
+    steps: {bc: 10000}         # bc.yaml's budget and evaluation interval (10 demos here, not the paper's 1)
     # all 10 demos: the first AntMaze Medium/Large demos stall (README, expert table); the paper hands 1
-    overrides: {default: {run: {n_expert_trajs: 10}}}
+    overrides: {default: {run: {n_expert_trajs: 10}}, bc: {run: {eval_every: 1000}}}
   robotics-small:
     tasks: [AntMaze_UMazeDense-v4, AntMaze_MediumDense-v4, AntMaze_LargeDense-v4, AdroitHandPen-v1]
-    overrides: {default: {run: {n_expert_trajs: 10}}}
+    overrides: {default: {run: {n_expert_trajs: 10}}, bc: {run: {eval_every: 1000}}}
     steps: {default: 30000, bc: 10000}
     seeds: [0, 1]
   cpu:                         # the MuJoCo evidence 2 CPU cores can afford (issue 26): 200k env steps, 3 seeds
     tasks: [Hopper-v4, Walker2d-v4]
-    steps: {default: 200000, bc: 50000}  # BC: its Hopper budget in updates (algorithms/bc.yaml)
+    steps: {default: 200000, bc: 500000}  # BC: the suite's, in updates (above)
     seeds: [0, 1, 2]
   smoke:
     tasks: [Pendulum-v1, InvertedPendulum-v4]
     steps: {default: 2000, bc: 1000}
     seeds: [0, 1]
+    overrides: {bc: {run: {eval_every: 1000}}}

@@ -176,6 +176,11 @@ def test_table1_runs_the_baselines_as_the_paper_did():
         assert (c.f_lr, c.policy_steps, c.agent_trajs, c.f_batch_size) == (3e-4, 1000, 1, 100)
     bc = cfg("bc").algorithm
     assert (bc.hidden_sizes, bc.lr, bc.batch_size) == ((64, 64), 1e-4, 100)
+    # the reference's 50000 epochs over 1 demo of 1000 transitions at batch 100: 500k updates, full and cpu scales
+    cpu = {r.task: r for r in expand(load_suite("table1", "cpu")) if r.algo == "bc" and r.seed == 0}
+    for task, run in [*((t, runs[("bc", t)]) for t in ("Hopper-v4", "Ant-v4", "Humanoid-v4")), *cpu.items()]:
+        resolved = resolve_config("bc", task, 0, run.overrides, run.steps).run
+        assert (resolved.total_steps, resolved.eval_every) == (500_000, 10_000), task
     assert cfg("rank_pal").algorithm.patience == 1 and cfg("rank_ral").algorithm.max_reward_updates is None
     released = cfg("piro_released").algorithm
     assert (released.variant, released.reward_steps, released.reward_first_linear, released.agent_pair_offbyone,

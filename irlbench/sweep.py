@@ -307,7 +307,8 @@ def _duration(hours: float) -> str:
 
 def describe_cost(cost: dict, workers: int) -> str:
     """The estimate as the one line `sweep` prints (and `--dry-run` ends with)."""
-    line = (f"{cost['runs']} runs ({cost['offline_runs']} offline), {cost['env_steps']:,} env steps, "
+    offline = f" ({cost['offline_runs']} offline, whose gradient updates the hours leave out)" if cost["offline_runs"] else ""
+    line = (f"{cost['runs']} runs{offline}, {cost['env_steps']:,} env steps of the online ones, "
             f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
             f"(~{_duration(cost['hours'] / workers)} with {workers} workers)")
     if cost["methods_at_sac_speed"]:

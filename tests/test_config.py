@@ -126,5 +126,6 @@ def test_the_cost_estimate_counts_the_budget_a_run_resolves_to():
 
     offline = sweep.estimate([sweep.RunSpec("bc", "Pendulum-v1", 0, None, {})])
     assert offline["offline_runs"] == 1
+    assert "1 offline, whose gradient updates the hours leave out" in sweep.describe_cost(offline, 1)
     est = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, None, {"run": {"total_steps": 1234}})])
     assert est["env_steps"] == 1234

@@ -14,8 +14,9 @@ Temperature fixed (learn_temp false, as the authors advise).
 
 Deviations from the reference (Div99/IQ-Learn iq.py, run_mujoco.sh): the actor learning rate is
 sac.lr (3e-4) by default where the official MuJoCo runs use 3e-5 (tables/table1.yaml sets 3e-5);
-uniform-random warm-up for sac.learning_starts steps (reference: none); the log-std is clamped to
-[-20, 2] (reference: tanh-rescaled to [-5, 2]).
+uniform-random warm-up for sac.learning_starts steps (reference: none; `sac.random_warmup=false` lets the
+policy act); the log-std is clamped to [-20, 2] (reference: tanh-rescaled to [-5, 2]; `log_std_min=-5` clamps
+to the reference's range).
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class SoftQConfig:
 class IQLearnConfig(SoftQConfig):
     loss: Literal["v0", "value"] = "v0"  # value term: (1 - gamma) E_E[V(s)] or E[V(s) - y]
     regularize: bool = True            # chi^2 on expert and policy samples
+    log_std_min: float | None = None   # the actor's log-std floor (None: the backend's -20; the reference's is -5)
 
 
 def iq_loss(q: torch.Tensor, v: torch.Tensor, y: torch.Tensor, is_expert: torch.Tensor, gamma: float,
@@ -126,6 +128,11 @@ class SoftQImitation(OnlineSAC):
 class IQLearn(SoftQImitation):
     name = "iq_learn"
     Config = IQLearnConfig
+
+    def __init__(self, cfg: IQLearnConfig, ctx: Context):
+        super().__init__(cfg, ctx)
+        if cfg.log_std_min is not None:
+            self.sac.actor.log_std_min = cfg.log_std_min
 
     def update(self) -> dict:
         sac, B = self.sac, self.sac.cfg.batch_size

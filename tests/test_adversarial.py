@@ -105,6 +105,22 @@ def test_iq_loss_by_hand():
     value, _ = iq_loss(q, v, y, is_expert, 0.99, "value", False, 0.5)
     assert value.item() == pytest.approx((-(r_hat[2:].mean()) + (v - y).mean()).item(), rel=1e-6)
 
+def test_iq_learn_log_std_floor_is_the_references_when_asked(tmp_path):
+    """`log_std_min=-5` (the reference's bound) floors the sampled actions' spread; the default keeps -20."""
+    spreads = {}
+    for name, over in (("default", {}), ("reference", {"log_std_min": -5.0})):
+        actor = build("iq_learn", tmp_path / name, **over).sac.actor
+        with torch.no_grad():
+            for head in (actor.mean_head, actor.log_std_head):
+                head.weight.zero_()
+            actor.mean_head.bias.zero_()
+            actor.log_std_head.bias.fill_(-12.0)  # a head below the reference's floor, above the default's
+            actions, _ = actor(torch.zeros(4000, actor.arch["obs_dim"]))
+        spreads[name] = actions.std().item() / 2.0  # Pendulum's actions are 2 tanh(u): ~2 u near u = 0
+    assert spreads["reference"] == pytest.approx(math.exp(-5.0), rel=0.1)
+    assert spreads["default"] == pytest.approx(math.exp(-12.0), rel=0.1)
+
+
 
 @pytest.mark.parametrize("algo", ["gail", "airl", "dac", "iq_learn"])
 def test_smoke_run_and_reward(algo, results, tmp_path):

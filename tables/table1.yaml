@@ -8,7 +8,8 @@ description: "Table 1: final deterministic return on the true reward, mean ± st
   CLI). piro is PIRO as intended
   (5 reward steps on expert and agent pairs, 1 agent trajectory, the adaptive penalty); piro_released is the
   code behind the paper's PIRO numbers (penalty identically 0, 1 reward step on agent pairs, the reference's
-  quirks); ml_irl takes 1 reward step on 10 agent trajectories"
+  quirks); ml_irl takes 1 reward step on 10 agent trajectories (the cpu scale: 5 for both, the 1M-step run's
+  200 reward steps in its 200k)"
 algos: all
 tasks: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4]
 groups: {mujoco: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4],
@@ -55,6 +56,11 @@ scales:
     tasks: [Hopper-v4, Walker2d-v4]
     steps: {default: 200000, bc: 500000}  # BC: the suite's, in updates (above)
     seeds: [0, 1, 2]
+    # ML-IRL and PIRO as released take 1 reward step per 5000 SAC steps: 200 in the reference's 1M-step run,
+    # 40 in this scale's 200k, after which ML-IRL's reward has barely moved from its initialisation (Hopper,
+    # seed 0: weights 2-5% from init, 0.48 final, a hopper that stands). 5 steps per iteration give them the
+    # reference's 200 (ML-IRL seed 0: 0.87; results/diagnosis/ml-irl-reward-steps). piro already takes 5 (its own K).
+    overrides: {ml_irl: {reward_steps: 5}, piro_released: {reward_steps: 5}}
   smoke:
     tasks: [Pendulum-v1, InvertedPendulum-v4]
     steps: {default: 2000, bc: 1000}

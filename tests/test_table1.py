@@ -181,6 +181,13 @@ def test_table1_runs_the_baselines_as_the_paper_did():
     for task, run in [*((t, runs[("bc", t)]) for t in ("Hopper-v4", "Ant-v4", "Humanoid-v4")), *cpu.items()]:
         resolved = resolve_config("bc", task, 0, run.overrides, run.steps).run
         assert (resolved.total_steps, resolved.eval_every) == (500_000, 10_000), task
+    # the cpu scale's 200k steps keep the 1M-step run's 200 reward steps of the 1-step-per-iteration methods
+    cpu_runs = {r.algo: r for r in expand(load_suite("table1", "cpu")) if r.task == "Hopper-v4" and r.seed == 0}
+    for algo, full_steps in (("ml_irl", 1), ("piro_released", 1), ("piro", 5)):
+        assert cfg(algo).algorithm.reward_steps == full_steps
+        resolved = resolve_config(algo, "Hopper-v4", 0, cpu_runs[algo].overrides, cpu_runs[algo].steps)
+        iterations = resolved.run.total_steps // resolved.algorithm.policy_steps
+        assert iterations * resolved.algorithm.reward_steps == 200, algo
     assert cfg("rank_pal").algorithm.patience == 1 and cfg("rank_ral").algorithm.max_reward_updates is None
     released = cfg("piro_released").algorithm
     assert (released.variant, released.reward_steps, released.reward_first_linear, released.agent_pair_offbyone,

@@ -40,17 +40,28 @@ TRAINING_FILE = "training.json"
 EXPERT_WORK_ENV = "IRLBENCH_EXPERT_WORK"
 
 
-def with_expert_recipe(task: TaskSpec, algo: str | None = None, steps: int | None = None) -> TaskSpec:
-    """The task with its expert trained by `algo` for `steps` env steps where given (`irlbench expert --algo
-    --steps`), validated as the task spec's expert block is."""
+def with_expert_recipe(task: TaskSpec, algo: str | None = None, steps: int | None = None,
+                       sac: dict | None = None) -> TaskSpec:
+    """The task with its expert trained by `algo` for `steps` env steps, with `sac` over its expert.sac settings,
+    where given (`irlbench expert --algo --steps --sac`), validated as the task spec's expert block is."""
     import dataclasses
 
     from irlbench.envs import ExpertSpec
 
-    changes = {k: v for k, v in {"algo": algo, "steps": steps}.items() if v is not None}
+    changes: dict = {k: v for k, v in {"algo": algo, "steps": steps}.items() if v is not None}
+    if sac:
+        changes["sac"] = deep_merge(task.expert.sac, sac)
     if not changes:
         return task
-    return dataclasses.replace(task, expert=build_dataclass(ExpertSpec, {**to_plain(task.expert), **changes}, "expert"))
+    task = dataclasses.replace(task, expert=build_dataclass(ExpertSpec, {**to_plain(task.expert), **changes}, "expert"))
+    if sac:
+        expert_sac_config(task)  # a bad setting fails here, by name, before any training
+    return task
+
+
+def expert_sac_config(task: TaskSpec) -> SACConfig:
+    """The SAC settings of the task's expert training: the task's sac block, then its expert.sac."""
+    return build_dataclass(SACConfig, deep_merge(task.sac, task.expert.sac), where=f"task[{task.name}].expert.sac")
 
 
 def work_dir_for(task: TaskSpec, seed: int = 0, root: Path | None = None) -> Path:
@@ -100,12 +111,26 @@ def export_warm_start(task: TaskSpec, seed: int = 0, work_root: Path | None = No
                         "--algo sac` first)")
     full = torch.load(work / "checkpoint.pt", weights_only=True)
     if "sac_config" not in full:  # checkpoints of earlier versions: the settings are the task's
-        full["sac_config"] = json.dumps(to_plain(build_dataclass(SACConfig, deep_merge(task.sac, task.expert.sac), "sac")))
+        full["sac_config"] = json.dumps(to_plain(expert_sac_config(task)))
     small = {**_warm_start_state(full, work / "best"), "seed": seed}
     path = task.expert_dir / WARM_START_FILE
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, lambda f: torch.save(small, f), binary=True)
     return path
+
+
+def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> None:
+    """A checkpoint goes on only under the SAC settings it was trained with (checkpoints of earlier versions
+    name none: they are the task's; a setting added since counts as the one it had, its default)."""
+    if "sac_config" not in state:
+        return
+    stored, current = json.loads(state["sac_config"]), json.loads(json.dumps(to_plain(cfg)))
+    defaults = json.loads(json.dumps(to_plain(SACConfig())))
+    changed = sorted(k for k in {*stored, *current} if stored.get(k, defaults.get(k)) != current.get(k))
+    if changed:
+        raise UserError(f"{path}: trained with other SAC settings ({', '.join(f'{k}={stored.get(k)!r}' for k in changed)}) "
+                        f"than this request's ({', '.join(f'{k}={current.get(k)!r}' for k in changed)}); use another "
+                        "--work folder (or --seed) for the new settings, or remove the checkpoint")
 
 
 def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
@@ -131,7 +156,7 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
 
 def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     spec = task.expert
-    cfg = build_dataclass(SACConfig, deep_merge(task.sac, spec.sac), where=f"task[{task.name}].expert.sac")
+    cfg = expert_sac_config(task)
     env, eval_env = make_env(task), make_env(task)
     agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
                 env.action_space.high, cfg, seed=seed)
@@ -140,6 +165,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     history, best, wall, warm = [], {"return": -np.inf}, 0.0, None
     if ckpt_path.exists():
         state = torch.load(ckpt_path, weights_only=True)
+        _check_same_settings(ckpt_path, state, cfg)
         agent.load_state_dict_full(state["agent"])
         stepper.load_state_dict(state["stepper"])
         torch.set_rng_state(state["torch_rng"])
@@ -418,7 +444,8 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         demos = load_npz(demos_path)
         m = demos.meta
         trained = m.get("expert_training", {})
-        same_recipe = not match_recipe or (trained.get("algo"), trained.get("steps")) == (task.expert.algo, task.expert.steps)
+        same_recipe = not match_recipe or ((trained.get("algo"), trained.get("steps")) == (task.expert.algo, task.expert.steps)
+                                           and _same_sac_recipe(trained, task))
         if m.get("task") == task.name and m.get("n_episodes") == n_demos and m.get("deterministic") == deterministic \
                 and m.get("seed") == seed and same_recipe:
             return demos
@@ -441,6 +468,13 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     if out.resolve() == task.expert_dir.resolve():
         (out / WARM_START_FILE).unlink(missing_ok=True)  # the finished expert replaces its warm start
     return demos
+
+
+def _same_sac_recipe(trained: dict, task: TaskSpec) -> bool:
+    """Whether a SAC expert's recorded settings are the task's (other experts, and records without them, pass)."""
+    if task.expert.algo != "sac" or "sac" not in trained:
+        return True
+    return trained["sac"] == json.loads(json.dumps(to_plain(expert_sac_config(task))))
 
 
 def _refuse_overwrite(task: TaskSpec, out: Path, force: bool) -> None:

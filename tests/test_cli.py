@@ -72,6 +72,10 @@ BAD_INPUTS = [
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "0"], "--steps must be a positive integer"),
     (["run", "--algo", "bc", "--env", "Pendulum-v1", "--set", "run.demos=/nonexistent/d.npz"], "does not exist"),
     (["expert", "--env", "Pendulm-v1"], "unknown task 'Pendulm-v1' (did you mean 'Pendulum-v1'?)"),
+    (["expert", "--env", "Pendulum-v1", "--algo", "sac", "--sac", "lrate=1"],
+     "unknown config key task[Pendulum-v1].expert.sac.lrate (did you mean 'lr'?)"),
+    (["expert", "--env", "Pendulum-v1", "--algo", "sac", "--sac", "lr"], "malformed --sac 'lr'"),
+    (["expert", "--env", "Hopper-v4", "--algo", "ppo", "--sac", "lr=1e-3"], "--sac sets a SAC expert's training"),
     (["table", "nosuchsuite"], "unknown suite 'nosuchsuite'"),
 ]
 

@@ -65,6 +65,43 @@ def test_cached_demos_of_a_shorter_training_are_not_returned_for_a_longer_recipe
     assert json.loads((out / "training.json").read_text())["steps"] == 300
 
 
+def test_expert_sac_settings_are_the_requests_and_a_checkpoint_goes_on_only_under_its_own(tmp_path):
+    from irlbench.errors import UserError
+    from irlbench.experts import expert_sac_config, with_expert_recipe
+
+    task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    assert expert_sac_config(task).lr == 1e-3  # Pendulum's
+    faster = with_expert_recipe(task, sac={"lr": 2e-3})  # `irlbench expert --sac lr=2e-3`
+    cfg = expert_sac_config(faster)
+    assert (cfg.lr, cfg.batch_size, tuple(cfg.hidden_sizes)) == (2e-3, 32, (16, 16))  # over the task's, not instead
+    work = tmp_path / "work"
+    train_expert(dataclasses.replace(faster, expert=dataclasses.replace(faster.expert, steps=150)), 0, False, work)
+    (work / "training.json").unlink()  # stopped after its first checkpoint
+    with pytest.raises(UserError, match=r"other SAC settings \(lr=0.002\) than this request's \(lr=0.001\)"):
+        train_expert(task, 0, False, work)
+    train_expert(faster, 0, False, work)  # its own settings: goes on
+    summary = json.loads((work / "training.json").read_text())
+    assert [h["env_steps"] for h in summary["history"]] == [150, 300] and summary["sac"]["lr"] == 2e-3
+
+
+def test_cached_demos_of_other_sac_settings_are_not_returned_for_a_recipe(tmp_path, monkeypatch):
+    import irlbench.experts as experts
+    from irlbench.experts import with_expert_recipe
+
+    task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1, n_demos=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    out = tmp_path / "out"
+    assert ensure_expert(task, out=out, work_root=tmp_path / "a", progress=False,
+                         match_recipe=True).meta["expert_training"]["sac"]["lr"] == 1e-3
+    with monkeypatch.context() as m:  # the same recipe again: the kept demos
+        m.setattr(experts, "train_expert", lambda *a, **k: pytest.fail("the same recipe must not retrain"))
+        ensure_expert(task, out=out, work_root=tmp_path / "a", progress=False, match_recipe=True)
+    other = ensure_expert(with_expert_recipe(task, sac={"lr": 2e-3}), out=out, work_root=tmp_path / "b",
+                          progress=False, match_recipe=True)
+    assert other.meta["expert_training"]["sac"]["lr"] == 2e-3  # trained anew, not the kept demos
+
+
 def test_ppo_export_matches_sb3_deterministic_actions(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize

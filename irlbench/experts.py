@@ -130,7 +130,7 @@ def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> None:
     if changed:
         raise UserError(f"{path}: trained with other SAC settings ({', '.join(f'{k}={stored.get(k)!r}' for k in changed)}) "
                         f"than this request's ({', '.join(f'{k}={current.get(k)!r}' for k in changed)}); use another "
-                        "--work folder (or --seed) for the new settings, or remove the checkpoint")
+                        "--work folder (or --seed) for the new settings, or remove it to train from scratch")
 
 
 def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
@@ -138,9 +138,7 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
     """Weights, optimisers and temperature from a committed warm start; the replay buffer starts empty and
     is refilled by the loaded policy for learning_starts steps (no updates) before training goes on."""
     state = torch.load(path, weights_only=True)
-    if json.loads(state["sac_config"]) != json.loads(json.dumps(to_plain(cfg))):
-        raise UserError(f"{path}: a warm start trained with other SAC settings than the task's expert.sac; "
-                        "remove it to train from scratch")
+    _check_same_settings(path, state, cfg)
     buffer = agent.buffer.state_dict()
     agent.load_state_dict_full({**state["agent"], "buffer": buffer})
     stepper.total_steps = int(state["total_steps"])

@@ -256,5 +256,5 @@ def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: P
     written: list[Path] = []
     for group, tasks in groups.items():
         out = base if len(groups) == 1 else base.with_name(f"{base.name}_{group}")
-        written += plot_curves(df[df["task"].isin(tasks)], out, expert_returns(tasks), title=f"{suite_name}: {group}")
+        written += plot_curves(df[df["task"].isin(tasks)], out, expert_returns(tasks, df), title=f"{suite_name}: {group}")
     return written

@@ -111,7 +111,7 @@ def _curves_section(suite, df: pd.DataFrame) -> str:
     from irlbench.plots import band_curves_figure
 
     tasks = [t for t in suite.tasks if t in set(df["task"])] + sorted(set(df["task"]) - set(suite.tasks))
-    experts = expert_returns(tasks)
+    experts = expert_returns(tasks, df)
     out = ["<h2 id=\"curves\">Reward curves</h2>",
            "<p class=\"caption\">Deterministic evaluation on the true reward; line = mean over seeds, band = 95% "
            "confidence interval of the mean (Student t over seeds; no band from one seed). Against wall time each "

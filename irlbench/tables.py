@@ -18,6 +18,7 @@ def load_results(results_root: Path, suite: str) -> pd.DataFrame:
         if rows:
             frame = pd.DataFrame(rows)
             frame["status"] = (read_status(path.parent) or {}).get("status", "unknown")
+            frame["expert_return"] = _recorded_expert_return(path.parent, frame)
             frames.append(frame)
     if not frames:
         return pd.DataFrame()
@@ -27,6 +28,28 @@ def load_results(results_root: Path, suite: str) -> pd.DataFrame:
     for col in ("wall_s", "return_mean", "return_std", "length_mean", "normalised"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     return df
+
+
+def _recorded_expert_return(folder: Path, rows: pd.DataFrame) -> float:
+    """The expert return a run normalised its scores by: from its meta.json, or, for runs written before runs
+    recorded it, solved from two of its evaluations (normalised = (R - random) / (expert - random) is linear in
+    R); NaN when neither is possible."""
+    import json
+
+    try:
+        value = json.loads((folder / "meta.json").read_text()).get("demos", {}).get("expert_return_mean")
+    except (OSError, ValueError, AttributeError):
+        value = None
+    if isinstance(value, (int, float)):
+        return float(value)
+    returns = pd.to_numeric(rows["return_mean"], errors="coerce").to_numpy(float)
+    scores = pd.to_numeric(rows["normalised"], errors="coerce").to_numpy(float)
+    ok = np.isfinite(returns) & np.isfinite(scores)
+    if ok.sum() < 2 or np.ptp(scores[ok]) < 0.05:
+        return float("nan")
+    lo, hi = np.argmin(np.where(ok, scores, np.inf)), np.argmax(np.where(ok, scores, -np.inf))
+    span = (returns[hi] - returns[lo]) / (scores[hi] - scores[lo])  # expert - random
+    return float(returns[lo] - scores[lo] * span + span)
 
 
 def final_rows(df: pd.DataFrame) -> pd.DataFrame:
@@ -186,13 +209,33 @@ def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: in
                           "ci_high": float(interval[a][1][0])} for a in scores])
 
 
-def expert_returns(tasks) -> dict[str, float]:
-    """Task -> mean return of its committed demos (the table's Expert column and the curves' dashed line)."""
+def expert_returns(tasks, df: pd.DataFrame | None = None) -> dict[str, float]:
+    """Task -> the expert return its runs' scores are normalised by (the table's Expert column and the curves'
+    dashed line): what the runs recorded when they all recorded the same one, else the mean return of the task's
+    committed demos. A task whose runs were normalised by another expert than today's committed one, or by
+    several, is named on stderr: a table mixing experts is not comparable across them."""
+    import sys
+
     from irlbench.data import demo_meta
     from irlbench.envs import get_task
 
     metas = {name: demo_meta(get_task(name)) for name in tasks}
-    return {name: m.get("expert_return_mean", float("nan")) for name, m in metas.items() if m is not None}
+    out = {name: m.get("expert_return_mean", float("nan")) for name, m in metas.items() if m is not None}
+    if df is None or df.empty or "expert_return" not in df.columns:
+        return out
+    for name in tasks:
+        runs = df[df["task"] == name].groupby(["algo", "seed"])["expert_return"].first()
+        recorded = sorted({round(float(v), 1) for v in runs if np.isfinite(v)})
+        if len(recorded) == 1 and len(runs.dropna()) == len(runs):
+            if name in out and round(out[name], 1) != recorded[0]:
+                print(f"note: the {name} runs were normalised by an expert of return {recorded[0]}, not the committed "
+                      f"demos' {out[name]:.1f}; the Expert column shows the runs'", file=sys.stderr)
+            out[name] = recorded[0]
+        elif recorded:
+            print(f"warning: the {name} runs were normalised by different experts ({', '.join(map(str, recorded))}"
+                  f"{' and unrecorded ones' if len(runs.dropna()) < len(runs) else ''}); their scores are not "
+                  f"comparable with each other", file=sys.stderr)
+    return out
 
 
 def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFrame]:
@@ -202,14 +245,14 @@ def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFram
 
     algos, tasks = suite.algo_names(), list(suite.tasks)
     paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
-    table = build_table(df, algos, tasks, expert_returns(tasks), suite.highlight, paper, suite.paper_columns,
+    table = build_table(df, algos, tasks, expert_returns(tasks, df), suite.highlight, paper, suite.paper_columns,
                         suite.gain_excludes, n_seeds=len(suite.seeds))
     excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
     gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
     caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
                f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged or failed "
                f"runs are named in their cell and not counted (nor in the IQM). Expert = mean return "
-               f"of the task's committed demos.{gain} Runtime per "
+               f"of the committed demos the runs were normalised by.{gain} Runtime per "
                f"iteration = wall seconds per 5,000 env steps, range over tasks.")
     return table, caption, iqm_aggregate(df, algos, tasks)
 

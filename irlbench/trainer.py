@@ -131,9 +131,15 @@ class Trainer:
         if demos is None:
             return {}
         m = demos.meta
+        training = m.get("expert_training") or {}
         return {"demos": {"episodes": m.get("selected_episodes", list(range(demos.n_episodes)))[:demos.n_episodes],
                           "selection": m.get("selection"), "actions": m.get("executed_actions_replaced_by")
-                          or m.get("executed_actions", "executed"), "return_mean": float(demos.episode_returns().mean())}}
+                          or m.get("executed_actions", "executed"), "return_mean": float(demos.episode_returns().mean()),
+                          # the normaliser of every score the run writes, and which expert it is: a table built later,
+                          # after the task's expert was replaced, still names the expert these scores refer to
+                          "expert_return_mean": m.get("expert_return_mean"),
+                          "random_return_mean": m.get("random_return_mean"),
+                          "expert": {k: training[k] for k in ("algo", "seed", "steps") if k in training}}}
 
     def _check_folder(self) -> str:
         """'fresh', 'resume' or 'complete'; a folder holding another config is refused."""

@@ -279,6 +279,10 @@ def test_a_run_records_the_demo_episodes_and_actions_it_was_handed(tmp_path):
     assert handed["episodes"] == kept[:2] and handed["selection"] == {"min_return": floor}
     assert handed["actions"] == "sampled"
     assert handed["return_mean"] == pytest.approx(float(demos.episode_returns()[kept[:2]].mean()), rel=1e-5)
+    # the normaliser of the run's scores and which expert it is, for tables built after the expert is replaced
+    assert handed["expert_return_mean"] == pytest.approx(demos.meta["expert_return_mean"])
+    assert handed["random_return_mean"] == pytest.approx(demos.meta["random_return_mean"])
+    assert handed["expert"] == {"algo": "sac", "seed": 0, "steps": 0}
 
 
 def test_the_committed_expert_is_replaced_only_when_asked(monkeypatch):

@@ -3,6 +3,8 @@
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from irlbench.tables import MISSING, build_table, iqm_aggregate, load_paper, to_latex
 
@@ -249,3 +251,60 @@ def test_reoptimisation_trains_a_fresh_sac_on_each_learned_reward_and_the_table_
     md = write_suite_table(suite, load_results(root, "two"), tmp_path / "out" / "two", reopt)
     assert "Imitation / re-optimised" in md and (tmp_path / "out" / "two_reopt.md").exists()
     assert sweep.run_reoptimisation(suite, root)[0][0][1] == "ok"  # a second call finds it finished (resumable)
+
+
+def _run_folder(root, algo, task, seed, expert, random_return, returns, record=True):
+    """A run's evals.csv (and meta.json) as the trainer writes them, normalised by (expert, random)."""
+    import json
+
+    folder = root / "suite" / algo / task / f"seed{seed}"
+    folder.mkdir(parents=True)
+    from irlbench.runs import EVAL_FIELDS
+
+    lines = [",".join(EVAL_FIELDS)] + [f"{algo},{task},{seed},{i},{i * 1000},{i},1.0,{r},0.0,1000,"
+                                       f"{(r - random_return) / (expert - random_return)},10,True"
+                                       for i, r in enumerate(returns)]
+    (folder / "evals.csv").write_text("\n".join(lines) + "\n")
+    (folder / "status.json").write_text(json.dumps({"status": "complete"}))
+    demos = {"expert_return_mean": expert, "random_return_mean": random_return} if record else {}
+    (folder / "meta.json").write_text(json.dumps({"demos": demos}))
+
+
+def test_the_expert_column_names_the_expert_the_runs_were_normalised_by(tmp_path, capsys):
+    from irlbench.tables import expert_returns, load_results
+
+    committed = expert_returns(["Hopper-v4"])["Hopper-v4"]
+    earlier, later = round(committed - 137.3, 1), round(committed + 201.7, 1)  # experts other than today's
+    # recorded in meta.json, or (runs from before it was recorded) solved exactly from two evaluations
+    _run_folder(tmp_path, "dac", "Hopper-v4", 0, earlier, 23.3, [20.0, 1500.0, 3000.0])
+    _run_folder(tmp_path, "dac", "Hopper-v4", 1, earlier, 23.3, [30.0, 2500.0], record=False)
+    df = load_results(tmp_path, "suite")
+    assert df.groupby("seed")["expert_return"].first().to_numpy() == pytest.approx([earlier, earlier])
+    assert expert_returns(["Hopper-v4"], df)["Hopper-v4"] == pytest.approx(earlier)
+    assert f"normalised by an expert of return {earlier}, not the committed" in capsys.readouterr().err
+    # runs normalised by different experts: the committed one is shown, and the mix is named
+    _run_folder(tmp_path, "gail", "Hopper-v4", 0, later, 11.1, [15.0, 3000.0])
+    assert expert_returns(["Hopper-v4"], load_results(tmp_path, "suite"))["Hopper-v4"] == committed
+    assert f"normalised by different experts ({earlier}, {later})" in capsys.readouterr().err
+
+
+def test_a_run_that_never_moved_has_no_solvable_expert(tmp_path):
+    from irlbench.tables import load_results
+
+    _run_folder(tmp_path, "bc", "Hopper-v4", 0, 3279.23, 23.3, [40.0, 40.0], record=False)
+    assert np.isnan(load_results(tmp_path, "suite")["expert_return"]).all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(random_return=st.floats(-500, 500), gap=st.floats(10, 20_000),
+       returns=st.lists(st.floats(-1000, 20_000), min_size=2, max_size=8))
+def test_the_normaliser_solved_from_two_evaluations_is_the_one_used(tmp_path_factory, random_return, gap, returns):
+    from irlbench.tables import _recorded_expert_return
+
+    expert = random_return + gap
+    rows = pd.DataFrame({"return_mean": returns, "normalised": [(r - random_return) / gap for r in returns]})
+    solved = _recorded_expert_return(tmp_path_factory.mktemp("no_meta"), rows)
+    if np.ptp(rows["normalised"]) < 0.05:
+        assert np.isnan(solved)
+    else:
+        assert solved == pytest.approx(expert, rel=1e-6, abs=1e-6)

@@ -31,7 +31,7 @@ from irlbench.evaluate import evaluate, random_policy_return
 from irlbench.networks import GaussianPolicy
 from irlbench.policy_file import (POLICY_FILE, load_policy, maze_walker_policy, policy_act_fn, policy_step_fn,
                                   raw_mean_space, save_policy)
-from irlbench.runs import REPO_ROOT, atomic_write, package_versions, write_json
+from irlbench.runs import REPO_ROOT, atomic_write, locked, package_versions, write_json
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 TRAINING_FILE = "training.json"
@@ -345,17 +345,18 @@ def _warm_start_dir(task: TaskSpec, seed: int) -> Path | None:
 def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Path | None = None) -> GaussianPolicy:
     """Train (or resume training) the task's expert; returns the best policy found."""
     work = work or work_dir_for(task, seed)
-    work.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     done_path = work / TRAINING_FILE
-    if done_path.exists() and _extends(json.loads(done_path.read_text()), task):
-        done_path.unlink()  # a longer budget than the finished training's: go on from its checkpoint
-    if not done_path.exists():
-        trainer = _train_sac if task.expert.algo == "sac" else _train_ppo
-        summary = trainer(task, seed, work, progress)
-        write_json(done_path, {"algo": task.expert.algo, "steps": task.expert.steps, "seed": seed,
-                               "target_return": task.expert.target_return, **summary})
-    return load_policy(work / "best")
+    # two trainings writing one checkpoint would each overwrite the other's: the second is refused at once
+    with locked(work, what="expert training folder"):
+        if done_path.exists() and _extends(json.loads(done_path.read_text()), task):
+            done_path.unlink()  # a longer budget than the finished training's: go on from its checkpoint
+        if not done_path.exists():
+            trainer = _train_sac if task.expert.algo == "sac" else _train_ppo
+            summary = trainer(task, seed, work, progress)
+            write_json(done_path, {"algo": task.expert.algo, "steps": task.expert.steps, "seed": seed,
+                                   "target_return": task.expert.target_return, **summary})
+        return load_policy(work / "best")
 
 
 def _extends(done: dict, task: TaskSpec) -> bool:

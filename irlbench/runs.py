@@ -183,19 +183,19 @@ class RunInUseError(UserError):
 
 
 @contextmanager
-def locked(folder: Path, wait: bool = False) -> Iterator[None]:
-    """An exclusive lock on a run folder: a second process on the same run fails at once (or, with `wait`,
-    blocks until the first lets go)."""
+def locked(folder: Path, wait: bool = False, what: str = "run folder") -> Iterator[None]:
+    """An exclusive lock on a run folder (or, named by `what`, another folder one process trains in): a second
+    process on the same folder fails at once (or, with `wait`, blocks until the first lets go)."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fh = open(folder / ".lock", "w")
     except OSError as exc:
-        raise UserError(f"cannot write the run folder {folder}: {exc.strerror or exc}") from None
+        raise UserError(f"cannot write the {what} {folder}: {exc.strerror or exc}") from None
     try:
         fcntl.flock(fh, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         fh.close()
-        raise RunInUseError(f"run folder {folder} is in use by another process") from None
+        raise RunInUseError(f"{what} {folder} is in use by another process") from None
     try:
         yield
     finally:

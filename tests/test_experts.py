@@ -46,6 +46,21 @@ def test_a_finished_sac_expert_goes_on_from_its_checkpoint_when_asked_for_more_s
     assert (work / "training.json").stat().st_mtime_ns == before  # a shorter budget: the finished one stands
 
 
+def test_a_second_training_in_a_folder_in_use_is_refused_before_it_writes(tmp_path):
+    from irlbench.errors import UserError
+    from irlbench.runs import locked
+
+    task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    work = tmp_path / "work"
+    with locked(work, what="expert training folder"):  # another process training here
+        with pytest.raises(UserError, match=f"expert training folder {work} is in use by another process"):
+            train_expert(task, 0, False, work)
+        assert not (work / "checkpoint.pt").exists()
+    train_expert(task, 0, False, work)  # once it lets go, the folder trains
+    assert (work / "training.json").exists()
+
+
 def test_cached_demos_of_a_shorter_training_are_not_returned_for_a_longer_recipe(tmp_path, monkeypatch):
     import irlbench.experts as experts
 

@@ -50,21 +50,22 @@ Hopper-v4:
   eval_episodes: 10
   n_expert_trajs: 10
   sac: &irl_sac {lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
-  expert: &ppo_expert
-    # `expert.sac`: what `irlbench expert --algo sac` trains with on every MuJoCo task: the SAC paper's
-    # settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned temperature, 10k uniform-random
-    # steps first), not the IRL runs' profile above. The temperature starts at 0.2 (softlearning's starts
-    # at 1; it is learned either way).
-    sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
-                     learning_starts: 10000}
-    # SB3 PPO with its default hyperparameters and observation normalisation. (rl-baselines3-zoo's
-    # tuned Hopper PPO was tried first: only 977, standing still, after 170k steps here.)
-    algo: ppo
-    steps: 400000
+  expert:
+    # irlbench's SAC with the ML-IRL reference's expert settings (its configs/samples/experts/hopper.yml: lr
+    # 1e-3, batch 100, temperature 0.2 fixed, 1000 random steps; the IRL runs' profile above, 256x256), 1M
+    # steps. Committed: seed 2, 73 min here; best evaluation 3418.5 (5 episodes); its 25 deterministic demos
+    # 3416.5 +- 8.1, all 1000 steps (3394.8-3428.8): 94.0% of the paper's expert, short of the 95% goal
+    # (3450) by 34. Tried here, at 1M steps each: the SAC paper's settings (Walker2d's below), seeds 0 and 1,
+    # best evaluations 3176.9 and 3255.8 (770k); this recipe's seed 3, best evaluation 3547.3 at 860k but
+    # its 25 demos 3354.5 +- 425.3 (6 fall, at 550-987 steps). Before (in git history): SB3 PPO 400k,
+    # demos 3279.2 +- 27.2.
+    algo: sac
+    steps: 1000000
     eval_every: 10000
     n_demos: 25
-    target_return: 3000
-    ppo: {normalize_obs: true}
+    target_return: 3450
+    sac: {hidden_sizes: [256, 256], lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false,
+          learning_starts: 1000}
 
 Walker2d-v4:
   summary: "MuJoCo biped walker, 1000 steps, terminates when it falls"
@@ -78,7 +79,11 @@ Walker2d-v4:
   demo_selection: {full_length: true}
   sac: *irl_sac
   expert:
-    # SB3 PPO (defaults + observation normalisation), as Hopper: a CPU-budget expert, not the paper's
+    # `expert.sac`: what `irlbench expert --algo sac` trains with on this and the other MuJoCo tasks but
+    # Hopper: the SAC paper's settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned
+    # temperature, 10k uniform-random steps first). The temperature starts at 0.2 (softlearning's starts
+    # at 1; it is learned either way).
+    # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, not the paper's
     # SAC expert (PIRO Table 1: 5525). Committed: 1M steps in 30 min here, best evaluation 4777 (at 1M
     # steps); its 25 deterministic demos 4624.5 +- 667.6 (24 walk the full 1000 steps at 4682-4813, the
     # first falls at step 342 with 1357).
@@ -87,7 +92,8 @@ Walker2d-v4:
     eval_every: 10000
     n_demos: 25
     target_return: 5000
-    sac: *paper_sac
+    sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
+                     learning_starts: 10000}
     ppo: {normalize_obs: true}
 
 HalfCheetah-v4:

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 from datetime import datetime, timezone
 from pathlib import Path
 
 import pandas as pd
 
 from irlbench.errors import UserError
-from irlbench.runs import load_reward_map, read_status, run_dir, write_text
+from irlbench.runs import load_reward_map, read_meta, read_status, run_dir, write_text
 from irlbench.tables import MISSING, expert_returns, load_results, score_matrix, suite_table
 
 CSS = """
@@ -212,11 +211,9 @@ def _metas(suite, results_root: Path, df: pd.DataFrame, keys=None) -> dict:
     keys = keys if keys is not None else {(r.algo, r.task, int(r.seed)) for r in df.itertuples()}
     out = {}
     for algo, task, seed in keys:
-        path = run_dir(results_root, suite.name, algo, task, seed) / "meta.json"
-        try:
-            out[(algo, task, seed)] = json.loads(path.read_text())
-        except (OSError, ValueError):
-            continue  # a missing or damaged meta.json shows as unknown; the run's other files still report
+        meta = read_meta(run_dir(results_root, suite.name, algo, task, seed))
+        if meta is not None:  # a missing or damaged meta.json shows as unknown; the run's other files still report
+            out[(algo, task, seed)] = meta
     return out
 
 

@@ -132,6 +132,16 @@ def read_status(folder: Path) -> dict | None:
     return status
 
 
+def read_meta(folder: Path) -> dict | None:
+    """meta.json of a run folder, or None when it is missing or damaged: it describes the run (command, commit,
+    demos), and the run's results stand without it."""
+    try:
+        meta = json.loads((Path(folder) / "meta.json").read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return meta if isinstance(meta, dict) else None
+
+
 def read_run_config(path: Path) -> dict:
     """A run folder's config.yaml (safe YAML, a mapping with the run's keys) or a one-line UserError."""
     import yaml

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from irlbench.runs import read_eval_rows, read_status
+from irlbench.runs import read_eval_rows, read_meta, read_status
 
 
 def load_results(results_root: Path, suite: str) -> pd.DataFrame:
@@ -34,12 +34,8 @@ def _recorded_expert_return(folder: Path, rows: pd.DataFrame) -> float:
     """The expert return a run normalised its scores by: from its meta.json, or, for runs written before runs
     recorded it, solved from two of its evaluations (normalised = (R - random) / (expert - random) is linear in
     R); NaN when neither is possible."""
-    import json
-
-    try:
-        value = json.loads((folder / "meta.json").read_text()).get("demos", {}).get("expert_return_mean")
-    except (OSError, ValueError, AttributeError):
-        value = None
+    demos = (read_meta(folder) or {}).get("demos")
+    value = demos.get("expert_return_mean") if isinstance(demos, dict) else None
     if isinstance(value, (int, float)):
         return float(value)
     returns = pd.to_numeric(rows["return_mean"], errors="coerce").to_numpy(float)

@@ -28,6 +28,10 @@ class ExpertSpec:
     steps: int = 1_000_000            # env steps of expert training
     eval_every: int = 10_000          # env steps between evaluations; the best checkpoint is kept
     eval_episodes: int = 5            # deterministic episodes per expert evaluation
+    confirm_episodes: int = 0         # sac: an evaluation that beats the best becomes the best only if this many
+                                      # further deterministic episodes (other start states) beat it too; the best is
+                                      # then their mean. 0: no confirmation (how the committed experts were chosen).
+                                      # Like `sac`, read by SAC trainings only (`--algo sac` on a ppo task)
     n_demos: int = 25                 # demonstrations rolled out from the best checkpoint
     deterministic_demos: bool = True  # mean actions (True) or sampled actions for the demos
     target_return: float | None = None  # what we aim for; recorded, never faked
@@ -48,6 +52,9 @@ class ExpertSpec:
                             f"got {self.temperature!r} with algo {self.algo!r}")
         positive("expert", steps=self.steps, eval_every=self.eval_every,
                  eval_episodes=self.eval_episodes, n_demos=self.n_demos)
+        if not isinstance(self.confirm_episodes, int) or self.confirm_episodes < 0:
+            raise UserError(f"expert.confirm_episodes must be an integer >= 0 (0: no confirmation), "
+                            f"got {self.confirm_episodes!r}")
 
 
 @dataclass(frozen=True)

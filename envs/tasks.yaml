@@ -59,6 +59,8 @@ Hopper-v4:
     # best evaluations 3176.9 and 3255.8 (770k); this recipe's seed 3, best evaluation 3547.3 at 860k but
     # its 25 demos 3354.5 +- 425.3 (6 fall, at 550-987 steps). Before (in git history): SB3 PPO 400k,
     # demos 3279.2 +- 27.2.
+    # Seed 3 is why the SAC experts trained since (HalfCheetah, Ant, Humanoid) confirm a new best on 25 more
+    # episodes (`confirm_episodes`); this one, and Walker2d's training, were chosen by 5 episodes alone.
     algo: sac
     steps: 1000000
     eval_every: 10000
@@ -114,6 +116,7 @@ HalfCheetah-v4:
     n_demos: 25
     target_return: 11000
     sac: *paper_sac
+    confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
     ppo: {normalize_obs: true}
 
 Ant-v4:
@@ -137,6 +140,7 @@ Ant-v4:
     n_demos: 15
     target_return: 5000
     sac: *paper_sac
+    confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
     ppo: {normalize_obs: true}
 
 Humanoid-v4:
@@ -158,6 +162,7 @@ Humanoid-v4:
     n_demos: 25
     target_return: 5000
     sac: *paper_sac
+    confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
     ppo: {normalize_obs: true}
 
 # The v5 MuJoCo tasks: the versions Minari's mujoco/<env>/expert-v0 datasets were recorded on (Minari

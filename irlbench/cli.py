@@ -75,7 +75,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
         sac = parse_set_overrides(args.sac or [])
     except UserError as exc:
         raise UserError(str(exc).replace("--set", "--sac")) from None
-    task = with_expert_recipe(get_task(args.env), algo=args.algo, steps=args.steps, sac=sac)
+    task = with_expert_recipe(get_task(args.env), algo=args.algo, steps=args.steps, sac=sac,
+                              confirm_episodes=args.confirm_episodes)
     if sac and task.expert.algo != "sac":
         raise UserError(f"--sac sets a SAC expert's training; {task.name}'s expert is {task.expert.algo} (add --algo sac)")
     if args.export_warm_start:
@@ -90,7 +91,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
                           deterministic=None if args.stochastic is None else not args.stochastic,
                           out=args.out, progress=not args.no_progress, rollout_only=args.rollout_only,
                           work_root=args.work, force=args.force,
-                          match_recipe=args.algo is not None or args.steps is not None or bool(sac))
+                          match_recipe=args.algo is not None or args.steps is not None or bool(sac)
+                          or args.confirm_episodes is not None)
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
@@ -416,6 +418,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--sac", action="append", metavar="KEY=VALUE",
                    help="a SAC setting of the expert's training over the task spec's expert.sac, e.g. --sac lr=1e-3 "
                         "(recorded in the demos' metadata; a checkpoint goes on only under its own settings)")
+    s.add_argument("--confirm-episodes", type=int, default=None, metavar="N",
+                   help="SAC: keep a new best checkpoint only if N more deterministic episodes beat the best too "
+                        "(default: task spec's expert.confirm_episodes; a training keeps the rule it started with)")
     s.add_argument("--stochastic", action="store_true", default=None, help="sample demo actions instead of mean actions")
     s.add_argument("--out", default=None, help="folder for demos and policy (default: envs/experts/<task>)")
     s.add_argument("--export-warm-start", action="store_true",

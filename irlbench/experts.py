@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ from irlbench.config import build_dataclass, deep_merge, to_plain
 from irlbench.data import DEMOS_FILE, ExpertDemos, load_npz
 from irlbench.envs import TaskSpec, is_mujoco, make_env, sim_state
 from irlbench.errors import UserError, one_line
-from irlbench.evaluate import evaluate, random_policy_return
+from irlbench.evaluate import EVAL_SEED_BASE, evaluate, lockstep_envs, random_policy_return
 from irlbench.networks import GaussianPolicy
 from irlbench.policy_file import (POLICY_FILE, load_policy, maze_walker_policy, policy_act_fn, policy_step_fn,
                                   raw_mean_space, save_policy)
@@ -41,14 +42,16 @@ EXPERT_WORK_ENV = "IRLBENCH_EXPERT_WORK"
 
 
 def with_expert_recipe(task: TaskSpec, algo: str | None = None, steps: int | None = None,
-                       sac: dict | None = None) -> TaskSpec:
-    """The task with its expert trained by `algo` for `steps` env steps, with `sac` over its expert.sac settings,
-    where given (`irlbench expert --algo --steps --sac`), validated as the task spec's expert block is."""
+                       sac: dict | None = None, confirm_episodes: int | None = None) -> TaskSpec:
+    """The task with its expert trained by `algo` for `steps` env steps, with `sac` over its expert.sac settings
+    and its best confirmed on `confirm_episodes`, where given (`irlbench expert --algo --steps --sac
+    --confirm-episodes`), validated as the task spec's expert block is."""
     import dataclasses
 
     from irlbench.envs import ExpertSpec
 
-    changes: dict = {k: v for k, v in {"algo": algo, "steps": steps}.items() if v is not None}
+    changes: dict = {k: v for k, v in {"algo": algo, "steps": steps, "confirm_episodes": confirm_episodes}.items()
+                     if v is not None}
     if sac:
         changes["sac"] = deep_merge(task.expert.sac, sac)
     if not changes:
@@ -81,10 +84,10 @@ WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no 
 
 
 def _sac_resume_state(agent: SAC, stepper: EnvStepper, history: list, best: float, wall: float, cfg: SACConfig,
-                      warm_started: dict | None) -> dict:
+                      warm_started: dict | None, confirm: int) -> dict:
     return {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
             "history": json.dumps(history), "best_return": best, "wall_s": wall, "sac_config": json.dumps(to_plain(cfg)),
-            "warm_started": json.dumps(warm_started)}
+            "warm_started": json.dumps(warm_started), "confirm_episodes": confirm}
 
 
 def _warm_start_state(full: dict, best_folder: Path) -> dict:
@@ -93,7 +96,7 @@ def _warm_start_state(full: dict, best_folder: Path) -> dict:
     agent = {k: v for k, v in full["agent"].items() if k != "buffer"}
     best = torch.load(best_folder / POLICY_FILE, weights_only=True) if (best_folder / POLICY_FILE).exists() else {}
     return {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
-            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed") if k in full}}
+            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed", "confirm_episodes") if k in full}}
 
 
 def warm_start_seed(path: Path) -> int:
@@ -134,7 +137,7 @@ def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> None:
 
 
 def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
-                     work: Path) -> tuple[list, float, float, dict]:
+                     work: Path) -> tuple[list, float, float, dict, int | None]:
     """Weights, optimisers and temperature from a committed warm start; the replay buffer starts empty and
     is refilled by the loaded policy for learning_starts steps (no updates) before training goes on."""
     state = torch.load(path, weights_only=True)
@@ -149,7 +152,21 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
     warm = {"from_steps": stepper.total_steps, "file": str(path.name),
             "note": "resumed without the replay buffer (refilled by the loaded policy for learning_starts steps)"}
     stepper.step(cfg.learning_starts, update=lambda: {})
-    return json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]), warm
+    return (json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]), warm,
+            state.get("confirm_episodes"))
+
+
+CONFIRM_SEED_BASE = EVAL_SEED_BASE + 10_000  # confirmation episodes start from states no screening episode uses
+
+
+def _resumed_confirm(path: Path, stored: int | None, requested: int) -> int:
+    """A training keeps the best-selection rule it started with, so its best is chosen one way throughout
+    (trainings from before the rule existed had no confirmation)."""
+    kept = int(stored or 0)
+    if kept != requested:
+        print(f"{path}: goes on with confirm_episodes={kept}, the rule it was started with (the task spec now asks "
+              f"{requested}; use another --work folder to train under the new rule)", file=sys.stderr)
+    return kept
 
 
 def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
@@ -160,7 +177,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
                 env.action_space.high, cfg, seed=seed)
     stepper = EnvStepper(env, agent, seed)
     ckpt_path, warm_path = work / "checkpoint.pt", task.expert_dir / WARM_START_FILE
-    history, best, wall, warm = [], {"return": -np.inf}, 0.0, None
+    history, best, wall, warm, confirm = [], {"return": -np.inf}, 0.0, None, spec.confirm_episodes
     if ckpt_path.exists():
         state = torch.load(ckpt_path, weights_only=True)
         _check_same_settings(ckpt_path, state, cfg)
@@ -169,29 +186,39 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         torch.set_rng_state(state["torch_rng"])
         history, best, wall = json.loads(state["history"]), {"return": float(state["best_return"])}, float(state["wall_s"])
         warm = json.loads(state.get("warm_started", "null"))
+        confirm = _resumed_confirm(ckpt_path, state.get("confirm_episodes"), confirm)
     elif warm_path.exists() and warm_start_seed(warm_path) == seed:  # another seed's weights are no start for this one
-        history, best_return, wall, warm = _load_warm_start(warm_path, agent, stepper, cfg, work)
-        best = {"return": best_return}
+        history, best_return, wall, warm, stored = _load_warm_start(warm_path, agent, stepper, cfg, work)
+        best, confirm = {"return": best_return}, _resumed_confirm(warm_path, stored, confirm)
+    confirm_envs = lockstep_envs(eval_env, lambda: make_env(task), confirm, batch_act=True) if confirm else None
     start = time.perf_counter() - wall
     bar = _progress(task, spec.steps, stepper.total_steps, progress)
     while stepper.total_steps < spec.steps:
         n = min(spec.eval_every - stepper.total_steps % spec.eval_every, spec.steps - stepper.total_steps)
         stepper.step(n, on_step=bar.update if progress else None)
         result = evaluate(lambda o, d: agent.act(o, d), eval_env, spec.eval_episodes)
-        history.append({"env_steps": stepper.total_steps, "return_mean": result.return_mean,
-                        "return_std": result.return_std, "wall_s": time.perf_counter() - start})
-        if result.return_mean > best["return"]:
-            best = {"return": result.return_mean}
+        entry = {"env_steps": stepper.total_steps, "return_mean": result.return_mean, "return_std": result.return_std}
+        candidate = result.return_mean
+        if candidate > best["return"] and confirm:
+            check = evaluate(lambda o, d: agent.act(o, d), eval_env, confirm, seed_base=CONFIRM_SEED_BASE,
+                             envs=confirm_envs)
+            candidate = check.return_mean
+            entry.update(confirm_return_mean=check.return_mean, confirm_min_length=int(check.lengths.min()))
+        if candidate > best["return"]:
+            best = {"return": candidate}
             save_policy(agent.actor, work / "best")
+        history.append({**entry, "wall_s": time.perf_counter() - start})
         recent = np.mean(stepper.recent_returns) if stepper.recent_returns else float("nan")
         bar.set_postfix(recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}", best=f"{best['return']:.0f}")
-        state = _sac_resume_state(agent, stepper, history, best["return"], time.perf_counter() - start, cfg, warm)
+        state = _sac_resume_state(agent, stepper, history, best["return"], time.perf_counter() - start, cfg, warm,
+                                  confirm)
         atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)  # noqa: B023 (written at once)
         small = {**_warm_start_state(state, work / "best"), "seed": seed}
         atomic_write(work / WARM_START_FILE, lambda f: torch.save(small, f), binary=True)  # noqa: B023
     bar.close()
     return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start,
-            "sac": to_plain(cfg), **({"warm_started": warm} if warm else {})}
+            "sac": to_plain(cfg), "selection": {"eval_episodes": spec.eval_episodes, "confirm_episodes": confirm},
+            **({"warm_started": warm} if warm else {})}
 
 
 def _ppo_policy_export(model, vec_normalize, task_env) -> GaussianPolicy:
@@ -470,10 +497,13 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
 
 
 def _same_sac_recipe(trained: dict, task: TaskSpec) -> bool:
-    """Whether a SAC expert's recorded settings are the task's (other experts, and records without them, pass)."""
+    """Whether a SAC expert's recorded settings and best-selection rule are the task's (other experts, and records
+    without settings, pass)."""
     if task.expert.algo != "sac" or "sac" not in trained:
         return True
-    return trained["sac"] == json.loads(json.dumps(to_plain(expert_sac_config(task))))
+    confirm = trained.get("selection", {}).get("confirm_episodes", 0)  # experts before the rule: no confirmation
+    return (trained["sac"] == json.loads(json.dumps(to_plain(expert_sac_config(task))))
+            and confirm == task.expert.confirm_episodes)
 
 
 def _refuse_overwrite(task: TaskSpec, out: Path, force: bool) -> None:
@@ -573,7 +603,7 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "expert_return_std": float(returns.std()), "random_return_mean": rand.return_mean,
         "random_return_std": rand.return_std, "versions": package_versions(),
         "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return",
-                                                      "sac", "warm_started") if k in training},
+                                                      "sac", "warm_started", "selection") if k in training},
         "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
         "source": "irlbench expert",
         # `actions` are the executed ones (mean actions when deterministic, else sampled); the policy's mean,

@@ -46,6 +46,47 @@ def test_a_finished_sac_expert_goes_on_from_its_checkpoint_when_asked_for_more_s
     assert (work / "training.json").stat().st_mtime_ns == before  # a shorter budget: the finished one stands
 
 
+def test_a_confirmed_best_is_the_mean_of_its_confirmation_episodes_and_the_saved_policy_scores_it(tmp_path):
+    from irlbench.evaluate import evaluate
+    from irlbench.experts import CONFIRM_SEED_BASE
+
+    task = tiny("Pendulum-v1", algo="sac", steps=450, eval_every=150, eval_episodes=1, confirm_episodes=3,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    work = tmp_path / "work"
+    train_expert(task, 0, False, work)
+    summary = json.loads((work / "training.json").read_text())
+    assert summary["selection"] == {"eval_episodes": 1, "confirm_episodes": 3}
+    confirmed = [h for h in summary["history"] if "confirm_return_mean" in h]
+    assert confirmed and confirmed[0] is summary["history"][0]  # the first evaluation always beats -inf
+    # the best is a confirmation's mean (not a one-episode screen), the highest one seen
+    assert summary["best_return"] == max(h["confirm_return_mean"] for h in confirmed)
+    again = evaluate(policy_act_fn(load_policy(work / "best")), make_env(task), 3, seed_base=CONFIRM_SEED_BASE)
+    assert again.return_mean == pytest.approx(summary["best_return"], rel=1e-5)
+
+
+def test_a_training_resumes_under_the_selection_rule_it_started_with(tmp_path, capsys):
+    base = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    work = tmp_path / "work"
+    train_expert(base, 0, False, work)  # started without confirmation
+    (work / "training.json").unlink()  # stopped after its checkpoint
+    train_expert(dataclasses.replace(base, expert=dataclasses.replace(base.expert, steps=300, confirm_episodes=3)),
+                 0, False, work)
+    summary = json.loads((work / "training.json").read_text())
+    assert summary["selection"]["confirm_episodes"] == 0
+    assert not any("confirm_return_mean" in h for h in summary["history"])
+    assert "goes on with confirm_episodes=0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fields", [{"confirm_episodes": -1}, {"confirm_episodes": 2.5}])
+def test_a_bad_confirmation_setting_is_refused_by_name(fields):
+    from irlbench.envs import ExpertSpec
+    from irlbench.errors import UserError
+
+    with pytest.raises(UserError, match="expert.confirm_episodes"):
+        ExpertSpec(**fields)
+
+
 def test_a_second_training_in_a_folder_in_use_is_refused_before_it_writes(tmp_path):
     from irlbench.errors import UserError
     from irlbench.runs import locked

@@ -34,6 +34,8 @@ class ExpertSpec:
                                       # Like `sac`, read by SAC trainings only (`--algo sac` on a ppo task)
     n_demos: int = 25                 # demonstrations rolled out from the best checkpoint
     deterministic_demos: bool = True  # mean actions (True) or sampled actions for the demos
+    state_dtype: str = "float64"      # the demos' qpos/qvel: float64 (exact resets) or float32 (half the bytes; a
+                                      # reset lands within ~1e-6 of the state), for demo files within 6 MB
     target_return: float | None = None  # what we aim for; recorded, never faked
     sac: dict = field(default_factory=dict)  # SAC overrides for expert training
     ppo: dict = field(default_factory=dict)  # PPO hyperparameters (ppo experts only)
@@ -52,6 +54,8 @@ class ExpertSpec:
                             f"got {self.temperature!r} with algo {self.algo!r}")
         positive("expert", steps=self.steps, eval_every=self.eval_every,
                  eval_episodes=self.eval_episodes, n_demos=self.n_demos)
+        if self.state_dtype not in ("float64", "float32"):
+            raise UserError(f"expert.state_dtype must be float64 or float32, got {self.state_dtype!r}")
         if not isinstance(self.confirm_episodes, int) or self.confirm_episodes < 0:
             raise UserError(f"expert.confirm_episodes must be an integer >= 0 (0: no confirmation), "
                             f"got {self.confirm_episodes!r}")

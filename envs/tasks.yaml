@@ -93,6 +93,7 @@ Walker2d-v4:
     steps: 1000000
     eval_every: 10000
     n_demos: 25
+    state_dtype: float32      # a SAC expert's 25 demos with float64 states: 7.3 MB; float32: ~5.5 (the PPO demos: float64)
     target_return: 5000
     sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
                      learning_starts: 10000}
@@ -114,6 +115,7 @@ HalfCheetah-v4:
     steps: 1000000
     eval_every: 10000
     n_demos: 25
+    state_dtype: float32      # a SAC expert's 25 demos with float64 states: 7.3 MB; float32: ~5.5 (the PPO demos: float64)
     target_return: 11000
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)

@@ -8,7 +8,8 @@ dataset with the episodes concatenated:
   terminations   (sum(T_i),)             bool
   truncations    (sum(T_i),)             bool
   episode_lengths (N,)                   int64
-  qpos, qvel     (sum(T_i + 1), n)       float64   MuJoCo state at each observation (optional)
+  qpos, qvel     (sum(T_i + 1), n)       float64   MuJoCo state at each observation (optional; float32 where
+                 the task's expert.state_dtype says so, meta "state_dtype")
   mean_actions, sampled_actions (sum(T_i), act_dim) float32  the expert policy's mean action and one sample
                  at each state (optional; `actions` are the executed ones, meta "executed_actions" says which)
   raw_means      (sum(T_i), act_dim)     float32   the policy's mean before squashing (meta "raw_means":

@@ -597,6 +597,8 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
     env = make_env(task)
     rand = random_policy_return(env, n_episodes=10, seed=seed)
     returns = demos.episode_returns()
+    if demos.qpos is not None:  # float32 halves the states' bytes; a reset to them is then within ~1e-6
+        demos.qpos, demos.qvel = (np.asarray(a, task.expert.state_dtype) for a in (demos.qpos, demos.qvel))
     demos.meta = {
         "task": task.name, "env_id": task.env_id, "horizon": task.horizon, "seed": seed, "n_episodes": n_demos,
         "deterministic": deterministic, "expert_return_mean": float(returns.mean()),
@@ -605,6 +607,7 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return",
                                                       "sac", "warm_started", "selection") if k in training},
         "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
+        **({"state_dtype": str(demos.qpos.dtype)} if demos.qpos is not None else {}),
         "source": "irlbench expert",
         # `actions` are the executed ones (mean actions when deterministic, else sampled); the policy's mean,
         # a sample and its raw mean at the same states are stored beside them (run.demo_actions picks one)

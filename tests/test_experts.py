@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from irlbench.data import load_npz
 from irlbench.envs import get_task, make_env
 from irlbench.experts import _ppo_policy_export, ensure_expert, train_expert
 from irlbench.policy_file import load_policy, policy_act_fn
@@ -78,12 +79,12 @@ def test_a_training_resumes_under_the_selection_rule_it_started_with(tmp_path, c
     assert "goes on with confirm_episodes=0" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("fields", [{"confirm_episodes": -1}, {"confirm_episodes": 2.5}])
-def test_a_bad_confirmation_setting_is_refused_by_name(fields):
+@pytest.mark.parametrize("fields", [{"confirm_episodes": -1}, {"confirm_episodes": 2.5}, {"state_dtype": "float16"}])
+def test_a_bad_expert_selection_or_storage_setting_is_refused_by_name(fields):
     from irlbench.envs import ExpertSpec
     from irlbench.errors import UserError
 
-    with pytest.raises(UserError, match="expert.confirm_episodes"):
+    with pytest.raises(UserError, match=f"expert.{next(iter(fields))}"):
         ExpertSpec(**fields)
 
 
@@ -175,16 +176,19 @@ def test_ppo_export_matches_sb3_deterministic_actions(tmp_path):
     assert np.allclose(ours, np.clip(theirs, -2, 2), atol=1e-5)
 
 
-def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch):
+@pytest.mark.parametrize("state_dtype", ["float64", "float32"])
+def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch, state_dtype):
     import irlbench.experts as experts
 
-    task = tiny("InvertedPendulum-v4", n_demos=2)
+    task = tiny("InvertedPendulum-v4", n_demos=2, state_dtype=state_dtype)
     out = tmp_path / "out"
     # reuse the committed expert policy instead of training one
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: load_policy(get_task("InvertedPendulum-v4").expert_dir))
     monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: get_task("InvertedPendulum-v4").expert_dir)
     demos = ensure_expert(task, seed=5, out=out, progress=False)
     assert demos.n_episodes == 2 and demos.qpos.shape == (demos.observations.shape[0], 2)
+    stored = load_npz(out / "demos.npz")
+    assert stored.qpos.dtype == stored.qvel.dtype == np.dtype(state_dtype) == stored.meta["state_dtype"]
     env = make_env(task)
     env.reset(seed=5 * 100_000)
     # the stored simulator state reproduces the stored observation
@@ -228,7 +232,6 @@ def _squashed_policy(task):
 
 @pytest.mark.parametrize("deterministic", [True, False])
 def test_demos_hold_the_mean_a_sample_and_the_raw_mean_beside_the_executed_action(tmp_path, deterministic):
-    from irlbench.data import load_npz
     from irlbench.experts import _finish_demos, rollout_demos
     from irlbench.policy_file import policy_step_fn
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from typing import TYPE_CHECKING
@@ -18,6 +19,15 @@ def _single_thread() -> None:
     from irlbench.sac.runtime import configure_process
 
     configure_process()
+
+
+def sweep_workers(requested: int | None) -> int:
+    """A sweep's worker count: as asked, or one per core this process may use (runs are single-threaded)."""
+    if requested is None:
+        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    if requested < 1:
+        raise UserError(f"--workers must be a positive integer, got {requested}")
+    return requested
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -159,7 +169,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.reoptimise:
         return _reoptimise(args, suite)
     runs = expand(suite)
-    workers = max(1, args.workers)
+    workers = sweep_workers(args.workers)
     cost_line = describe_cost(estimate(runs), workers)
     lacking = missing_demos(runs)
     if args.dry_run:
@@ -196,7 +206,7 @@ def _reoptimise(args: argparse.Namespace, suite) -> int:
         print(f"suite {suite.name}: {len(runs)} re-optimisation runs" +
               (f"; not finished, so not re-optimised: {', '.join(unfinished)}" if unfinished else ""))
         return 0
-    results, unfinished = run_reoptimisation(suite, Path(args.results), max(1, args.workers), args.backend)
+    results, unfinished = run_reoptimisation(suite, Path(args.results), sweep_workers(args.workers), args.backend)
     counts = summarise(results)
     print(f"suite {suite.name}: {counts['ok']} re-optimisation runs complete, {counts['failed']} failed, "
           f"{counts['diverged']} diverged" + (f"; not finished, so not re-optimised: {', '.join(unfinished)}"
@@ -473,7 +483,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scale", default=None, help="a scale of the suite file (e.g. full, small, smoke)")
     s.add_argument("--seeds", type=int, default=None, help="number of seeds (0..N-1), overriding the suite's")
     s.add_argument("--backend", choices=["local", "ray"], default="local")
-    s.add_argument("--workers", type=int, default=1, help="parallel processes / Ray CPUs (one torch thread each)")
+    s.add_argument("--workers", type=int, default=None,
+                   help="parallel processes / Ray CPUs, one torch thread each (default: this machine's usable cores)")
     s.add_argument("--results", default="results")
     s.add_argument("--dry-run", action="store_true", help="print the runs and the estimated cost, run nothing")
     s.add_argument("--confirm", action="store_true", help="print the cost and ask before running")

@@ -310,7 +310,7 @@ def describe_cost(cost: dict, workers: int) -> str:
     offline = f" ({cost['offline_runs']} offline, whose gradient updates the hours leave out)" if cost["offline_runs"] else ""
     line = (f"{cost['runs']} runs{offline}, {cost['env_steps']:,} env steps of the online ones, "
             f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
-            f"(~{_duration(cost['hours'] / workers)} with {workers} workers)")
+            f"(~{_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
     if cost["methods_at_sac_speed"]:
         line += (f"; {', '.join(cost['methods_at_sac_speed'])} counted at SAC's speed (not measured: "
                  "`irlbench bench --methods ... --update-estimates`)")

@@ -110,7 +110,7 @@ def test_the_fish_arena_end_to_end(tmp_path, monkeypatch):
                                      "steps: {maxent_irl: 20, bc: 200}\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     root = tmp_path / "res"
-    assert main(["sweep", "--suite", "a", "--results", str(root)]) == 0
+    assert main(["sweep", "--workers", "1", "--suite", "a", "--results", str(root)]) == 0
     assert (tmp_path / "experts" / "FishArena-v0" / "demos.npz").exists()
     assert main(["table", "a", "--results", str(root), "--out", str(tmp_path / "out" / "a")]) == 0
     md = (tmp_path / "out" / "a_visitation.md").read_text()

@@ -104,7 +104,7 @@ def test_yaml_syntax_error_in_a_suite_file(tmp_path, monkeypatch, capsys):
 
     (tmp_path / "broken.yaml").write_text("algos: [bc\ntasks: x\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
-    assert main(["sweep", "--suite", "broken"]) == 2
+    assert main(["sweep", "--workers", "1", "--suite", "broken"]) == 2
     err = capsys.readouterr().err
     assert "YAML syntax error" in err and "broken.yaml" in err and err.count("\n") == 1
 

@@ -53,7 +53,7 @@ def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
         "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 2}}}\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     assert main(["sweep", "--suite", "tiny", "--dry-run"]) == 0
-    assert main(["sweep", "--suite", "tiny", "--results", str(results)]) == 0
+    assert main(["sweep", "--workers", "1", "--suite", "tiny", "--results", str(results)]) == 0
     assert len(list((results / "tiny").glob("bc/Pendulum-v1/seed*/evals.csv"))) == 2
     out_md = tmp_path / "tiny.md"
     assert main(["table", "tiny", "--results", str(results), "--out", str(out_md)]) == 0
@@ -142,9 +142,22 @@ def test_sweep_table_and_plot_take_a_suite_file_by_its_path(results, tmp_path):
     suite.parent.mkdir()
     suite.write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\nsteps: {bc: 50}\n"
                      "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 1}}}\n")
-    assert main(["sweep", "--suite", str(suite), "--results", str(results)]) == 0
+    assert main(["sweep", "--workers", "1", "--suite", str(suite), "--results", str(results)]) == 0
     assert (results / "my-suite" / "bc" / "Pendulum-v1" / "seed0" / "evals.csv").exists()  # named by the file's stem
     assert main(["table", str(suite), "--results", str(results), "--out", str(tmp_path / "t")]) == 0
     assert "bc" in (tmp_path / "t.md").read_text()
     assert main(["plot", "curves", "--suite", str(suite), "--results", str(results), "--out", str(tmp_path / "c")]) == 0
     assert (tmp_path / "c.png").exists()
+
+
+def test_a_sweep_spreads_over_the_usable_cores_by_default(monkeypatch, capsys):
+    import os
+
+    from irlbench.cli import sweep_workers
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2}, raising=False)
+    assert sweep_workers(None) == 3 and sweep_workers(5) == 5
+    assert main(["sweep", "--suite", "demo", "--dry-run"]) == 0
+    assert "with 3 workers)" in capsys.readouterr().out  # the dry run's estimate is for the default workers
+    assert main(["sweep", "--suite", "demo", "--workers", "0", "--dry-run"]) == 2
+    assert "--workers must be a positive integer, got 0" in capsys.readouterr().err

@@ -115,7 +115,7 @@ def test_the_recovery_table_from_a_sweep_of_tabular_learners(tmp_path, monkeypat
                                      "seeds: [0, 1]\nsteps: {default: 20}\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     root, out = tmp_path / "res", tmp_path / "out" / "g"
-    assert main(["sweep", "--suite", "g", "--results", str(root)]) == 0
+    assert main(["sweep", "--workers", "1", "--suite", "g", "--results", str(root)]) == 0
     assert main(["table", "g", "--results", str(root), "--out", str(out)]) == 0
     md = (tmp_path / "out" / "g_recovery.md").read_text()
     header = next(line for line in md.splitlines() if line.startswith("| task"))

@@ -45,7 +45,7 @@ def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, mon
     results = tmp_path / "results"
     held = results / "mixed" / "bc" / "Pendulum-v1" / "seed0"
     with locked(held):  # another process is running bc seed 0
-        code = main(["sweep", "--suite", "mixed", "--results", str(results)])
+        code = main(["sweep", "--workers", "1", "--suite", "mixed", "--results", str(results)])
     captured = capsys.readouterr()
     assert code == 2  # failures without --keep-going
     assert "suite mixed: 1 runs complete, 3 diverged, 1 failed, 1 skipped" in captured.out, captured.out
@@ -60,7 +60,7 @@ def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, mon
         assert status["status"] == "diverged" and "run.divergence_bound" in status["reason"]
     # once the lock is free, --wait collects the held run; --keep-going exits 0 despite the failures
     monkeypatch.setattr(BC, "train_iteration", original)
-    assert main(["sweep", "--suite", "mixed", "--results", str(results), "--keep-going", "--wait"]) == 0
+    assert main(["sweep", "--workers", "1", "--suite", "mixed", "--results", str(results), "--keep-going", "--wait"]) == 0
     assert json.loads((run("bc", 0) / "status.json").read_text())["status"] == "complete"
     assert json.loads((run("bc", 2) / "status.json").read_text())["status"] == "complete"  # resumed, fixed
     # the table names the diverged runs and does not count them

@@ -4,7 +4,8 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 SCALE  ?= full
-WORKERS ?= 2
+# sweep processes: one per core
+WORKERS ?= $(shell nproc 2>/dev/null || echo 1)
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
@@ -31,7 +32,7 @@ demo: $(STAMP)
 # Table 1: the sweep at SCALE (full by default: prints its cost and asks unless YES=1; small: a few
 # hours; smoke: minutes), then the table (tables/table1*.md|.tex|.csv), reward curves and the HTML report.
 table1: $(STAMP)
-	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --dry-run | tail -n 2
+	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --workers $(WORKERS) --dry-run | tail -n 2
 	@if [ "$(SCALE)" = "full" ] && [ "$(YES)" != "1" ]; then \
 	  printf 'Run the full sweep? [y/N] '; read ans; case "$$ans" in y|Y|yes) ;; *) echo "not started (YES=1 skips this question)"; exit 1;; esac; fi
 	$(BIN)/irlbench sweep --suite table1 --scale $(SCALE) --workers $(WORKERS) --keep-going

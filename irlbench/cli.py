@@ -163,12 +163,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     _single_thread()
     from pathlib import Path
 
-    from irlbench.sweep import describe_cost, estimate, expand, load_suite, missing_demos, run_suite, summarise
+    from irlbench.sweep import (describe_cost, estimate, expand, load_suite, missing_demos, run_suite, select_runs,
+                                summarise)
 
     suite = load_suite(args.suite, args.scale, args.seeds)
     if args.reoptimise:
         return _reoptimise(args, suite)
-    runs = expand(suite)
+    runs = select_runs(expand(suite), args.only or [])
     workers = sweep_workers(args.workers)
     cost_line = describe_cost(estimate(runs), workers)
     lacking = missing_demos(runs)
@@ -183,7 +184,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.confirm and sys.stdin.isatty() and input("run it? [y/N] ").strip().lower() not in ("y", "yes"):
         print("not started")
         return 0
-    results = run_suite(suite, Path(args.results), workers=workers, backend=args.backend, wait=args.wait)
+    results = run_suite(suite, Path(args.results), workers=workers, backend=args.backend, wait=args.wait,
+                        only=args.only)
     for spec, status in results:
         if status != "ok":
             print(f"{spec.algo} {spec.task} seed {spec.seed}: {status}", file=sys.stderr)
@@ -485,6 +487,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--backend", choices=["local", "ray"], default="local")
     s.add_argument("--workers", type=int, default=None,
                    help="parallel processes / Ray CPUs, one torch thread each (default: this machine's usable cores)")
+    s.add_argument("--only", action="append", metavar="ALGO[:TASK[:SEED]]",
+                   help="run only these of the suite's runs, in this order (repeatable; * for any part), e.g. "
+                        "--only gail:Hopper-v4 --only dac:Hopper-v4:0")
     s.add_argument("--results", default="results")
     s.add_argument("--dry-run", action="store_true", help="print the runs and the estimated cost, run nothing")
     s.add_argument("--confirm", action="store_true", help="print the cost and ask before running")

@@ -227,6 +227,27 @@ def expand(suite: SuiteSpec) -> list[RunSpec]:
             for t in suite.tasks for a in algos for s in suite.seeds if _compatible(a, t)]
 
 
+def select_runs(runs: list[RunSpec], only: list[str]) -> list[RunSpec]:
+    """The runs named by `--only` patterns ALGO, ALGO:TASK or ALGO:TASK:SEED (`*` for any part), in the
+    patterns' order (a queue), each run once; no patterns: all of them. A pattern naming nothing in the suite
+    is refused with what the suite has."""
+    if not only:
+        return runs
+    chosen: list[RunSpec] = []
+    for pattern in only:
+        parts = pattern.split(":")
+        if len(parts) > 3 or not all(parts):
+            raise UserError(f"--only {pattern!r}: expected ALGO, ALGO:TASK or ALGO:TASK:SEED")
+        algo, task, seed = (parts + ["*", "*"])[:3]
+        matches = [r for r in runs if algo in ("*", r.algo) and task in ("*", r.task) and seed in ("*", str(r.seed))]
+        if not matches:
+            raise UserError(f"--only {pattern!r} names no run of this suite; its algorithms: "
+                            f"{', '.join(sorted({r.algo for r in runs}))}; tasks: {', '.join(sorted({r.task for r in runs}))}; "
+                            f"seeds: {', '.join(str(k) for k in sorted({r.seed for r in runs}))}")
+        chosen += [r for r in matches if r not in chosen]
+    return chosen
+
+
 def _compatible(algo: str, task: str) -> bool:
     """Tabular methods run on exact MDPs only, FILTER-like methods need simulator states in the demos: other
     pairs are skipped."""
@@ -308,7 +329,8 @@ def _duration(hours: float) -> str:
 def describe_cost(cost: dict, workers: int) -> str:
     """The estimate as the one line `sweep` prints (and `--dry-run` ends with)."""
     offline = f" ({cost['offline_runs']} offline, whose gradient updates the hours leave out)" if cost["offline_runs"] else ""
-    line = (f"{cost['runs']} runs{offline}, {cost['env_steps']:,} env steps of the online ones, "
+    runs = f"{cost['runs']} run{'s' if cost['runs'] != 1 else ''}"
+    line = (f"{runs}{offline}, {cost['env_steps']:,} env steps of the online ones, "
             f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
             f"(~{_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
     if cost["methods_at_sac_speed"]:
@@ -424,10 +446,10 @@ def run_reoptimisation(suite: SuiteSpec, results_root: Path, workers: int = 1,
 
 
 def run_suite(suite: SuiteSpec, results_root: Path, workers: int = 1, backend: str = "local",
-              wait: bool = False) -> list[tuple[RunSpec, str]]:
-    """Every run of the suite, with its outcome; with `wait`, runs held by another process are waited for
-    at the end (and then resume or return finished) instead of being skipped."""
-    results = _run_all(expand(suite), suite, results_root, workers, backend)
+              wait: bool = False, only: list[str] | None = None) -> list[tuple[RunSpec, str]]:
+    """Every run of the suite (or those `only` names, select_runs), with its outcome; with `wait`, runs held
+    by another process are waited for at the end (and then resume or return finished) instead of being skipped."""
+    results = _run_all(select_runs(expand(suite), only or []), suite, results_root, workers, backend)
     if wait:
         held = [spec for spec, outcome in results if outcome == SKIPPED]
         root = str(Path(results_root).resolve())

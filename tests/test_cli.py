@@ -161,3 +161,13 @@ def test_a_sweep_spreads_over_the_usable_cores_by_default(monkeypatch, capsys):
     assert "with 3 workers)" in capsys.readouterr().out  # the dry run's estimate is for the default workers
     assert main(["sweep", "--suite", "demo", "--workers", "0", "--dry-run"]) == 2
     assert "--workers must be a positive integer, got 0" in capsys.readouterr().err
+
+
+def test_a_sweep_runs_only_the_named_runs_in_their_order(capsys):
+    assert main(["sweep", "--suite", "table1", "--scale", "cpu", "--only", "gail:Hopper-v4:2", "--only",
+                 "bc:Walker2d-v4", "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[:4] for line in lines[:-1]] == [
+        ["gail", "Hopper-v4", "seed", "2"], ["bc", "Walker2d-v4", "seed", "0"], ["bc", "Walker2d-v4", "seed", "1"],
+        ["bc", "Walker2d-v4", "seed", "2"]]
+    assert lines[-1].startswith("suite table1-cpu: 4 runs (3 offline")

@@ -10,6 +10,8 @@ import textwrap
 import time
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from irlbench.cli import main
 from irlbench.runs import locked
@@ -144,3 +146,33 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
     while alive() and time.time() < deadline:
         time.sleep(0.5)
     assert not alive(), f"Ray processes left running: {alive()}"
+
+
+def _toy_runs():
+    from irlbench.sweep import RunSpec
+
+    return [RunSpec(a, t, s, 100, {}) for t in ("Pendulum-v1", "Hopper-v4") for a in ("bc", "gail") for s in (0, 1)]
+
+
+@given(st.lists(st.integers(0, 7), unique=True, max_size=8))
+def test_only_patterns_of_whole_runs_select_exactly_those_runs_in_that_order(picks):
+    from irlbench.sweep import select_runs
+
+    runs = _toy_runs()
+    patterns = [f"{runs[i].algo}:{runs[i].task}:{runs[i].seed}" for i in picks]
+    assert select_runs(runs, patterns) == ([runs[i] for i in picks] if picks else runs)
+
+
+def test_only_patterns_with_wildcards_queue_each_run_once_and_refuse_what_the_suite_lacks():
+    from irlbench.errors import UserError
+    from irlbench.sweep import select_runs
+
+    runs = _toy_runs()
+    chosen = select_runs(runs, ["gail:Hopper-v4:1", "gail", "*:*:0"])
+    assert [(r.algo, r.task, r.seed) for r in chosen] == [
+        ("gail", "Hopper-v4", 1), ("gail", "Pendulum-v1", 0), ("gail", "Pendulum-v1", 1), ("gail", "Hopper-v4", 0),
+        ("bc", "Pendulum-v1", 0), ("bc", "Hopper-v4", 0)]
+    with pytest.raises(UserError, match=r"--only 'gial' names no run of this suite; its algorithms: bc, gail"):
+        select_runs(runs, ["gial"])
+    with pytest.raises(UserError, match="expected ALGO, ALGO:TASK or ALGO:TASK:SEED"):
+        select_runs(runs, ["gail::1"])

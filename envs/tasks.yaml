@@ -77,7 +77,8 @@ Walker2d-v4:
   eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
-  # the first of the 25 committed demos falls at step 342 (1357): runs are handed the ones that walk to the end
+  # two of the 25 committed demos end early (the first falls at step 342 with 1357, the second at 999 with
+  # 4801): runs are handed the 23 that walk to the end
   demo_selection: {full_length: true}
   sac: *irl_sac
   expert:
@@ -87,14 +88,14 @@ Walker2d-v4:
     # at 1; it is learned either way).
     # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, not the paper's
     # SAC expert (PIRO Table 1: 5525). Committed: 1M steps in 30 min here, best evaluation 4777 (at 1M
-    # steps); its 25 deterministic demos 4624.5 +- 667.6 (24 walk the full 1000 steps at 4682-4813, the
-    # first falls at step 342 with 1357).
+    # steps); its 25 deterministic demos 4624.5 +- 667.6 (23 walk the full 1000 steps at 4682-4813; the
+    # first falls at step 342 with 1357, the second at step 999).
     algo: ppo
     steps: 1000000
     eval_every: 10000
     n_demos: 25
     state_dtype: float32      # a SAC expert's 25 demos with float64 states: 7.3 MB; float32: ~5.5 (the PPO demos: float64)
-    target_return: 5000
+    target_return: 5250         # issue 18: 95% of the paper's expert (5524.5)
     sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
                      learning_starts: 10000}
     ppo: {normalize_obs: true}
@@ -116,7 +117,7 @@ HalfCheetah-v4:
     eval_every: 10000
     n_demos: 25
     state_dtype: float32      # a SAC expert's 25 demos with float64 states: 7.3 MB; float32: ~5.5 (the PPO demos: float64)
-    target_return: 11000
+    target_return: 11650        # 95% of the paper's 12266.1
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
     ppo: {normalize_obs: true}
@@ -140,7 +141,7 @@ Ant-v4:
     steps: 1000000
     eval_every: 10000
     n_demos: 15
-    target_return: 5000
+    target_return: 5600         # 95% of the paper's 5926.2
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
     ppo: {normalize_obs: true}
@@ -162,7 +163,7 @@ Humanoid-v4:
     steps: 500000
     eval_every: 10000
     n_demos: 25
-    target_return: 5000
+    target_return: 5200         # 95% of the paper's 5501.0
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
     ppo: {normalize_obs: true}

@@ -21,6 +21,19 @@ def _single_thread() -> None:
     configure_process()
 
 
+def demo_quality(demos, task: TaskSpec) -> str:
+    """What a researcher checks before trusting an expert: the spread of its demos' returns, how many end
+    before the horizon (a fall), and the gap to the task's target."""
+    returns, lengths = demos.episode_returns(), demos.episode_lengths
+    short = lengths < task.horizon
+    falls = (f"{int(short.sum())} end before the {task.horizon}-step horizon (shortest {int(lengths.min())})"
+             if short.any() else f"all {task.horizon} steps")
+    target = task.expert.target_return
+    gap = "" if target is None else (f"; target {target:g} reached" if returns.mean() >= target
+                                     else f"; target {target:g}: short by {target - returns.mean():.1f}")
+    return f"returns {returns.min():.1f}..{returns.max():.1f}, {falls}{gap}"
+
+
 def sweep_workers(requested: int | None) -> int:
     """A sweep's worker count: as asked, or one per core this process may use (runs are single-threaded)."""
     if requested is None:
@@ -75,7 +88,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
 
     from irlbench.resolve import check_seed
 
-    check_seed(args.seed)
+    if args.seed is not None:
+        check_seed(args.seed)
     for flag, value in (("--n-demos", args.n_demos), ("--steps", args.steps)):
         if value is not None and value <= 0:
             raise UserError(f"{flag} must be a positive integer, got {value}")
@@ -87,6 +101,10 @@ def cmd_expert(args: argparse.Namespace) -> int:
         raise UserError(str(exc).replace("--set", "--sac")) from None
     task = with_expert_recipe(get_task(args.env), algo=args.algo, steps=args.steps, sac=sac,
                               confirm_episodes=args.confirm_episodes)
+    if args.seed is None:  # the committed expert is what a plain `irlbench expert --env T` returns, whatever its seed
+        from irlbench.data import demo_meta
+
+        args.seed = int((demo_meta(task) or {}).get("seed", 0)) if args.out is None else 0
     if sac and task.expert.algo != "sac":
         raise UserError(f"--sac sets a SAC expert's training; {task.name}'s expert is {task.expert.algo} (add --algo sac)")
     if args.export_warm_start:
@@ -106,6 +124,7 @@ def cmd_expert(args: argparse.Namespace) -> int:
     m = demos.meta
     print(f"{task.name}: {demos.n_episodes} demos, expert return {m['expert_return_mean']:.1f} ± "
           f"{m['expert_return_std']:.1f}, random {m['random_return_mean']:.1f} -> {args.out or task.expert_dir}")
+    print(f"  {demo_quality(demos, task)}")
     if args.minari or args.minari_id:
         from irlbench.data import minari_dataset_id, save_minari
         from irlbench.envs import make_env
@@ -423,7 +442,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("expert", help="train an expert on the true reward and roll out demonstrations")
     s.add_argument("--env", required=True, help="task name (see `irlbench list`)")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=int, default=None,
+                   help="training and rollout seed (default: the committed expert's seed, 0 with --out or none)")
     s.add_argument("--n-demos", type=int, default=None, help="number of demonstrations (default: task spec)")
     s.add_argument("--algo", choices=["sac", "ppo"], default=None, help="expert learner (default: task spec)")
     s.add_argument("--steps", type=int, default=None, help="expert training env steps (default: task spec)")

@@ -29,6 +29,18 @@ def test_expert_is_instant_when_cached(capsys):
     assert "25 demos" in capsys.readouterr().out
 
 
+def test_a_plain_expert_call_returns_the_committed_expert_whatever_its_seed(capsys):
+    from irlbench.data import demo_meta
+    from irlbench.envs import get_task
+
+    meta = demo_meta(get_task("Hopper-v4"))
+    assert meta["seed"] != 0  # the committed Hopper expert is seed 2: a default of 0 would ask to retrain it
+    assert main(["expert", "--env", "Hopper-v4", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert f"expert return {meta['expert_return_mean']:.1f}" in out
+    assert "all 1000 steps; target 3450: short by" in out  # the demos' falls and the gap to the target
+
+
 def test_run_writes_the_run_folder(results, capsys):
     code = main(["run", "--algo", "bc", "--env", "Pendulum-v1", "--steps", "200", "--set", "updates_per_iteration=100",
                  "--set", "run.eval_every=100", "--set", "run.eval_episodes=2", "--results", str(results), "--no-progress"])

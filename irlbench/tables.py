@@ -190,6 +190,23 @@ def score_matrix(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> tuple[
     return scores, skipped
 
 
+def normalised_table(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> pd.DataFrame:
+    """Task x algo: the expert-normalised final score of the counted runs, mean with its lowest and highest
+    seed (how many of a method's seeds clear a bar is what a reader checks); methods without a run are left out."""
+    final = counted_runs(final_rows(df)) if not df.empty else df
+    cells: dict[str, dict[str, str]] = {}
+    for algo in algos:
+        for task in tasks:
+            x = final[(final["algo"] == algo) & (final["task"] == task)]["normalised"].dropna().to_numpy() \
+                if not final.empty else np.array([])
+            if len(x):
+                seeds = f"{len(x)} seed{'s' if len(x) > 1 else ''}"
+                cells.setdefault(algo, {})[task] = f"{x.mean():.3f} ({x.min():.3f}..{x.max():.3f}, {seeds})"
+    table = pd.DataFrame({a: {t: cells[a].get(t, "—") for t in tasks} for a in algos if a in cells}, index=tasks)
+    table.index.name = "task"
+    return table
+
+
 def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """IQM of expert-normalised final scores over tasks x seeds, with 95% stratified-bootstrap CIs (rliable).
     Only algorithms with a score on every task are aggregated (rliable needs a full matrix)."""
@@ -274,9 +291,16 @@ def write_suite_table(suite, df: pd.DataFrame, base: Path, reopt: pd.DataFrame |
     table, caption, aggregate = suite_table(suite, df)
     agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | [{r.ci_low:.3f}, {r.ci_high:.3f}] |\n" for r in aggregate.itertuples())
     md = caption + "\n\n" + to_markdown(table)
+    normalised = normalised_table(df, suite.algo_names(), list(suite.tasks))
+    if not normalised.empty and len(normalised.columns):
+        md += ("\nExpert-normalised final score, (return - random) / (expert - random) with the returns the runs "
+               "recorded: mean over seeds (lowest..highest seed, seeds counted):\n\n" + to_markdown(normalised))
     if agg_text:
         md += ("\nIQM of expert-normalised final scores over tasks x seeds, 95% stratified bootstrap CI (rliable); "
                "methods missing a task are left out:\n\n| algo | IQM | 95% CI |\n|---|---|---|\n" + agg_text)
+    elif not normalised.empty and len(normalised.columns):  # scores, but no method has one on every task yet
+        md += ("\nNo IQM yet: no method has a final score on every task of the suite (rliable needs one per task "
+               "and seed).\n")
     else:  # e.g. the zone arena: no true reward, so no expert-normalised score
         md += "\nNo expert-normalised scores (the tasks' demos define none): no IQM.\n"
     write_text(base.with_suffix(".md"), md)

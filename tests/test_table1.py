@@ -82,6 +82,28 @@ def test_iqm_aggregate_with_bootstrap_ci(synthetic):
     assert agg.loc["piro", "ci_low"] <= agg.loc["piro", "iqm"] <= agg.loc["piro", "ci_high"]
 
 
+def test_the_normalised_table_gives_each_cells_mean_and_seed_range(synthetic):
+    from irlbench.tables import normalised_table
+
+    table = normalised_table(synthetic, ["gail", "piro", "bc", "dac"], ["Hopper-v4", "Ant-v4"])
+    assert list(table.columns) == ["gail", "piro", "bc"]  # dac has no run: left out
+    assert table.loc["Hopper-v4", "gail"] == "3.400 (3.300..3.500, 2 seeds)"  # finals 3500/3300 over 1000
+    assert table.loc["Ant-v4", "bc"] == "—"
+
+
+def test_a_partial_suite_says_why_it_has_no_iqm(tmp_path):
+    from types import SimpleNamespace
+
+    from irlbench.tables import write_suite_table
+
+    df = pd.DataFrame(rows("gail", "Hopper-v4", [3500]))  # one task of two
+    suite = SimpleNamespace(algo_names=lambda: ["gail"], tasks=["Hopper-v4", "Walker2d-v4"], seeds=[0], paper=None,
+                            highlight=None, paper_columns={}, gain_excludes=[], description="t", name="t")
+    md = write_suite_table(suite, df, tmp_path / "t")
+    assert "| Hopper-v4 | 3.500 (3.500..3.500, 1 seed) |" in md
+    assert "No IQM yet: no method has a final score on every task" in md and "demos define none" not in md
+
+
 def test_suite_scales_and_every_algorithm_appears():
     from irlbench.registry import algorithm_names
     from irlbench.sweep import estimate, expand, load_suite

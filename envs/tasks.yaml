@@ -77,8 +77,8 @@ Walker2d-v4:
   eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
-  # two of the 25 committed demos end early (the first falls at step 342 with 1357, the second at 999 with
-  # 4801): runs are handed the 23 that walk to the end
+  # one of the 25 committed demos falls (the 22nd, at step 310 with 1270.4): runs are handed the 24 that walk
+  # to the end (5250.4 +- 43.7)
   demo_selection: {full_length: true}
   sac: *irl_sac
   expert:
@@ -86,15 +86,16 @@ Walker2d-v4:
     # Hopper: the SAC paper's settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned
     # temperature, 10k uniform-random steps first). The temperature starts at 0.2 (softlearning's starts
     # at 1; it is learned either way).
-    # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, not the paper's
-    # SAC expert (PIRO Table 1: 5525). Committed: 1M steps in 30 min here, best evaluation 4777 (at 1M
-    # steps); its 25 deterministic demos 4624.5 +- 667.6 (23 walk the full 1000 steps at 4682-4813; the
-    # first falls at step 342 with 1357, the second at step 999).
-    algo: ppo
-    steps: 1000000
+    # Committed: irlbench's SAC at those settings, seed 0, 2M steps (1M, then extended from its checkpoint
+    # with the replay buffer), 5.96 h of one core here; best evaluation 5234.0 (5 episodes, at 1.98M). Its 25
+    # deterministic demos 5091.2 +- 781.1: 24 walk the full 1000 steps at 5250.4 +- 43.7, one falls at 310
+    # (1270.4); 92.2% of the paper's 5524.5, short of the goal (5250) by 158.8. At 1M the same training's
+    # demos were 4306.6 +- 33.7. Before (in git history): SB3 PPO 1M, 30 min, demos 4624.5 +- 667.6.
+    algo: sac
+    steps: 2000000
     eval_every: 10000
     n_demos: 25
-    state_dtype: float32      # a SAC expert's 25 demos with float64 states: 7.3 MB; float32: ~5.5 (the PPO demos: float64)
+    state_dtype: float32      # 25 demos with float64 states: 7.3 MB; float32: 5.4 MB (this expert's)
     target_return: 5250         # issue 18: 95% of the paper's expert (5524.5)
     sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
                      learning_starts: 10000}
@@ -110,13 +111,13 @@ HalfCheetah-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # SB3 PPO as Walker2d: a CPU-budget expert, far below the paper's SAC expert (12266). Committed: 1M
+    # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, far below the paper's SAC expert (12266). Committed: 1M
     # steps in 25 min here, best evaluation 1858.5; 25 deterministic demos 1847.2 +- 26.4.
     algo: ppo
     steps: 1000000
     eval_every: 10000
     n_demos: 25
-    state_dtype: float32      # a SAC expert's 25 demos with float64 states: 7.3 MB; float32: ~5.5 (the PPO demos: float64)
+    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos); the PPO demos: float64
     target_return: 11650        # 95% of the paper's 12266.1
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
@@ -134,7 +135,7 @@ Ant-v4:
   demo_selection: {full_length: true, min_return: 4000}
   sac: *irl_sac
   expert:
-    # SB3 PPO as Walker2d: a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in
+    # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in
     # 38 min here, best evaluation 4490.4; 15 deterministic demos (not 25: with float64 qpos/qvel 25 made a
     # 7.6 MB file, 15 make 4.4 MB) 3526.2 +- 1465.2 (10 walk at 4213-4650; 5 fall or stall at 406-3573).
     algo: ppo

@@ -182,19 +182,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     _single_thread()
     from pathlib import Path
 
-    from irlbench.sweep import (describe_cost, estimate, expand, load_suite, missing_demos, run_suite, select_runs,
-                                summarise)
+    from irlbench.sweep import (describe_cost, estimate, expand, load_suite, missing_demos, run_progress, run_suite,
+                                select_runs, summarise)
 
     suite = load_suite(args.suite, args.scale, args.seeds)
     if args.reoptimise:
         return _reoptimise(args, suite)
     runs = select_runs(expand(suite), args.only or [])
     workers = sweep_workers(args.workers)
-    cost_line = describe_cost(estimate(runs), workers)
+    cost_line = describe_cost(estimate(runs, Path(args.results), suite.name), workers)
     lacking = missing_demos(runs)
     if args.dry_run:
         for spec in runs:
-            print(f"{spec.algo:<14} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'default'}")
+            state, done = run_progress(spec, suite.name, Path(args.results))
+            where = {"complete": "  complete", "partial": f"  resumes near {done:,}", "new": ""}[state]
+            print(f"{spec.algo:<14} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'default'}{where}")
         print(f"suite {suite.name}: {cost_line}")
         if lacking:
             print(f"tasks without demos (their runs will fail): {', '.join(lacking)}")

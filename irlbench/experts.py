@@ -76,8 +76,23 @@ def work_dir_for(task: TaskSpec, seed: int = 0, root: Path | None = None) -> Pat
 
 
 def _progress(task: TaskSpec, total: int, initial: int, enabled: bool):
-    return tqdm(total=total, initial=initial, desc=f"expert {task.name}", unit="step", unit_scale=True,
-                dynamic_ncols=True, disable=not enabled, mininterval=1.0)
+    bar = tqdm(total=total, initial=initial, desc=f"expert {task.name}", unit="step", unit_scale=True,
+               dynamic_ncols=True, disable=not enabled, mininterval=1.0)
+    bar.started = (time.perf_counter(), initial, f"expert {task.name}")  # for --no-progress's log lines (a
+    return bar                                                              # disabled bar keeps no desc)
+
+
+def _report(bar, steps: int, **fields: str) -> None:
+    """After an evaluation: the bar's postfix, or with the bar off (--no-progress, a background log) one line
+    with the rate and ETA of this process."""
+    bar.set_postfix(**fields)
+    if not bar.disable:
+        return
+    t0, s0, name = bar.started
+    rate = (steps - s0) / max(time.perf_counter() - t0, 1e-9)
+    eta = f", ETA {(bar.total - steps) / rate / 3600:.1f} h" if rate > 0 and steps < bar.total else ""
+    shown = ", ".join(f"{k} {v}" for k, v in fields.items())
+    print(f"{name}: {steps:,}/{bar.total:,} steps, {shown}, {rate:.0f} steps/s{eta}", file=sys.stderr, flush=True)
 
 
 WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no replay buffer (~3 MB; committable)
@@ -209,7 +224,9 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
             save_policy(agent.actor, work / "best")
         history.append({**entry, "wall_s": time.perf_counter() - start})
         recent = np.mean(stepper.recent_returns) if stepper.recent_returns else float("nan")
-        bar.set_postfix(recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}", best=f"{best['return']:.0f}")
+        _report(bar, stepper.total_steps, recent=f"{recent:.0f}", eval=f"{result.return_mean:.0f}",
+                **({"confirmed": f"{entry['confirm_return_mean']:.0f}"} if "confirm_return_mean" in entry else {}),
+                best=f"{best['return']:.0f}")
         state = _sac_resume_state(agent, stepper, history, best["return"], time.perf_counter() - start, cfg, warm,
                                   confirm)
         atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)  # noqa: B023 (written at once)
@@ -339,7 +356,7 @@ def _train_ppo(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
                 if result.return_mean > saved["best_return"]:
                     saved["best_return"] = result.return_mean
                     save_policy(policy, work / "best")
-                bar.set_postfix(eval=f"{result.return_mean:.0f}", best=f"{saved['best_return']:.0f}")
+                _report(bar, self.num_timesteps, eval=f"{result.return_mean:.0f}", best=f"{saved['best_return']:.0f}")
                 saved["wall_s"] = time.perf_counter() - start
                 state = _ppo_state(model, venv)
                 atomic_write(ckpt, lambda f: torch.save(state, f), binary=True)

@@ -296,19 +296,57 @@ def run_rate(algo: str, task: str, sac: dict, methods: dict) -> tuple[float | No
     return sac_here, "sac"
 
 
-def estimate(runs: list[RunSpec]) -> dict:
+def run_progress(spec: RunSpec, suite: str, results_root: Path) -> tuple[str, int]:
+    """Where a run's folder stands: ("complete", 0), ("partial", env steps or updates it resumes near: its
+    last status counters, else its last evaluation row) or ("new", 0). A damaged folder counts as new: the
+    run itself then names what is wrong."""
+    from irlbench.runs import read_status, run_dir
+
+    folder = run_dir(Path(results_root), spec.suite or suite, spec.algo, spec.task, spec.seed)
+    try:
+        status = read_status(folder)
+    except UserError:
+        return "new", 0
+    if status is None:
+        return "new", 0
+    if status["status"] == "complete":
+        return "complete", 0
+    done = status.get("progress")
+    if not isinstance(done, int):
+        done = _last_evaluated_step(folder / "evals.csv")
+    return "partial", max(0, done)
+
+
+def _last_evaluated_step(path: Path) -> int:
+    try:
+        lines = path.read_text().strip().splitlines()
+        header, last = lines[0].split(","), lines[-1].split(",")
+        return int(last[header.index("env_steps")]) if len(lines) > 1 else 0
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str | None = None) -> dict:
     """Env steps of the online runs and hours at this machine's measured speed of each method (SAC's speed
-    for methods not measured: `irlbench bench --methods --update-estimates` measures them)."""
+    for methods not measured: `irlbench bench --methods --update-estimates` measures them). With a results
+    root, what its folders have already done is left out: complete runs cost nothing, partial ones their rest."""
     from irlbench.registry import load_algorithm_class
     from irlbench.resolve import resolve_config
 
     speed, methods = measured_speed(), measured_method_speed()
     env_steps, hours, unknown, offline, at_sac_speed = 0, 0.0, set(), 0, set()
+    complete, partial = 0, 0
     for r in runs:
+        state, done = run_progress(r, suite or "", results_root) if results_root is not None else ("new", 0)
+        complete += state == "complete"
+        partial += state == "partial"
+        if state == "complete":
+            continue
         if load_algorithm_class(r.algo).offline:
             offline += 1
             continue
-        steps = resolve_config(r.algo, r.task, r.seed, r.overrides, r.steps).run.total_steps  # what the run will do
+        total = resolve_config(r.algo, r.task, r.seed, r.overrides, r.steps).run.total_steps  # what the run will do
+        steps = max(0, total - done)
         env_steps += steps
         rate, source = run_rate(r.algo, r.task, speed, methods)
         if rate is not None:  # a zero or junk speed is unknown
@@ -318,6 +356,7 @@ def estimate(runs: list[RunSpec]) -> dict:
         else:
             unknown.add(r.task)
     return {"runs": len(runs), "offline_runs": offline, "env_steps": env_steps, "hours": hours,
+            "complete_runs": complete, "partial_runs": partial,
             "tasks_without_speed": sorted(unknown), "methods_at_sac_speed": sorted(at_sac_speed)}
 
 
@@ -328,9 +367,13 @@ def _duration(hours: float) -> str:
 
 def describe_cost(cost: dict, workers: int) -> str:
     """The estimate as the one line `sweep` prints (and `--dry-run` ends with)."""
-    offline = f" ({cost['offline_runs']} offline, whose gradient updates the hours leave out)" if cost["offline_runs"] else ""
-    runs = f"{cost['runs']} run{'s' if cost['runs'] != 1 else ''}"
-    line = (f"{runs}{offline}, {cost['env_steps']:,} env steps of the online ones, "
+    done = [f"{cost[key]} {word}" for key, word in (("complete_runs", "complete"), ("partial_runs", "to resume"))
+            if cost.get(key)]
+    parts, left = ([", ".join(done)] if done else []), (" left" if done else "")
+    if cost["offline_runs"]:
+        parts.append(f"{cost['offline_runs']} offline{left}, whose gradient updates the hours leave out")
+    runs = f"{cost['runs']} run{'s' if cost['runs'] != 1 else ''}" + (f" ({'; '.join(parts)})" if parts else "")
+    line = (f"{runs}, {cost['env_steps']:,} env steps{left} of the online ones, "
             f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
             f"(~{_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
     if cost["methods_at_sac_speed"]:

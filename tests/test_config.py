@@ -129,3 +129,35 @@ def test_the_cost_estimate_counts_the_budget_a_run_resolves_to():
     assert "1 offline, whose gradient updates the hours leave out" in sweep.describe_cost(offline, 1)
     est = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, None, {"run": {"total_steps": 1234}})])
     assert est["env_steps"] == 1234
+
+
+def test_the_cost_estimate_leaves_out_what_the_results_folder_has_done(tmp_path):
+    """A resumed sweep's estimate: complete runs cost nothing, a partial one its rest (from its status
+    counters, else its last evaluation row), a damaged one counts in full."""
+    import json
+
+    from irlbench import sweep
+    from irlbench.runs import run_dir
+
+    runs = [sweep.RunSpec("gail", "Pendulum-v1", seed, 1000, {}) for seed in range(4)]
+
+    def folder(seed: int):
+        path = run_dir(tmp_path, "s", "gail", "Pendulum-v1", seed)
+        path.mkdir(parents=True)
+        return path
+
+    (folder(0) / "status.json").write_text(json.dumps({"status": "complete", "progress": 1000}))
+    (folder(1) / "status.json").write_text(json.dumps({"status": "interrupted", "progress": 400}))
+    killed = folder(2)  # SIGKILLed while running: no counters, its evaluations say how far it got
+    (killed / "status.json").write_text(json.dumps({"status": "running"}))
+    (killed / "evals.csv").write_text("algo,task,seed,iteration,env_steps\ngail,Pendulum-v1,2,1,0\ngail,Pendulum-v1,2,3,250\n")
+    fresh = sweep.estimate(runs)
+    assert fresh["env_steps"] == 4000 and fresh["complete_runs"] == 0
+    assert [sweep.run_progress(r, "s", tmp_path) for r in runs] == [("complete", 0), ("partial", 400),
+                                                                    ("partial", 250), ("new", 0)]
+    left = sweep.estimate(runs, tmp_path, "s")
+    assert left["env_steps"] == 600 + 750 + 1000
+    assert left["hours"] < fresh["hours"]
+    assert "4 runs (1 complete, 2 to resume), 2,350 env steps left" in sweep.describe_cost(left, 1)
+    (folder(3) / "status.json").write_text("{not json")
+    assert sweep.run_progress(runs[3], "s", tmp_path) == ("new", 0)

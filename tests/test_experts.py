@@ -392,3 +392,14 @@ def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fre
     other_seed = json.loads((tmp_path / "machine4" / "training.json").read_text())
     assert "warm_started" not in other_seed and [h["env_steps"] for h in other_seed["history"]] == [150, 300]
     assert experts.warm_start_seed(path) == 0
+
+
+def test_an_expert_training_without_a_bar_logs_each_evaluation_with_rate_and_eta(tmp_path, capsys):
+    """`irlbench expert --no-progress` in the background: one line per evaluation, so a log shows how far it is."""
+    task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1, n_demos=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    train_expert(task, 0, False, tmp_path / "work")
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("expert Pendulum-v1: ")]
+    assert len(lines) == 2
+    assert lines[0].startswith("expert Pendulum-v1: 150/300 steps, recent ") and "best " in lines[0]
+    assert "steps/s, ETA " in lines[0] and "ETA" not in lines[1]

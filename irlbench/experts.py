@@ -99,10 +99,11 @@ WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no 
 
 
 def _sac_resume_state(agent: SAC, stepper: EnvStepper, history: list, best: float, wall: float, cfg: SACConfig,
-                      warm_started: dict | None, confirm: int) -> dict:
+                      warm_started: dict | None, confirm: int, precision_changes: list) -> dict:
     return {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
             "history": json.dumps(history), "best_return": best, "wall_s": wall, "sac_config": json.dumps(to_plain(cfg)),
-            "warm_started": json.dumps(warm_started), "confirm_episodes": confirm}
+            "warm_started": json.dumps(warm_started), "confirm_episodes": confirm,
+            "precision_changes": json.dumps(precision_changes)}
 
 
 def _warm_start_state(full: dict, best_folder: Path) -> dict:
@@ -111,7 +112,8 @@ def _warm_start_state(full: dict, best_folder: Path) -> dict:
     agent = {k: v for k, v in full["agent"].items() if k != "buffer"}
     best = torch.load(best_folder / POLICY_FILE, weights_only=True) if (best_folder / POLICY_FILE).exists() else {}
     return {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
-            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed", "confirm_episodes") if k in full}}
+            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed", "confirm_episodes",
+                                    "precision_changes") if k in full}}
 
 
 def warm_start_seed(path: Path) -> int:
@@ -137,26 +139,40 @@ def export_warm_start(task: TaskSpec, seed: int = 0, work_root: Path | None = No
     return path
 
 
-def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> None:
+# Settings of how the update is computed, not of what it computes: a training may go on under another one
+# (bf16 is emulated, ~6x slower than fp32 per SAC update, on a CPU without bf16 instructions); it is recorded.
+COMPUTE_SETTINGS = ("precision",)
+
+
+def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> dict | None:
     """A checkpoint goes on only under the SAC settings it was trained with (checkpoints of earlier versions
-    name none: they are the task's; a setting added since counts as the one it had, its default)."""
+    name none: they are the task's; a setting added since counts as the one it had, its default). A change of a
+    compute setting alone is allowed and returned ({"precision": new, "was": old}) for the history."""
     if "sac_config" not in state:
-        return
+        return None
     stored, current = json.loads(state["sac_config"]), json.loads(json.dumps(to_plain(cfg)))
     defaults = json.loads(json.dumps(to_plain(SACConfig())))
     changed = sorted(k for k in {*stored, *current} if stored.get(k, defaults.get(k)) != current.get(k))
+    compute = [k for k in changed if k in COMPUTE_SETTINGS]
+    changed = [k for k in changed if k not in COMPUTE_SETTINGS]
     if changed:
         raise UserError(f"{path}: trained with other SAC settings ({', '.join(f'{k}={stored.get(k)!r}' for k in changed)}) "
                         f"than this request's ({', '.join(f'{k}={current.get(k)!r}' for k in changed)}); use another "
                         "--work folder (or --seed) for the new settings, or remove it to train from scratch")
+    if not compute:
+        return None
+    print(f"{path}: goes on with {', '.join(f'{k}={current.get(k)!r}' for k in compute)} (trained so far with "
+          f"{', '.join(f'{k}={stored.get(k, defaults.get(k))!r}' for k in compute)}); recorded in its history",
+          file=sys.stderr)
+    return {**{k: current.get(k) for k in compute}, "was": {k: stored.get(k, defaults.get(k)) for k in compute}}
 
 
 def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
-                     work: Path) -> tuple[list, float, float, dict, int | None]:
+                     work: Path) -> tuple[list, float, float, dict, int | None, list]:
     """Weights, optimisers and temperature from a committed warm start; the replay buffer starts empty and
     is refilled by the loaded policy for learning_starts steps (no updates) before training goes on."""
     state = torch.load(path, weights_only=True)
-    _check_same_settings(path, state, cfg)
+    changes = _precision_changes(state, _check_same_settings(path, state, cfg), int(state["total_steps"]))
     buffer = agent.buffer.state_dict()
     agent.load_state_dict_full({**state["agent"], "buffer": buffer})
     stepper.total_steps = int(state["total_steps"])
@@ -168,7 +184,13 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
             "note": "resumed without the replay buffer (refilled by the loaded policy for learning_starts steps)"}
     stepper.step(cfg.learning_starts, update=lambda: {})
     return (json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]), warm,
-            state.get("confirm_episodes"))
+            state.get("confirm_episodes"), changes)
+
+
+def _precision_changes(state: dict, change: dict | None, at_steps: int) -> list:
+    """The stored list of compute-setting changes, plus this resume's (at the env step it resumes from)."""
+    changes = json.loads(state.get("precision_changes", "[]"))
+    return changes + ([{"env_steps": at_steps, **change}] if change else [])
 
 
 CONFIRM_SEED_BASE = EVAL_SEED_BASE + 10_000  # confirmation episodes start from states no screening episode uses
@@ -192,10 +214,11 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
                 env.action_space.high, cfg, seed=seed)
     stepper = EnvStepper(env, agent, seed)
     ckpt_path, warm_path = work / "checkpoint.pt", task.expert_dir / WARM_START_FILE
-    history, best, wall, warm, confirm = [], {"return": -np.inf}, 0.0, None, spec.confirm_episodes
+    history, best, wall, warm, confirm, changes = [], {"return": -np.inf}, 0.0, None, spec.confirm_episodes, []
     if ckpt_path.exists():
         state = torch.load(ckpt_path, weights_only=True)
-        _check_same_settings(ckpt_path, state, cfg)
+        changes = _precision_changes(state, _check_same_settings(ckpt_path, state, cfg),
+                                     int(state["stepper"]["total_steps"]))
         agent.load_state_dict_full(state["agent"])
         stepper.load_state_dict(state["stepper"])
         torch.set_rng_state(state["torch_rng"])
@@ -203,7 +226,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         warm = json.loads(state.get("warm_started", "null"))
         confirm = _resumed_confirm(ckpt_path, state.get("confirm_episodes"), confirm)
     elif warm_path.exists() and warm_start_seed(warm_path) == seed:  # another seed's weights are no start for this one
-        history, best_return, wall, warm, stored = _load_warm_start(warm_path, agent, stepper, cfg, work)
+        history, best_return, wall, warm, stored, changes = _load_warm_start(warm_path, agent, stepper, cfg, work)
         best, confirm = {"return": best_return}, _resumed_confirm(warm_path, stored, confirm)
     confirm_envs = lockstep_envs(eval_env, lambda: make_env(task), confirm, batch_act=True) if confirm else None
     start = time.perf_counter() - wall
@@ -228,14 +251,14 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
                 **({"confirmed": f"{entry['confirm_return_mean']:.0f}"} if "confirm_return_mean" in entry else {}),
                 best=f"{best['return']:.0f}")
         state = _sac_resume_state(agent, stepper, history, best["return"], time.perf_counter() - start, cfg, warm,
-                                  confirm)
+                                  confirm, changes)
         atomic_write(ckpt_path, lambda f: torch.save(state, f), binary=True)  # noqa: B023 (written at once)
         small = {**_warm_start_state(state, work / "best"), "seed": seed}
         atomic_write(work / WARM_START_FILE, lambda f: torch.save(small, f), binary=True)  # noqa: B023
     bar.close()
     return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start,
             "sac": to_plain(cfg), "selection": {"eval_episodes": spec.eval_episodes, "confirm_episodes": confirm},
-            **({"warm_started": warm} if warm else {})}
+            **({"warm_started": warm} if warm else {}), **({"precision_changes": changes} if changes else {})}
 
 
 def _ppo_policy_export(model, vec_normalize, task_env) -> GaussianPolicy:
@@ -622,7 +645,8 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "expert_return_std": float(returns.std()), "random_return_mean": rand.return_mean,
         "random_return_std": rand.return_std, "versions": package_versions(),
         "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return",
-                                                      "sac", "warm_started", "selection") if k in training},
+                                                      "sac", "warm_started", "selection", "precision_changes")
+                              if k in training},
         "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
         **({"state_dtype": str(demos.qpos.dtype)} if demos.qpos is not None else {}),
         "source": "irlbench expert",

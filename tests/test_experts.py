@@ -403,3 +403,32 @@ def test_an_expert_training_without_a_bar_logs_each_evaluation_with_rate_and_eta
     assert len(lines) == 2
     assert lines[0].startswith("expert Pendulum-v1: 150/300 steps, recent ") and "best " in lines[0]
     assert "steps/s, ETA " in lines[0] and "ETA" not in lines[1]
+
+
+def test_an_expert_training_goes_on_under_another_precision_and_records_when(tmp_path):
+    """sac.precision changes how the update is computed, not what: a bf16 training may go on in fp32 (a CPU
+    that emulates bf16), recorded with the step it changed at; any other setting is still refused."""
+    from irlbench.errors import UserError
+    from irlbench.experts import with_expert_recipe
+
+    task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    bf16 = with_expert_recipe(task, sac={"precision": "bf16"})
+    work = tmp_path / "work"
+    train_expert(dataclasses.replace(bf16, expert=dataclasses.replace(bf16.expert, steps=150)), 0, False, work)
+    (work / "training.json").unlink()  # stopped after its first checkpoint
+    with pytest.raises(UserError, match=r"other SAC settings \(lr=0.001\) than this request's \(lr=0.002\)"):
+        train_expert(with_expert_recipe(task, sac={"lr": 2e-3}), 0, False, work)
+    train_expert(task, 0, False, work)  # the task's own fp32
+    summary = json.loads((work / "training.json").read_text())
+    assert [h["env_steps"] for h in summary["history"]] == [150, 300] and summary["sac"]["precision"] == "fp32"
+    assert summary["precision_changes"] == [{"env_steps": 150, "precision": "fp32", "was": {"precision": "bf16"}}]
+
+
+def test_native_bf16_is_read_off_the_cpu_flags():
+    from irlbench.sac.runtime import cpu_has_native_bf16
+
+    assert cpu_has_native_bf16("processor : 0\nflags\t\t: fpu sse2 avx2 fma\n") is False
+    assert cpu_has_native_bf16("flags\t: fpu avx2 avx512f avx512_bf16\n") is True
+    assert cpu_has_native_bf16("flags\t: fpu amx_tile amx_bf16\n") is True
+    assert cpu_has_native_bf16("processor : 0\nFeatures : fp asimd\n") is None  # not x86 Linux: cannot tell

@@ -22,6 +22,7 @@ from torch import nn
 
 from irlbench.sac import update as sac_update
 from irlbench.absorbing import is_absorbing
+from irlbench.sac.runtime import warn_if_bf16_is_emulated
 from irlbench.buffers import ReplayBuffer
 from irlbench.config import positive
 from irlbench.sac.flat import FlatAdam, FlatParameters
@@ -121,6 +122,7 @@ class SAC(nn.Module):
         self.actor_opt = FlatAdam(self.actor_flat, lr=cfg.actor_lr or cfg.lr, param_order=list(self.actor.parameters()))
         self.critic_opt = FlatAdam(self.critic_flat, lr=cfg.lr)
         self.alpha_opt = FlatAdam(FlatParameters([self.log_alpha]), lr=cfg.alpha_lr or cfg.lr)
+        warn_if_bf16_is_emulated(cfg.precision)
         self._manual = (sac_update.ManualSACUpdate(self, cfg.precision, absorbing=absorbing) if cfg.manual_gradients
                         and sac_update.supports(self.actor, self.critic, cfg.activation, cfg.critic_layer_norm)
                         else None)

@@ -32,6 +32,37 @@ def tune_allocator() -> bool:
                 and mallopt(_M_TOP_PAD, 16 << 20))
 
 
+BF16_CPU_FLAGS = ("avx512_bf16", "amx_bf16")  # x86 instructions that compute bf16 products natively
+
+
+def cpu_has_native_bf16(cpuinfo: str | None = None) -> bool | None:
+    """Whether this CPU multiplies bf16 natively (True/False on Linux x86, from /proc/cpuinfo's flags; None
+    where it cannot tell). Without it torch emulates bf16 matrix products: measured on an AVX2-only EPYC,
+    0.6 GFLOP/s against fp32's 9.1 for 256x256 products, so sac.precision=bf16 is ~6x slower there."""
+    if cpuinfo is None:
+        try:
+            cpuinfo = open("/proc/cpuinfo").read()
+        except OSError:
+            return None
+    flags = next((line.split(":", 1)[1].split() for line in cpuinfo.splitlines() if line.startswith("flags")), None)
+    if flags is None:
+        return None
+    return any(flag in flags for flag in BF16_CPU_FLAGS)
+
+
+_warned_bf16 = False
+
+
+def warn_if_bf16_is_emulated(precision: str) -> None:
+    """One stderr line per process when bf16 was asked for on a CPU that emulates it."""
+    global _warned_bf16
+    if precision == "bf16" and not _warned_bf16 and cpu_has_native_bf16() is False:
+        _warned_bf16 = True
+        print(f"irlbench: sac.precision=bf16 on a CPU without {' or '.join(BF16_CPU_FLAGS)}: bf16 products are "
+              "emulated here, several times slower than fp32 (sac.precision=fp32 is the faster choice)",
+              file=sys.stderr)
+
+
 def configure_process(threads: int | None = None) -> None:
     """One torch/OpenMP thread per process (on 2 cores, 2 threads collapse under contention; override
     with IRLBENCH_THREADS) and the allocator tuning above."""

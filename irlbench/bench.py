@@ -7,7 +7,6 @@ settings (one update per env step, one torch thread), into results/bench/measure
 
 from __future__ import annotations
 
-import platform
 import time
 from pathlib import Path
 from dataclasses import replace
@@ -21,7 +20,7 @@ import yaml
 from irlbench.config import build_dataclass
 from irlbench.envs import get_task, make_env, task_names
 from irlbench.runs import git_commit, package_versions, write_text
-from irlbench.sac.runtime import configure_process, denormals_flushed
+from irlbench.sac.runtime import configure_process, cpu_model, denormals_flushed
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 
@@ -46,7 +45,7 @@ def measure_speed(tasks: list[str] | None = None, steps: int = 1000) -> dict:
     for name in tasks or task_names():
         speeds[name] = round(sac_steps_per_second(name, steps), 1)
         print(f"{name:<22} {speeds[name]:>7.1f} env steps/s (SAC, 1 update/step, 1 thread)", flush=True)
-    return {"env_steps_per_s": speeds, "machine": platform.processor() or platform.machine(),
+    return {"env_steps_per_s": speeds, "machine": cpu_model(),
             "commit": git_commit(), "versions": package_versions()}
 
 
@@ -432,7 +431,7 @@ def write_evaluation_bench(tasks: list[str] | None, rounds: int = 3) -> Path:
               f"{row['env_steps']} steps; returns differ by <= {row['max_return_difference']:.2g})", flush=True)
         rows.append(row)
     out = REPO_ROOT / "results" / "bench" / "evaluation.csv"
-    frame = pd.DataFrame(rows).assign(commit=git_commit(), machine=platform.processor() or platform.machine())
+    frame = pd.DataFrame(rows).assign(commit=git_commit(), machine=cpu_model())
     write_text(out, frame.to_csv(index=False))
     return out
 
@@ -476,7 +475,7 @@ def write_sweep_bench(runs: int, steps: int, workers: int = 2) -> Path:
     from irlbench.runs import REPO_ROOT
 
     row = {**sweep_throughput(runs=runs, steps=steps, workers=workers), "commit": git_commit(),
-           "machine": platform.processor() or platform.machine()}
+           "machine": cpu_model()}
     tag = f"{workers}_workers"
     print(f"{row['runs']} {row['algo']} runs on {row['task']}, {row['steps']} steps each: 1 worker "
           f"{row['wall_s_1_worker']:.1f} s, {workers} workers {row[f'wall_s_{tag}']:.1f} s: "
@@ -582,7 +581,7 @@ def methods_bench(methods: list[str] | None = None, task_name: str = "Hopper-v4"
     out = Path(out) if out else REPO_ROOT / "results" / "bench" / "methods.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
     rows = []
-    meta = {"commit": git_commit(), "machine": platform.machine()}
+    meta = {"commit": git_commit(), "machine": cpu_model()}
     for name in methods or sac_based_methods():
         row = {**method_bench(name, task_name, window=window, rounds=rounds), **meta}
         append_row(out, list(row), row)
@@ -607,6 +606,7 @@ def write_method_speeds(rows: list[dict]) -> Path:
         per_step_ms = row["method_ms_per_step"] + row["eval_ms_per_step_max"]
         speeds.setdefault(row["algo"], {})[row["task"]] = round(1000.0 / per_step_ms, 1)
     data["method_env_steps_per_s"] = speeds
+    data["method_speeds_machine"] = cpu_model()
     # the code the rows measured (taken before the bench wrote its own rows, which dirty the tree)
     data["method_speeds_commit"] = ",".join(sorted({str(r["commit"]) for r in rows if "commit" in r})) or git_commit()
     write_speed(path, data)
@@ -623,7 +623,7 @@ def write_side_by_side(steps: int, phases: bool = True) -> list[tuple[str, Any, 
 
     table = pd.DataFrame(side_by_side(steps=steps))
     table["peak_rss_mib_1M_buffer"] = round(peak_memory_mib(), 1)
-    stamp = {"machine": platform.processor() or platform.machine(), "commit": git_commit(),
+    stamp = {"machine": cpu_model(), "commit": git_commit(),
              "versions": str(package_versions())}
     out = REPO_ROOT / "results" / "bench" / "sac_bench.csv"
     written = [("SAC beside SB3:", table.assign(**stamp), out)]
@@ -650,7 +650,8 @@ def update_speed_file(tasks: list[str] | None, steps: int, into_tables: bool) ->
         out = TABLES_DIR / SPEED_FILE
         if out.exists():
             kept = load_yaml(out)
-            data.update({k: kept[k] for k in ("method_env_steps_per_s", "method_speeds_commit") if k in kept})
+            data.update({k: kept[k] for k in ("method_env_steps_per_s", "method_speeds_commit", "method_speeds_machine")
+                         if k in kept})
     else:
         out = REPO_ROOT / "results" / "bench" / SPEED_FILE
     write_speed(out, data)

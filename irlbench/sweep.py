@@ -272,6 +272,13 @@ def measured_speed() -> dict[str, float]:
     return (load_yaml(path).get("env_steps_per_s", {}) or {}) if path.exists() else {}
 
 
+def speed_machines() -> set[str]:
+    """The machines tables/measured_speed.yaml's speeds were measured on (its `machine` stamps)."""
+    path = TABLES_DIR / SPEED_FILE
+    data = load_yaml(path) if path.exists() else {}
+    return {str(data[k]) for k in ("machine", "method_speeds_machine") if data.get(k)}
+
+
 def measured_method_speed() -> dict[str, dict[str, float]]:
     """Method -> task -> budget steps/s with evaluation (`irlbench bench --methods --update-estimates`)."""
     path = TABLES_DIR / SPEED_FILE
@@ -355,8 +362,12 @@ def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str |
                 at_sac_speed.add(r.algo)
         else:
             unknown.add(r.task)
+    from irlbench.sac.runtime import cpu_model
+
+    here = cpu_model()
     return {"runs": len(runs), "offline_runs": offline, "env_steps": env_steps, "hours": hours,
             "complete_runs": complete, "partial_runs": partial,
+            "speeds_from_other_machine": sorted(m for m in speed_machines() if m != here), "this_machine": here,
             "tasks_without_speed": sorted(unknown), "methods_at_sac_speed": sorted(at_sac_speed)}
 
 
@@ -373,8 +384,11 @@ def describe_cost(cost: dict, workers: int) -> str:
     if cost["offline_runs"]:
         parts.append(f"{cost['offline_runs']} offline{left}, whose gradient updates the hours leave out")
     runs = f"{cost['runs']} run{'s' if cost['runs'] != 1 else ''}" + (f" ({'; '.join(parts)})" if parts else "")
+    other = cost.get("speeds_from_other_machine")
+    where = (f"the speeds measured on {' and '.join(other)} (not this machine, {cost['this_machine']}; "
+             "`irlbench bench --speed --update-estimates` re-measures)" if other else "this machine's measured speed")
     line = (f"{runs}, {cost['env_steps']:,} env steps{left} of the online ones, "
-            f"~{_duration(cost['hours'])} of one core at this machine's measured speed "
+            f"~{_duration(cost['hours'])} of one core at {where} "
             f"(~{_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
     if cost["methods_at_sac_speed"]:
         line += (f"; {', '.join(cost['methods_at_sac_speed'])} counted at SAC's speed (not measured: "

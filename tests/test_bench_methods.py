@@ -64,6 +64,9 @@ def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypa
     # the estimate names the code its rows measured, not the tree the bench's own rows then dirtied
     assert (tmp_path / "results" / "bench" / "methods.csv").read_text().splitlines()[-1].split(",")[-2] == "abc123"
     assert yaml.safe_load((tables / "measured_speed.yaml").read_text())["method_speeds_commit"] == "abc123"
+    from irlbench.sac.runtime import cpu_model  # and the machine, so an estimate read elsewhere says so
+
+    assert yaml.safe_load((tables / "measured_speed.yaml").read_text())["method_speeds_machine"] == cpu_model()
     assert after["hours"] == pytest.approx(10_000 / rate / 3600)
     # another task of the same method: its slowdown against SAC carried over to that task's SAC speed
     hop = sweep.estimate([sweep.RunSpec("gail", "Hopper-v4", 0, 10_000, {})])

@@ -161,3 +161,19 @@ def test_the_cost_estimate_leaves_out_what_the_results_folder_has_done(tmp_path)
     assert "4 runs (1 complete, 2 to resume), 2,350 env steps left" in sweep.describe_cost(left, 1)
     (folder(3) / "status.json").write_text("{not json")
     assert sweep.run_progress(runs[3], "s", tmp_path) == ("new", 0)
+
+
+def test_the_cost_estimate_says_when_its_speeds_were_measured_on_another_machine(tmp_path, monkeypatch):
+    import irlbench.sac.runtime as runtime
+    from irlbench import sweep
+
+    assert runtime.cpu_model("processor\t: 0\nmodel name\t: AMD EPYC 9B14\nflags : avx2\n") == "AMD EPYC 9B14"
+    (tmp_path / sweep.SPEED_FILE).write_text("env_steps_per_s: {Pendulum-v1: 1000.0}\nmachine: Intel Xeon 8481C\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    runs = [sweep.RunSpec("gail", "Pendulum-v1", 0, 3600, {})]
+    monkeypatch.setattr(runtime, "cpu_model", lambda: "Intel Xeon 8481C")
+    same = sweep.describe_cost(sweep.estimate(runs), 1)
+    assert "~1 min of one core at this machine's measured speed" in same and "not this machine" not in same
+    monkeypatch.setattr(runtime, "cpu_model", lambda: "AMD EPYC 9B14")
+    other = sweep.describe_cost(sweep.estimate(runs), 1)
+    assert "at the speeds measured on Intel Xeon 8481C (not this machine, AMD EPYC 9B14; `irlbench bench" in other

@@ -50,6 +50,20 @@ def cpu_has_native_bf16(cpuinfo: str | None = None) -> bool | None:
     return any(flag in flags for flag in BF16_CPU_FLAGS)
 
 
+def cpu_model(cpuinfo: str | None = None) -> str:
+    """The CPU's model name (/proc/cpuinfo), else the platform's machine type: what measured speeds are
+    stamped with, so an estimate can tell it is read on another machine."""
+    import platform
+
+    if cpuinfo is None:
+        try:
+            cpuinfo = open("/proc/cpuinfo").read()
+        except OSError:
+            cpuinfo = ""
+    name = next((line.split(":", 1)[1].strip() for line in cpuinfo.splitlines() if line.startswith("model name")), "")
+    return name or platform.processor() or platform.machine()
+
+
 _warned_bf16 = False
 
 

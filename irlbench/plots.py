@@ -34,28 +34,59 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
     import matplotlib.ticker
 
     tasks = sorted(df["task"].unique())
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
+    algos = sorted(df["algo"].unique())
+    colours = algo_colours(algos)
+    outside = len(algos) > 6  # a legend of many methods would cover the curves
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks) + 2.2 * outside, 3.4), squeeze=False)
     for ax, task in zip(axes[0], tasks):
         sub = df[df["task"] == task]
-        # online methods are drawn against env steps; purely offline ones against updates
         for algo, group in sorted(sub.groupby("algo")):
-            x_col = "env_steps" if group["env_steps"].max() > 0 else "updates"
-            curve = on_common_points(group, x_col).groupby(x_col)["return_mean"].agg(["mean", "std", "count"]).reset_index()
+            if is_offline_curve(group):
+                offline_reference(ax, algo, group, colours[algo])
+                continue
+            curve = on_common_points(group, "env_steps").groupby("env_steps")["return_mean"].agg(["mean", "std"]).reset_index()
             std = curve["std"].fillna(0.0)
-            label = f"{algo} (x: {x_col.replace('_', ' ')})" if x_col == "updates" else algo
-            ax.plot(curve[x_col], curve["mean"], label=label)
-            ax.fill_between(curve[x_col], curve["mean"] - std, curve["mean"] + std, alpha=0.2)
+            ax.plot(curve["env_steps"], curve["mean"], label=algo, color=colours[algo])
+            ax.fill_between(curve["env_steps"], curve["mean"] - std, curve["mean"] + std, alpha=0.2, color=colours[algo])
         if expert_returns and task in expert_returns and np.isfinite(expert_returns[task]):
             ax.axhline(expert_returns[task], color="k", linestyle="--", linewidth=1, label="expert")
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))  # env-step labels of 6 digits overlap
         ax.set_title(task)
-        ax.set_xlabel("training steps")
+        ax.set_xlabel("env steps")
         ax.set_ylabel("return (true reward, deterministic)")
-        ax.legend(fontsize=7)
+        if not outside:
+            ax.legend(fontsize=7)
+    if outside:  # one legend for every panel, beside the last
+        handles = {label: h for ax in axes[0] for h, label in zip(*ax.get_legend_handles_labels())}
+        axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     return save_figure(fig, out)
+
+
+def algo_colours(algos: list[str]) -> dict[str, tuple]:
+    """One colour per method, the same in every panel (tab10, tab20 beyond ten methods)."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10" if len(algos) <= 10 else "tab20"]
+    return {algo: cmap(i % cmap.N) for i, algo in enumerate(algos)}
+
+
+def is_offline_curve(group: pd.DataFrame) -> bool:
+    """A purely offline method's rows (it never steps the env): its x would be updates, not env steps."""
+    return bool(group["env_steps"].max() <= 0)
+
+
+def offline_reference(ax, algo: str, group: pd.DataFrame, colour) -> None:
+    """An offline method on an env-step axis: its final return (mean over seeds, band of one std) as a
+    horizontal line, as papers draw BC; its curve against updates is in the run's own evals.csv."""
+    finals = group.sort_values("updates").groupby("seed")["return_mean"].last()
+    mean, std = float(finals.mean()), float(finals.std()) if len(finals) > 1 else 0.0
+    updates = int(group["updates"].max())
+    ax.axhline(mean, color=colour, linestyle=":", linewidth=1.5,
+               label=f"{algo} (offline: final after {updates:,} updates)")
+    ax.axhspan(mean - std, mean + std, color=colour, alpha=0.08)
 
 
 def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: list[int] | None = None) -> list[Path]:
@@ -168,8 +199,8 @@ def _limit_to_means(ax, means: list[np.ndarray]) -> None:
 
 
 def band_curves_figure(df: pd.DataFrame, task: str, expert_return: float | None = None):
-    """One task's reward curves, mean and 95% CI over seeds: against env steps (updates for a purely offline
-    method, named in its label) on the left, against wall time on the right."""
+    """One task's reward curves, mean and 95% CI over seeds: against env steps on the left (a purely offline
+    method as a line at its final return), against wall time on the right."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,12 +210,17 @@ def band_curves_figure(df: pd.DataFrame, task: str, expert_return: float | None 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
     for ax, x in zip(axes, ("steps", "wall_s")):
         means = []
-        for algo, group in sorted(df[df["task"] == task].groupby("algo")):
-            x_col = "wall_s" if x == "wall_s" else ("env_steps" if group["env_steps"].max() > 0 else "updates")
+        sub = df[df["task"] == task]
+        colours = algo_colours(sorted(sub["algo"].unique()))
+        for algo, group in sorted(sub.groupby("algo")):
+            if x != "wall_s" and is_offline_curve(group):
+                offline_reference(ax, algo, group, colours[algo])
+                means.append(np.array([group.sort_values("updates").groupby("seed")["return_mean"].last().mean()]))
+                continue
+            x_col = "wall_s" if x == "wall_s" else "env_steps"
             curve = band_curves(group, x_col)
-            label = f"{algo} (x: updates)" if x_col == "updates" else algo
-            line, = ax.plot(curve[x_col], curve["mean"], label=label)
-            ax.fill_between(curve[x_col], curve["low"], curve["high"], alpha=0.2, color=line.get_color())
+            ax.plot(curve[x_col], curve["mean"], label=algo, color=colours[algo])
+            ax.fill_between(curve[x_col], curve["low"], curve["high"], alpha=0.2, color=colours[algo])
             means.append(curve["mean"].to_numpy())
         if expert_return is not None and np.isfinite(expert_return):
             ax.axhline(expert_return, color="k", linestyle="--", linewidth=1, label="expert")

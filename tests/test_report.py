@@ -176,3 +176,26 @@ def test_curves_average_seeds_only_on_points_every_seed_has():
     assert aligned.groupby("env_steps")["seed"].nunique().eq(2).all()  # no point stands for one seed only
     at = {x: g.set_index("seed")["return_mean"].to_dict() for x, g in aligned.groupby("env_steps")}
     assert at[100.0] == {0: 0.0, 1: 2.0} and at[150.0] == {0: 10.0, 1: 30.0}
+
+
+def test_an_offline_method_is_drawn_at_its_final_return_on_the_env_step_axis(tmp_path):
+    """BC never steps the env: on an env-step axis it is a line at its seeds' mean final return (not a curve
+    against updates sharing the axis with env steps), the same colour in every panel."""
+    import pandas as pd
+    from matplotlib.lines import Line2D
+
+    from irlbench.plots import band_curves_figure
+
+    rows = [{"algo": "bc", "task": "T", "seed": s, "env_steps": 0, "updates": u, "wall_s": u / 100.0,
+             "return_mean": r} for s, finals in ((0, (5.0, 40.0)), (1, (7.0, 60.0))) for u, r in zip((100, 200), finals)]
+    rows += [{"algo": "gail", "task": "T", "seed": s, "env_steps": e, "updates": e, "wall_s": e / 10.0,
+              "return_mean": e / 10.0} for s in (0, 1) for e in (0, 500, 1000)]
+    fig = band_curves_figure(pd.DataFrame(rows), "T")
+    steps_axis = fig.axes[0]
+    bc = [line for line in steps_axis.get_lines() if line.get_label().startswith("bc")]
+    assert len(bc) == 1 and bc[0].get_label() == "bc (offline: final after 200 updates)"
+    assert list(bc[0].get_ydata()) == [50.0, 50.0]  # mean of the finals 40 and 60, flat
+    gail = next(line for line in steps_axis.get_lines() if line.get_label() == "gail")
+    assert max(gail.get_xdata()) == 1000 and isinstance(gail, Line2D)
+    wall = [line.get_label() for line in fig.axes[1].get_lines()]
+    assert "bc" in wall  # against wall time the offline curve is drawn as it went

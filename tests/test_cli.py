@@ -175,9 +175,10 @@ def test_a_sweep_spreads_over_the_usable_cores_by_default(monkeypatch, capsys):
     assert "--workers must be a positive integer, got 0" in capsys.readouterr().err
 
 
-def test_a_sweep_runs_only_the_named_runs_in_their_order(capsys):
+def test_a_sweep_runs_only_the_named_runs_in_their_order(capsys, tmp_path):
+    # an empty results root: the committed results/table1-cpu runs would count as complete
     assert main(["sweep", "--suite", "table1", "--scale", "cpu", "--only", "gail:Hopper-v4:2", "--only",
-                 "bc:Walker2d-v4", "--dry-run"]) == 0
+                 "bc:Walker2d-v4", "--dry-run", "--results", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[:4] for line in lines[:-1]] == [
         ["gail", "Hopper-v4", "seed", "2"], ["bc", "Walker2d-v4", "seed", "0"], ["bc", "Walker2d-v4", "seed", "1"],

@@ -4,8 +4,9 @@ import sys
 import numpy as np, torch
 from irlbench.envs import get_task, make_env
 from irlbench.policy_file import load_policy, policy_act_fn
+from irlbench.runs import REPO_ROOT
 env = make_env(get_task("Hopper-v4"))
-for name, folder in (("sac (committed)", "/work/main/envs/experts/Hopper-v4"), ("ppo (7e0889e^)", "/tmp/ppo_hopper")):
+for name, folder in (("sac (committed)", REPO_ROOT / "envs/experts/Hopper-v4"), ("ppo (7e0889e^)", "/tmp/ppo_hopper")):
     act = policy_act_fn(load_policy(folder))
     for sigma in (0.0, 0.1, 0.2, 0.3):
         rng = np.random.default_rng(0)

@@ -38,8 +38,11 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
     colours = algo_colours(algos)
     outside = len(algos) > 6  # a legend of many methods would cover the curves
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks) + 2.2 * outside, 3.4), squeeze=False)
+    longest = df.loc[df["env_steps"] > 0, "env_steps"].max()  # the x range of a panel with offline lines only
     for ax, task in zip(axes[0], tasks):
         sub = df[df["task"] == task]
+        if not (sub["env_steps"] > 0).any() and np.isfinite(longest):
+            ax.set_xlim(0, longest)
         for algo, group in sorted(sub.groupby("algo")):
             if is_offline_curve(group):
                 offline_reference(ax, algo, group, colours[algo])

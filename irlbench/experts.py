@@ -99,11 +99,20 @@ WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no 
 
 
 def _sac_resume_state(agent: SAC, stepper: EnvStepper, history: list, best: float, wall: float, cfg: SACConfig,
-                      warm_started: dict | None, confirm: int, precision_changes: list) -> dict:
+                      warm_starts: list, confirm: int, precision_changes: list) -> dict:
     return {"agent": agent.state_dict_full(), "stepper": stepper.state_dict(), "torch_rng": torch.get_rng_state(),
             "history": json.dumps(history), "best_return": best, "wall_s": wall, "sac_config": json.dumps(to_plain(cfg)),
-            "warm_started": json.dumps(warm_started), "confirm_episodes": confirm,
+            "warm_starts": json.dumps(warm_starts), "confirm_episodes": confirm,
             "precision_changes": json.dumps(precision_changes)}
+
+
+def _stored_warm_starts(state: dict) -> list:
+    """Every warm start a training went through, oldest first. Checkpoints and warm starts written before the
+    list held one `warm_started` record (or none), and warm-start files none of the training's earlier ones."""
+    if "warm_starts" in state:
+        return json.loads(state["warm_starts"])
+    single = json.loads(state.get("warm_started", "null"))
+    return [single] if single else []
 
 
 def _warm_start_state(full: dict, best_folder: Path) -> dict:
@@ -113,7 +122,7 @@ def _warm_start_state(full: dict, best_folder: Path) -> dict:
     best = torch.load(best_folder / POLICY_FILE, weights_only=True) if (best_folder / POLICY_FILE).exists() else {}
     return {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
             **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed", "confirm_episodes",
-                                    "precision_changes") if k in full}}
+                                    "precision_changes", "warm_starts") if k in full}}
 
 
 def warm_start_seed(path: Path) -> int:
@@ -168,7 +177,7 @@ def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> dict | None
 
 
 def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
-                     work: Path) -> tuple[list, float, float, dict, int | None, list]:
+                     work: Path) -> tuple[list, float, float, list, int | None, list]:
     """Weights, optimisers and temperature from a committed warm start; the replay buffer starts empty and
     is refilled by the loaded policy for learning_starts steps (no updates) before training goes on."""
     state = torch.load(path, weights_only=True)
@@ -183,7 +192,8 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
     warm = {"from_steps": stepper.total_steps, "file": str(path.name),
             "note": "resumed without the replay buffer (refilled by the loaded policy for learning_starts steps)"}
     stepper.step(cfg.learning_starts, update=lambda: {})
-    return (json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]), warm,
+    return (json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]),
+            _stored_warm_starts(state) + [warm],
             state.get("confirm_episodes"), changes)
 
 
@@ -214,7 +224,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
                 env.action_space.high, cfg, seed=seed)
     stepper = EnvStepper(env, agent, seed)
     ckpt_path, warm_path = work / "checkpoint.pt", task.expert_dir / WARM_START_FILE
-    history, best, wall, warm, confirm, changes = [], {"return": -np.inf}, 0.0, None, spec.confirm_episodes, []
+    history, best, wall, warm, confirm, changes = [], {"return": -np.inf}, 0.0, [], spec.confirm_episodes, []
     if ckpt_path.exists():
         state = torch.load(ckpt_path, weights_only=True)
         changes = _precision_changes(state, _check_same_settings(ckpt_path, state, cfg),
@@ -223,7 +233,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
         stepper.load_state_dict(state["stepper"])
         torch.set_rng_state(state["torch_rng"])
         history, best, wall = json.loads(state["history"]), {"return": float(state["best_return"])}, float(state["wall_s"])
-        warm = json.loads(state.get("warm_started", "null"))
+        warm = _stored_warm_starts(state)
         confirm = _resumed_confirm(ckpt_path, state.get("confirm_episodes"), confirm)
     elif warm_path.exists() and warm_start_seed(warm_path) == seed:  # another seed's weights are no start for this one
         history, best_return, wall, warm, stored, changes = _load_warm_start(warm_path, agent, stepper, cfg, work)
@@ -258,7 +268,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     bar.close()
     return {"history": history, "best_return": best["return"], "wall_s": time.perf_counter() - start,
             "sac": to_plain(cfg), "selection": {"eval_episodes": spec.eval_episodes, "confirm_episodes": confirm},
-            **({"warm_started": warm} if warm else {}), **({"precision_changes": changes} if changes else {})}
+            **({"warm_starts": warm} if warm else {}), **({"precision_changes": changes} if changes else {})}
 
 
 def _ppo_policy_export(model, vec_normalize, task_env) -> GaussianPolicy:
@@ -637,6 +647,8 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
     env = make_env(task)
     rand = random_policy_return(env, n_episodes=10, seed=seed)
     returns = demos.episode_returns()
+    if "warm_started" in training:  # a training summary written before warm starts were a list
+        training = {**training, "warm_starts": [training["warm_started"]]}
     if demos.qpos is not None:  # float32 halves the states' bytes; a reset to them is then within ~1e-6
         demos.qpos, demos.qvel = (np.asarray(a, task.expert.state_dtype) for a in (demos.qpos, demos.qvel))
     demos.meta = {
@@ -645,7 +657,7 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         "expert_return_std": float(returns.std()), "random_return_mean": rand.return_mean,
         "random_return_std": rand.return_std, "versions": package_versions(),
         "expert_training": {k: training[k] for k in ("algo", "steps", "seed", "best_return", "wall_s", "target_return",
-                                                      "sac", "warm_started", "selection", "precision_changes")
+                                                      "sac", "warm_starts", "selection", "precision_changes")
                               if k in training},
         "has_mujoco_state": demos.qpos is not None and is_mujoco(env), "has_sim_state": demos.qpos is not None,
         **({"state_dtype": str(demos.qpos.dtype)} if demos.qpos is not None else {}),

@@ -379,7 +379,8 @@ def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fre
     train_expert(longer, 0, False, second)
     summary = json.loads((second / "training.json").read_text())
     assert [h["env_steps"] for h in summary["history"]] == [150, 300]
-    assert summary["warm_started"]["from_steps"] == 150 and "without the replay buffer" in summary["warm_started"]["note"]
+    [warm] = summary["warm_starts"]
+    assert warm["from_steps"] == 150 and "without the replay buffer" in warm["note"]
     assert summary["sac"]["hidden_sizes"] == [16, 16]
     # a warm start of other SAC settings is refused, not silently mixed in
     other = dataclasses.replace(longer, expert=dataclasses.replace(longer.expert, sac={**longer.expert.sac, "lr": 1e-4}))
@@ -390,8 +391,38 @@ def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fre
     # another seed's training does not start from this seed's weights: it trains from scratch
     train_expert(longer, 1, False, tmp_path / "machine4")
     other_seed = json.loads((tmp_path / "machine4" / "training.json").read_text())
-    assert "warm_started" not in other_seed and [h["env_steps"] for h in other_seed["history"]] == [150, 300]
+    assert "warm_starts" not in other_seed and [h["env_steps"] for h in other_seed["history"]] == [150, 300]
     assert experts.warm_start_seed(path) == 0
+
+
+def test_a_training_warm_started_twice_records_both_warm_starts(tmp_path, monkeypatch):
+    """A training moved to a fresh machine twice lost its buffer twice: its summary names both warm starts."""
+    import irlbench.envs
+    import irlbench.experts as experts
+
+    monkeypatch.setattr(irlbench.envs, "EXPERTS_DIR", tmp_path / "experts")
+    task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    machines = [tmp_path / f"machine{i}" for i in range(3)]
+    for i, work in enumerate(machines):
+        longer = dataclasses.replace(task, expert=dataclasses.replace(task.expert, steps=150 * (i + 1)))
+        train_expert(longer, 0, False, work)  # goes on from the warm start the last machine exported
+        monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None, work=work: work)
+        experts.export_warm_start(longer, 0)
+    summary = json.loads((machines[2] / "training.json").read_text())
+    assert [w["from_steps"] for w in summary["warm_starts"]] == [150, 300]
+    assert [h["env_steps"] for h in summary["history"]] == [150, 300, 450]
+
+
+def test_a_checkpoint_of_the_single_warm_start_record_reads_as_a_list():
+    """Checkpoints and summaries written before the list (one `warm_started` record) keep their record."""
+    from irlbench.experts import _stored_warm_starts
+
+    record = {"from_steps": 790000, "file": "sac_warm_start.pt", "note": "resumed without the replay buffer"}
+    assert _stored_warm_starts({"warm_started": json.dumps(record)}) == [record]
+    assert _stored_warm_starts({"warm_started": json.dumps(None)}) == []
+    assert _stored_warm_starts({}) == []
+    assert _stored_warm_starts({"warm_starts": json.dumps([record, record])}) == [record, record]
 
 
 def test_an_expert_training_without_a_bar_logs_each_evaluation_with_rate_and_eta(tmp_path, capsys):

@@ -111,13 +111,18 @@ HalfCheetah-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, far below the paper's SAC expert (12266). Committed: 1M
-    # steps in 25 min here, best evaluation 1858.5; 25 deterministic demos 1847.2 +- 26.4.
-    algo: ppo
+    # Committed: irlbench's SAC at the SAC paper's settings (Walker2d-v4's), seed 0, 1M steps, a new best kept only
+    # if 25 more episodes confirm it; 12549 s of training over three machines, with two warm starts (no replay
+    # buffer: at 720k, where it also went from bf16 to fp32, and at 790k; training.json `warm_starts`). Best
+    # confirmed mean 8622.2 (at 890k); its 25 deterministic demos 8601.7 +- 132.5, all 1000 steps
+    # (8265.6-8779.8): 70.1% of the paper's 12266.1, short of the goal (11650) by 3048.3. The same training goes on
+    # to 2M (sac_warm_start.pt beside it: `irlbench expert --env HalfCheetah-v4 --algo sac --steps 2000000
+    # --work <dir> --out <dir>`). Before (in git history): SB3 PPO 1M, 25 min, demos 1847.2 +- 26.4.
+    algo: sac
     steps: 1000000
     eval_every: 10000
     n_demos: 25
-    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos); the PPO demos: float64
+    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos; float32: 5.0 MB)
     target_return: 11650        # 95% of the paper's 12266.1
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)

@@ -143,6 +143,8 @@ Ant-v4:
     # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in
     # 38 min here, best evaluation 4490.4; 15 deterministic demos (not 25: with float64 qpos/qvel 25 made a
     # 7.6 MB file, 15 make 4.4 MB) 3526.2 +- 1465.2 (10 walk at 4213-4650; 5 fall or stall at 406-3573).
+    # Training (issue 18): irlbench's SAC at the SAC paper's settings, seed 0, confirm 25, `irlbench expert --env
+    # Ant-v4 --algo sac --steps 1000000 --work <dir> --out <dir>`; its warm start sac_warm_start.pt is committed.
     algo: ppo
     steps: 1000000
     eval_every: 10000

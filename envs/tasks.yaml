@@ -111,18 +111,19 @@ HalfCheetah-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # Committed: irlbench's SAC at the SAC paper's settings (Walker2d-v4's), seed 0, 1M steps, a new best kept only
-    # if 25 more episodes confirm it; 12549 s of training over three machines, with two warm starts (no replay
-    # buffer: at 720k, where it also went from bf16 to fp32, and at 790k; training.json `warm_starts`). Best
-    # confirmed mean 8622.2 (at 890k); its 25 deterministic demos 8601.7 +- 132.5, all 1000 steps
-    # (8265.6-8779.8): 70.1% of the paper's 12266.1, short of the goal (11650) by 3048.3. The same training goes on
-    # to 2M (sac_warm_start.pt beside it: `irlbench expert --env HalfCheetah-v4 --algo sac --steps 2000000
-    # --work <dir> --out <dir>`). Before (in git history): SB3 PPO 1M, 25 min, demos 1847.2 +- 26.4.
+    # Committed: irlbench's SAC at the SAC paper's settings (Walker2d-v4's), seed 0, 1.9M steps, a new best kept
+    # only if 25 more episodes confirm it; 26969 s of training over three machines, with two warm starts (no replay
+    # buffer: at 720k, where it also went from bf16 to fp32, and at 790k; training.json `warm_starts`); extended
+    # from 1M, then stopped at 1.9M (not 2M) to end within a session. Best confirmed mean 10037.0 (at 1.88M); its
+    # 25 deterministic demos 10036.8 +- 30.8, all 1000 steps (9978.6-10077.6): 81.8% of the paper's 12266.1, short
+    # of the goal (11650) by 1613.2. sac_warm_start.pt beside it (1.9M) lets it go on: `irlbench expert --env
+    # HalfCheetah-v4 --algo sac --steps 3000000 --work <dir> --out <dir>`. Before (in git history): SAC 1M,
+    # demos 8601.7 +- 132.5; SB3 PPO 1M, 25 min, demos 1847.2 +- 26.4.
     algo: sac
-    steps: 1000000
+    steps: 1900000
     eval_every: 10000
     n_demos: 25
-    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos; float32: 5.0 MB)
+    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos; float32: 5.5 MB)
     target_return: 11650        # 95% of the paper's 12266.1
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
@@ -144,7 +145,9 @@ Ant-v4:
     # 38 min here, best evaluation 4490.4; 15 deterministic demos (not 25: with float64 qpos/qvel 25 made a
     # 7.6 MB file, 15 make 4.4 MB) 3526.2 +- 1465.2 (10 walk at 4213-4650; 5 fall or stall at 406-3573).
     # Training (issue 18): irlbench's SAC at the SAC paper's settings, seed 0, confirm 25, `irlbench expert --env
-    # Ant-v4 --algo sac --steps 1000000 --work <dir> --out <dir>`; its warm start sac_warm_start.pt is committed.
+    # Ant-v4 --algo sac --steps 3000000 --work <dir> --out <dir>` (extended from 1M at 370k: it stood at the ~1000
+    # alive plateau to ~390k); its warm start sac_warm_start.pt is committed. When it ends: state_dtype float32,
+    # and demo_selection's min_return restated for it.
     algo: ppo
     steps: 1000000
     eval_every: 10000

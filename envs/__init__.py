@@ -16,6 +16,7 @@ EXPERTS_DIR = Path(__file__).with_name("experts")
 
 EXPERT_ALGOS = ("sac", "ppo", "exact", "maze_walker", "tracks")
 TABULAR_EXPERTS = ("exact", "tracks")  # tasks whose MDP is an exact table
+DEMO_STORAGES = ("arrays", "replay")  # how a task's demo file holds its episodes (ExpertSpec.demo_storage)
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,11 @@ class ExpertSpec:
     deterministic_demos: bool = True  # mean actions (True) or sampled actions for the demos
     state_dtype: str = "float64"      # the demos' qpos/qvel: float64 (exact resets) or float32 (half the bytes; a
                                       # reset lands within ~1e-6 of the state), for demo files within 6 MB
+    demo_storage: str = "arrays"      # "arrays": the file holds observations and states; "replay": only the actions,
+                                      # rewards and flags, and a load rebuilds observations and (float64) states by
+                                      # replaying the actions from the episodes' seeded resets, checked bit for bit
+                                      # against the stored rewards and last observations (Humanoid: 376-dim
+                                      # observations would make 25 demos ~38 MB)
     target_return: float | None = None  # what we aim for; recorded, never faked
     sac: dict = field(default_factory=dict)  # SAC overrides for expert training
     ppo: dict = field(default_factory=dict)  # PPO hyperparameters (ppo experts only)
@@ -56,6 +62,12 @@ class ExpertSpec:
                  eval_episodes=self.eval_episodes, n_demos=self.n_demos)
         if self.state_dtype not in ("float64", "float32"):
             raise UserError(f"expert.state_dtype must be float64 or float32, got {self.state_dtype!r}")
+        if self.demo_storage not in DEMO_STORAGES:
+            raise UserError(f"expert.demo_storage must be one of {', '.join(DEMO_STORAGES)}, got {self.demo_storage!r}")
+        if self.demo_storage == "replay" and (self.algo in TABULAR_EXPERTS or self.state_dtype != "float64"):
+            raise UserError(f"expert.demo_storage replay rebuilds a policy's episodes in a simulator, with exact "
+                            f"(float64) states: it takes expert.algo sac, ppo or maze_walker and no state_dtype, "
+                            f"got algo {self.algo!r}, state_dtype {self.state_dtype!r}")
         if not isinstance(self.confirm_episodes, int) or self.confirm_episodes < 0:
             raise UserError(f"expert.confirm_episodes must be an integer >= 0 (0: no confirmation), "
                             f"got {self.confirm_episodes!r}")

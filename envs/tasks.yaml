@@ -177,6 +177,10 @@ Humanoid-v4:
     target_return: 5200         # 95% of the paper's 5501.0
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
+    # 376-dim observations: 25 full episodes with observations and states stored would be ~40 MB; replay storage
+    # keeps the actions (executed, sampled, raw means), rewards and flags, and a load rebuilds the rest (data.py).
+    # The committed placeholder predates it (arrays: observations and states stored)
+    demo_storage: replay
     ppo: {normalize_obs: true}
 
 # The v5 MuJoCo tasks: the versions Minari's mujoco/<env>/expert-v0 datasets were recorded on (Minari

@@ -15,6 +15,11 @@ dataset with the episodes concatenated:
   raw_means      (sum(T_i), act_dim)     float32   the policy's mean before squashing (meta "raw_means":
                  tanh_preimage, normalised units) or before clipping (unclipped_env_units); optional
   meta_json      ()                      str       metadata (task, versions, seed, returns, ...)
+Two storage savings, both said in the metadata: mean actions equal to the executed ones are stored once
+("mean_actions": "actions"), and "storage": "replay" files (a task's expert.demo_storage) hold no observations
+or states, only each episode's last observation (last_observations, (N, obs_dim) float32): the loader rebuilds
+them by replaying the actions from the rollout's seeded resets and refuses the file unless the replay reproduces
+every reward, flag and last observation bit for bit.
 Minari datasets (the Farama standard) load through the same `load_demos`.
 """
 
@@ -246,14 +251,28 @@ class ExpertDemos:
 
     # -- storage -------------------------------------------------------------------------
     def save(self, path: Path) -> None:
-        """Write the demos as a validated .npz (atomically)."""
+        """Write the demos as a validated .npz (atomically). Mean actions identical to the executed ones (deterministic
+        demos) are stored once (meta "mean_actions": "actions"); meta "storage" "replay" leaves the observations and
+        states out, for `load_npz` to rebuild by replaying the actions (it keeps each episode's last observation as a
+        check)."""
         from irlbench.runs import atomic_write
 
         arrays = {name: getattr(self, name) for name in REQUIRED if getattr(self, name) is not None}
         for name in ("qpos", "qvel", *ACTION_RECORDS):
             if getattr(self, name) is not None:
                 arrays[name] = getattr(self, name)
-        arrays["meta_json"] = np.array(json.dumps({"format_version": FORMAT_VERSION, **self.meta}))
+        meta = dict(self.meta)
+        if self.mean_actions is not None and self.actions is not None and np.array_equal(self.mean_actions, self.actions):
+            del arrays["mean_actions"]
+            meta["mean_actions"] = "actions"
+        if meta.get("storage") == "replay":
+            if "selected_episodes" in meta or meta.get("n_episodes") != self.n_episodes:
+                raise UserError("replay storage needs every episode of a rollout, in order (their resets are seeded "
+                                "by position); these demos are a selection")
+            for name in ("observations", "qpos", "qvel"):
+                arrays.pop(name, None)
+            arrays["last_observations"] = self.observations[np.cumsum(self.episode_lengths + 1) - 1]
+        arrays["meta_json"] = np.array(json.dumps({"format_version": FORMAT_VERSION, **meta}))
 
         def write(f):
             np.savez_compressed(f, **arrays)
@@ -304,9 +323,6 @@ def load_npz(path: Path) -> ExpertDemos:
         raise UserError(f"{path}: not an .npz file (corrupt or truncated demo file, or another format)")
     try:
         with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in REQUIRED if k not in z.files and k not in OPTIONAL_FOR_LFO]
-            if missing:
-                raise UserError(f"{path}: not an irlbench demo file, missing arrays {', '.join(missing)}")
             arrays = {k: z[k] for k in z.files}
     except UserError:
         raise
@@ -324,9 +340,22 @@ def load_npz(path: Path) -> ExpertDemos:
             raise UserError(f"{path}: metadata is not valid JSON") from None
         if not isinstance(meta, dict):
             raise UserError(f"{path}: metadata (meta_json) must be a JSON object, got {type(meta).__name__}")
+    replayed = meta.get("storage") == "replay"
+    absent_by_design = {"observations"} if replayed else set()
+    missing = [k for k in REQUIRED if k not in arrays and k not in OPTIONAL_FOR_LFO and k not in absent_by_design]
+    if replayed and "last_observations" not in arrays:
+        missing.append("last_observations")
+    if missing:
+        raise UserError(f"{path}: not an irlbench demo file, missing arrays {', '.join(missing)}")
+    if meta.pop("mean_actions", None) == "actions" and "actions" in arrays:
+        arrays["mean_actions"] = arrays["actions"].copy()  # stored once: the executed actions were the means
     demos = ExpertDemos(**{k: arrays.get(k) for k in REQUIRED}, qpos=arrays.get("qpos"), qvel=arrays.get("qvel"),  # type: ignore[arg-type]
                         meta=meta, mean_actions=arrays.get("mean_actions"), sampled_actions=arrays.get("sampled_actions"),
                         raw_means=arrays.get("raw_means"))  # validate() below names a missing or ill-typed array
+    if replayed:
+        from irlbench.experts import replay_demos
+
+        replay_demos(demos, arrays["last_observations"], str(path))
     demos.validate(str(path))
     return demos
 

@@ -489,6 +489,52 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
                        raw_means=_record(records, "raw_means"))
 
 
+def replay_demos(demos: ExpertDemos, last_observations: np.ndarray, source: str) -> None:
+    """Rebuild the observations and (float64) states of replay-stored demos in place: the rollout again (the same
+    seeded resets) with the stored executed actions played back. MuJoCo is deterministic, so the replay must give
+    every stored reward, flag and episode's last observation bit for bit; anything else (another engine build, an
+    edited file) is refused, not repaired."""
+    from irlbench.envs import get_task
+
+    m = demos.meta
+    if demos.actions is None or m.get("task") is None or m.get("seed") is None:
+        raise UserError(f"{source}: replay storage needs the executed actions and the rollout's task and seed")
+    task = get_task(m["task"])
+    if m.get("env_id") not in (None, task.env_id):
+        raise UserError(f"{source}: recorded on {m['env_id']}, but task {task.name} now runs {task.env_id}: "
+                        "the replay would be another environment's")
+    played = iter(demos.actions)
+    total = len(demos.actions)
+
+    def play(obs, deterministic):
+        action = next(played, None)
+        if action is None:
+            raise UserError(f"{source}: the replay ran past the {total} stored actions: {_diverged(m)}")
+        return action
+
+    start = time.perf_counter()
+    again = rollout_demos(play, task, demos.n_episodes, int(m["seed"]), bool(m.get("deterministic", True)))
+    ends = np.cumsum(again.episode_lengths + 1) - 1
+    same = (np.array_equal(again.episode_lengths, demos.episode_lengths) and np.array_equal(again.rewards, demos.rewards)
+            and np.array_equal(again.terminations, demos.terminations)
+            and np.array_equal(again.truncations, demos.truncations)
+            and np.array_equal(again.observations[ends], last_observations))
+    if not same:
+        raise UserError(f"{source}: replaying the stored actions does not reproduce the stored episodes: {_diverged(m)}")
+    demos.observations, demos.qpos, demos.qvel = again.observations, again.qpos, again.qvel
+    print(f"{source}: rebuilt {demos.n_episodes} episodes ({demos.n_transitions} steps) of {task.name} by replay in "
+          f"{time.perf_counter() - start:.1f} s", file=sys.stderr)
+
+
+def _diverged(meta: dict) -> str:
+    """Why a replay may differ, for its error."""
+    import mujoco
+
+    recorded = meta.get("versions", {}).get("mujoco")
+    return (f"recorded with mujoco {recorded}, running {mujoco.__version__}; re-roll the demos on this machine with "
+            f"`irlbench expert --env {meta.get('task')} --rollout-only --force`")
+
+
 def _record(records: dict[str, list], key: str) -> np.ndarray | None:
     """One action record of a rollout as an array (None where the policy gave none)."""
     return np.asarray(records[key], np.float32) if key in records else None
@@ -514,7 +560,7 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
         policy = load_policy(out)
         demos = rollout_demos(policy_step_fn(policy, seed), task, n_demos, seed, deterministic)
         _finish_demos(demos, task, seed, n_demos, deterministic, json.loads((out / TRAINING_FILE).read_text()), policy)
-        demos.save(demos_path)
+        _save_demos(demos, demos_path)
         return demos
     if demos_path.exists():
         demos = load_npz(demos_path)
@@ -540,10 +586,28 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     _finish_demos(demos, task, seed, n_demos, deterministic, training, policy)
     save_policy(policy, out)
     write_json(out / TRAINING_FILE, training)
-    demos.save(demos_path)
+    _save_demos(demos, demos_path)
     if out.resolve() == task.expert_dir.resolve():
         (out / WARM_START_FILE).unlink(missing_ok=True)  # the finished expert replaces its warm start
     return demos
+
+
+def _save_demos(demos: ExpertDemos, path: Path) -> None:
+    """Write a rollout's demos; replay-stored ones are read back at once, so a file this machine cannot rebuild
+    to the very episodes rolled out is never left behind."""
+    demos.save(path)
+    if demos.meta.get("storage") != "replay":
+        return
+    try:
+        back = load_npz(path)
+        rebuilt = all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in (
+            (back.observations, demos.observations), (back.qpos, demos.qpos), (back.qvel, demos.qvel)))
+    except UserError:
+        rebuilt = False
+    if not rebuilt:
+        path.unlink()
+        raise UserError(f"{path}: the replay-stored demos do not rebuild to the rolled-out episodes on this machine "
+                        "(is the environment deterministic?); set the task's expert.demo_storage to arrays")
 
 
 def _same_sac_recipe(trained: dict, task: TaskSpec) -> bool:
@@ -649,7 +713,8 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
     returns = demos.episode_returns()
     if "warm_started" in training:  # a training summary written before warm starts were a list
         training = {**training, "warm_starts": [training["warm_started"]]}
-    if demos.qpos is not None:  # float32 halves the states' bytes; a reset to them is then within ~1e-6
+    if demos.qpos is not None and task.expert.demo_storage == "arrays":  # float32 halves the states' bytes; a reset
+        # to them is then within ~1e-6 (replay storage rebuilds them exactly)
         demos.qpos, demos.qvel = (np.asarray(a, task.expert.state_dtype) for a in (demos.qpos, demos.qvel))
     demos.meta = {
         "task": task.name, "env_id": task.env_id, "horizon": task.horizon, "seed": seed, "n_episodes": n_demos,
@@ -665,6 +730,7 @@ def _finish_demos(demos: ExpertDemos, task: TaskSpec, seed: int, n_demos: int, d
         # `actions` are the executed ones (mean actions when deterministic, else sampled); the policy's mean,
         # a sample and its raw mean at the same states are stored beside them (run.demo_actions picks one)
         "executed_actions": "mean" if deterministic else "sampled",
+        "storage": task.expert.demo_storage,  # "replay": the file holds no observations or states (data.py)
     }
     if demos.raw_means is not None and policy is not None:
         demos.meta["raw_means"] = raw_mean_space(policy)

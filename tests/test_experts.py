@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import zipfile
 
 import numpy as np
 import pytest
@@ -79,7 +80,9 @@ def test_a_training_resumes_under_the_selection_rule_it_started_with(tmp_path, c
     assert "goes on with confirm_episodes=0" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("fields", [{"confirm_episodes": -1}, {"confirm_episodes": 2.5}, {"state_dtype": "float16"}])
+@pytest.mark.parametrize("fields", [{"confirm_episodes": -1}, {"confirm_episodes": 2.5}, {"state_dtype": "float16"},
+                                    {"demo_storage": "zip"}, {"demo_storage": "replay", "state_dtype": "float32"},
+                                    {"demo_storage": "replay", "algo": "exact"}])
 def test_a_bad_expert_selection_or_storage_setting_is_refused_by_name(fields):
     from irlbench.envs import ExpertSpec
     from irlbench.errors import UserError
@@ -197,6 +200,64 @@ def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch, stat
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: pytest.fail("cached demos must not retrain"))
     again = ensure_expert(task, seed=5, out=out, progress=False)
     assert np.array_equal(again.actions, demos.actions)
+    # deterministic demos execute the mean: it is stored once and read back as its own array
+    assert "mean_actions.npy" not in zipfile.ZipFile(out / "demos.npz").namelist()
+    assert np.array_equal(stored.mean_actions, demos.mean_actions) and stored.mean_actions is not stored.actions
+
+
+def _replay_stored_demos(tmp_path, monkeypatch, task_name="InvertedPendulum-v4", n_demos=2):
+    """Replay-stored demos rolled out from the task's committed expert policy (no training)."""
+    import irlbench.envs
+    import irlbench.experts as experts
+
+    committed = get_task(task_name).expert_dir
+    task = tiny(task_name, n_demos=n_demos, demo_storage="replay")
+    monkeypatch.setattr(experts, "train_expert", lambda *a, **k: load_policy(committed))
+    monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: committed)
+    monkeypatch.setattr(irlbench.envs, "get_task", lambda name, overrides=None: task)  # the replay's task: this one
+    out = tmp_path / "out"
+    return ensure_expert(task, seed=3, out=out, progress=False), out / "demos.npz"
+
+
+@pytest.mark.parametrize("task_name", ["InvertedPendulum-v4", "Humanoid-v4"])
+def test_replay_stored_demos_hold_no_observations_and_load_bit_for_bit(tmp_path, monkeypatch, capsys, task_name):
+    assert get_task("Humanoid-v4").expert.demo_storage == "replay"  # 376-dim observations: the task that needs it
+    demos, path = _replay_stored_demos(tmp_path, monkeypatch, task_name)
+    names = zipfile.ZipFile(path).namelist()
+    assert not {"observations.npy", "qpos.npy", "qvel.npy"} & set(names) and "last_observations.npy" in names
+    stored = load_npz(path)
+    assert stored.meta["storage"] == "replay" and stored.qpos.dtype == np.float64
+    for name in ("observations", "qpos", "qvel", "actions", "mean_actions", "sampled_actions", "raw_means", "rewards"):
+        assert np.array_equal(getattr(stored, name), getattr(demos, name)), name
+    assert f"rebuilt 2 episodes ({demos.n_transitions} steps) of {task_name}" in capsys.readouterr().err
+
+
+def _rewrite(path, target, **changes):
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays.update(changes)
+    for name in [k for k, v in changes.items() if v is None]:
+        del arrays[name]
+    np.savez_compressed(target, **arrays)
+    return target
+
+
+@pytest.mark.parametrize("edit", ["reward", "last_observation", "action", "no_last_observations"])
+def test_a_replay_stored_file_that_does_not_replay_to_itself_is_refused(tmp_path, monkeypatch, edit):
+    from irlbench.errors import UserError
+
+    _, path = _replay_stored_demos(tmp_path, monkeypatch)
+    with np.load(path, allow_pickle=False) as z:
+        rewards, last, actions = z["rewards"].copy(), z["last_observations"].copy(), z["actions"].copy()
+    rewards[5] += 1e-3
+    last[1, 0] += 1e-6
+    actions[10] *= -1
+    changes = {"reward": {"rewards": rewards}, "last_observation": {"last_observations": last},
+               "action": {"actions": actions}, "no_last_observations": {"last_observations": None}}[edit]
+    bad = _rewrite(path, tmp_path / "bad.npz", **changes)
+    match = "missing arrays last_observations" if edit == "no_last_observations" else "does not reproduce|ran past"
+    with pytest.raises(UserError, match=match):
+        load_npz(bad)
 
 
 def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkeypatch):

@@ -344,7 +344,8 @@ AntHeading-v0:
   eval_episodes: 10
   n_expert_trajs: 10
   expert:
-    # SB3 PPO as Ant-v4, warm-started from Ant-v4's PPO checkpoint (the same 27-dim observation).
+    # SB3 PPO as Ant-v4, warm-started from Ant-v4's PPO checkpoint (the same 27-dim observation): the committed
+    # walker from its 1M-step PPO training (`irlbench expert --env Ant-v4 --algo ppo --steps 1000000 --out <dir>`)
     algo: ppo
     steps: 600000
     eval_every: 50000

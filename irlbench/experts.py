@@ -13,6 +13,7 @@ A second call with the same settings returns the cached demos at once.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import os
 import sys
@@ -410,12 +411,13 @@ def _warm_start_dir(task: TaskSpec, seed: int) -> Path | None:
     if task.expert.warm_start is None:
         return None
     source = get_task(task.expert.warm_start)
-    folder = work_dir_for(source, seed)
-    if source.expert.algo != "ppo" or not ((folder / PPO_STATE_FILE).exists()
-                                           or any((folder / name).exists() for name in LEGACY_PPO_FILES)):
+    # the source's PPO training, whatever expert the source task keeps now (Ant-v4's is SAC-trained)
+    folder = work_dir_for(dataclasses.replace(source, expert=dataclasses.replace(source.expert, algo="ppo")), seed)
+    if not ((folder / PPO_STATE_FILE).exists() or any((folder / name).exists() for name in LEGACY_PPO_FILES)):
+        recipe = "" if source.expert.algo == "ppo" else " --algo ppo"
         raise UserError(f"{task.name}'s expert starts from {source.name}'s PPO checkpoint, which is not in {folder}; "
-                        f"train it first: `irlbench expert --env {source.name} --out <scratch folder>` (with the "
-                        "default --out its committed demos come from the cache and nothing trains)")
+                        f"train it first: `irlbench expert --env {source.name}{recipe} --out <scratch folder>` (with "
+                        "the default --out its committed demos come from the cache and nothing trains)")
     return folder
 
 

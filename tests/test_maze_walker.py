@@ -117,6 +117,24 @@ def test_warm_start_without_the_source_checkpoint_is_a_clear_error(tmp_path, mon
         experts._warm_start_dir(get_task("AntHeading-v0"), 0)
 
 
+def test_the_walker_warm_starts_from_ant_ppo_even_when_ants_kept_expert_is_sac(tmp_path, monkeypatch):
+    import dataclasses
+
+    import irlbench.envs
+    import irlbench.experts as experts
+
+    real = irlbench.envs.get_task
+    ant = real("Ant-v4")
+    sac_ant = dataclasses.replace(ant, expert=dataclasses.replace(ant.expert, algo="sac"))
+    monkeypatch.setattr(irlbench.envs, "get_task", lambda name, overrides=None: sac_ant if name == "Ant-v4" else real(name))
+    monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0, root=None: tmp_path / task.name / f"{task.expert.algo}-seed{seed}")
+    with pytest.raises(UserError, match=r"ppo-seed0; train it first: `irlbench expert --env Ant-v4 --algo ppo --out"):
+        experts._warm_start_dir(get_task("AntHeading-v0"), 0)
+    (tmp_path / "Ant-v4" / "ppo-seed0").mkdir(parents=True)
+    (tmp_path / "Ant-v4" / "ppo-seed0" / experts.PPO_STATE_FILE).write_bytes(b"")
+    assert experts._warm_start_dir(get_task("AntHeading-v0"), 0) == tmp_path / "Ant-v4" / "ppo-seed0"
+
+
 @pytest.mark.parametrize("name", ["AntMaze_MediumDense-v4", "AntMaze_LargeDense-v4"])
 def test_committed_maze_demos_replay_from_the_committed_walker(name):
     from irlbench.data import load_npz

@@ -19,7 +19,7 @@ Two storage savings, both said in the metadata: mean actions equal to the execut
 ("mean_actions": "actions"), and "storage": "replay" files (a task's expert.demo_storage) hold no observations
 or states, only each episode's last observation (last_observations, (N, obs_dim) float32): the loader rebuilds
 them by replaying the actions from the rollout's seeded resets and refuses the file unless the replay reproduces
-every reward, flag and last observation bit for bit.
+every reward, flag and last observation bit for bit (a verified replay is cached, experts.replay_demos).
 Minari datasets (the Farama standard) load through the same `load_demos`.
 """
 
@@ -355,7 +355,9 @@ def load_npz(path: Path) -> ExpertDemos:
     if replayed:
         from irlbench.experts import replay_demos
 
-        replay_demos(demos, arrays["last_observations"], str(path))
+        import hashlib
+
+        replay_demos(demos, arrays["last_observations"], str(path), hashlib.sha256(path.read_bytes()).hexdigest()[:24])
     demos.validate(str(path))
     return demos
 

@@ -33,7 +33,7 @@ from irlbench.evaluate import EVAL_SEED_BASE, evaluate, lockstep_envs, random_po
 from irlbench.networks import GaussianPolicy
 from irlbench.policy_file import (POLICY_FILE, load_policy, maze_walker_policy, policy_act_fn, policy_step_fn,
                                   raw_mean_space, save_policy)
-from irlbench.runs import REPO_ROOT, atomic_write, locked, package_versions, write_json
+from irlbench.runs import REPO_ROOT, atomic_write, cache_dir, locked, package_versions, write_json
 from irlbench.sac import SAC, EnvStepper, SACConfig
 
 TRAINING_FILE = "training.json"
@@ -491,13 +491,18 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
                        raw_means=_record(records, "raw_means"))
 
 
-def replay_demos(demos: ExpertDemos, last_observations: np.ndarray, source: str) -> None:
+def replay_demos(demos: ExpertDemos, last_observations: np.ndarray, source: str, cache_key: str | None = None) -> None:
     """Rebuild the observations and (float64) states of replay-stored demos in place: the rollout again (the same
     seeded resets) with the stored executed actions played back. MuJoCo is deterministic, so the replay must give
     every stored reward, flag and episode's last observation bit for bit; anything else (another engine build, an
-    edited file) is refused, not repaired."""
+    edited file) is refused, not repaired. A verified replay is kept in the cache under `cache_key` (the file's
+    hash), so later loads of the same file skip it."""
     from irlbench.envs import get_task
 
+    cached = _cached_replay(cache_key, demos, last_observations)
+    if cached is not None:
+        demos.observations, demos.qpos, demos.qvel = cached
+        return
     m = demos.meta
     if demos.actions is None or m.get("task") is None or m.get("seed") is None:
         raise UserError(f"{source}: replay storage needs the executed actions and the rollout's task and seed")
@@ -526,6 +531,38 @@ def replay_demos(demos: ExpertDemos, last_observations: np.ndarray, source: str)
     demos.observations, demos.qpos, demos.qvel = again.observations, again.qpos, again.qvel
     print(f"{source}: rebuilt {demos.n_episodes} episodes ({demos.n_transitions} steps) of {task.name} by replay in "
           f"{time.perf_counter() - start:.1f} s", file=sys.stderr)
+    if cache_key is not None:
+        arrays: dict[str, np.ndarray] = {k: v for k, v in (("observations", again.observations), ("qpos", again.qpos),
+                                                           ("qvel", again.qvel)) if v is not None}
+        try:
+            atomic_write(_replay_cache_path(cache_key), lambda f: np.savez(f, **arrays), binary=True)  # type: ignore[arg-type]
+        except UserError as exc:  # the cache only saves time: a load without it replays again
+            print(f"{source}: replay not cached ({exc})", file=sys.stderr)
+
+
+def _replay_cache_path(cache_key: str) -> Path:
+    import mujoco
+
+    return cache_dir("replayed-demos", f"{cache_key}-mujoco{mujoco.__version__}.npz")
+
+
+def _cached_replay(cache_key: str | None, demos: ExpertDemos, last_observations: np.ndarray):
+    """(observations, qpos, qvel) of an earlier verified replay of this file, or None (none kept, or unreadable or
+    not this file's: then the replay runs again and replaces it)."""
+    if cache_key is None or not _replay_cache_path(cache_key).exists():
+        return None
+    try:
+        with np.load(_replay_cache_path(cache_key), allow_pickle=False) as z:
+            obs = z["observations"]
+            qpos, qvel = (z[k] if k in z.files else None for k in ("qpos", "qvel"))
+    except Exception:
+        return None
+    rows = demos.n_transitions + demos.n_episodes
+    ends = np.cumsum(demos.episode_lengths + 1) - 1
+    if not (all(a is None or a.shape[0] == rows for a in (obs, qpos, qvel)) and obs.shape[0] == rows
+            and np.array_equal(obs[ends], last_observations)):
+        return None
+    return obs, qpos, qvel
 
 
 def _diverged(meta: dict) -> str:

@@ -32,6 +32,11 @@ EVAL_FIELDS = ["algo", "task", "seed", "iteration", "env_steps", "updates", "wal
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
+def cache_dir(*parts: str) -> Path:
+    """irlbench's rebuildable files (native SAC builds, replayed demos): $IRLBENCH_CACHE or ~/.cache/irlbench."""
+    return Path(os.environ.get("IRLBENCH_CACHE", Path.home() / ".cache" / "irlbench")).joinpath(*parts)
+
+
 def atomic_write(path: Path, write: Callable, binary: bool = False) -> None:
     """Write via a temp file in the same folder, fsync, then rename over `path`."""
     path = Path(path)

@@ -212,6 +212,7 @@ def _replay_stored_demos(tmp_path, monkeypatch, task_name="InvertedPendulum-v4",
 
     committed = get_task(task_name).expert_dir
     task = tiny(task_name, n_demos=n_demos, demo_storage="replay")
+    monkeypatch.setenv("IRLBENCH_CACHE", str(tmp_path / "cache"))  # each test replays afresh
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: load_policy(committed))
     monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: committed)
     monkeypatch.setattr(irlbench.envs, "get_task", lambda name, overrides=None: task)  # the replay's task: this one
@@ -230,6 +231,22 @@ def test_replay_stored_demos_hold_no_observations_and_load_bit_for_bit(tmp_path,
     for name in ("observations", "qpos", "qvel", "actions", "mean_actions", "sampled_actions", "raw_means", "rewards"):
         assert np.array_equal(getattr(stored, name), getattr(demos, name)), name
     assert f"rebuilt 2 episodes ({demos.n_transitions} steps) of {task_name}" in capsys.readouterr().err
+
+
+def test_a_verified_replay_is_cached_and_a_broken_cache_is_replayed_again(tmp_path, monkeypatch, capsys):
+    import irlbench.experts as experts
+
+    demos, path = _replay_stored_demos(tmp_path, monkeypatch)  # its read-back replayed and cached it
+    assert "by replay in" in capsys.readouterr().err
+    [cached] = (tmp_path / "cache" / "replayed-demos").iterdir()
+    real_rollout = experts.rollout_demos
+    monkeypatch.setattr(experts, "rollout_demos", lambda *a, **k: pytest.fail("a cached replay must not replay"))
+    assert np.array_equal(load_npz(path).observations, demos.observations)
+    cached.write_bytes(b"PK\x03\x04 truncated")
+    monkeypatch.setattr(experts, "rollout_demos", real_rollout)
+    again = load_npz(path)
+    assert np.array_equal(again.observations, demos.observations) and np.array_equal(again.qpos, demos.qpos)
+    assert "by replay in" in capsys.readouterr().err and np.load(cached)["observations"].shape == demos.observations.shape
 
 
 def _rewrite(path, target, **changes):

@@ -50,8 +50,9 @@ def build_name() -> str:
 
 def build_directory(name: str) -> Path:
     """Where a build lives: $IRLBENCH_CACHE or ~/.cache/irlbench, native/<name>."""
-    root = Path(os.environ.get("IRLBENCH_CACHE", Path.home() / ".cache" / "irlbench"))
-    return root / "native" / name
+    from irlbench.runs import cache_dir
+
+    return cache_dir("native", name)
 
 
 def _put_ninja_on_path() -> None:

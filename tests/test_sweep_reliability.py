@@ -116,7 +116,7 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
     driver = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     from irlbench.reaper import descendants
 
-    deadline, tree = time.time() + 120, {}
+    deadline, tree = time.time() + 300, {}  # Ray's start takes >120 s on a loaded 2-core machine
     while time.time() < deadline:  # wait until the Ray worker runs the SAC run
         tree = {**tree, **descendants(driver.pid)}
         names = [open(f"/proc/{p}/cmdline").read() for p in descendants(driver.pid) if os.path.exists(f"/proc/{p}")]
@@ -125,7 +125,7 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
         time.sleep(0.5)
     else:
         driver.kill()
-        pytest.fail("the Ray sweep did not start in 120 s")
+        pytest.fail("the Ray sweep did not start in 300 s")
     time.sleep(2.0)
     tree = {**tree, **descendants(driver.pid)}
     driver.send_signal(signal.SIGKILL)

@@ -137,25 +137,26 @@ Ant-v4:
   eval_every: 50000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
-  # 5 of the 15 committed demos fall or stall (406-3573); the 10 that walk score 4213-4650: runs get those
+  # The rule was set for the PPO expert (5 of its 15 demos fell or stalled) and kept, not tuned to the SAC demos:
+  # all 25 of those walk the full 1000 steps (5586.5-6079.5), so runs get the first 10
   demo_selection: {full_length: true, min_return: 4000}
   sac: *irl_sac
   expert:
-    # SB3 PPO (defaults + observation normalisation): a CPU-budget expert, below the paper's SAC expert (5926). Committed: 1M steps in
-    # 38 min here, best evaluation 4490.4; 15 deterministic demos (not 25: with float64 qpos/qvel 25 made a
-    # 7.6 MB file, 15 make 4.4 MB) 3526.2 +- 1465.2 (10 walk at 4213-4650; 5 fall or stall at 406-3573).
-    # Training (issue 18): irlbench's SAC at the SAC paper's settings, seed 0, confirm 25, `irlbench expert --env
-    # Ant-v4 --algo sac --steps 3000000 --work <dir> --out <dir>` (extended from 1M at 370k: it stood at the ~1000
-    # alive plateau to ~390k); its warm start sac_warm_start.pt is committed. When it ends: state_dtype float32,
-    # and demo_selection's min_return restated for it.
-    algo: ppo
-    steps: 1000000
+    # irlbench's SAC at the SAC paper's settings, seed 0, confirm 25 (issue 18): `irlbench expert --env Ant-v4
+    # --steps 1080000 --work <dir> --out <dir>` (extended from 1M at 370k: it stood at the ~1000 alive plateau to
+    # ~390k; stopped at 1080k so it ends within a session, and a later `--steps 3000000` on its work folder
+    # goes on from its checkpoint). 25 demos in replay storage (arrays with float64 states: ~8.7 MB; see
+    # Humanoid-v4). Before it: SB3 PPO 1M (38 min, 15 demos 3526.2 +- 1465.2, 5 of 15 fall or stall), whose
+    # training folder (ppo-seed0) AntHeading-v0 warm-starts from (`--algo ppo --steps 1000000`).
+    algo: sac
+    steps: 1080000
     eval_every: 10000
-    n_demos: 15
+    n_demos: 25
+    demo_storage: replay
     target_return: 5600         # 95% of the paper's 5926.2
     sac: *paper_sac
-    confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
-    ppo: {normalize_obs: true}
+    confirm_episodes: 25      # a new best must hold over 25 more episodes (see Hopper-v4)
+    ppo: {normalize_obs: true}  # --algo ppo (the walker's warm start)
 
 Humanoid-v4:
   summary: "MuJoCo humanoid, 1000 steps, terminates when it falls"

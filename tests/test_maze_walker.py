@@ -109,15 +109,7 @@ def test_expert_spec_checks_the_walker():
         ExpertSpec(algo="planner")
 
 
-def test_warm_start_without_the_source_checkpoint_is_a_clear_error(tmp_path, monkeypatch):
-    import irlbench.experts as experts
-
-    monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0, root=None: tmp_path / task.name)
-    with pytest.raises(UserError, match=r"Ant-v4's PPO checkpoint.*irlbench expert --env Ant-v4 --out"):
-        experts._warm_start_dir(get_task("AntHeading-v0"), 0)
-
-
-def test_the_walker_warm_starts_from_ant_ppo_even_when_ants_kept_expert_is_sac(tmp_path, monkeypatch):
+def test_the_walker_warm_starts_from_ant_ppo_and_without_it_is_a_clear_error(tmp_path, monkeypatch):
     import dataclasses
 
     import irlbench.envs

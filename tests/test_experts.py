@@ -249,6 +249,24 @@ def test_a_verified_replay_is_cached_and_a_broken_cache_is_replayed_again(tmp_pa
     assert "by replay in" in capsys.readouterr().err and np.load(cached)["observations"].shape == demos.observations.shape
 
 
+def _replay_stored_committed_tasks():
+    from irlbench.data import demo_meta
+    from irlbench.envs import task_names
+
+    return [n for n in task_names() if (demo_meta(get_task(n)) or {}).get("storage") == "replay"]
+
+
+@pytest.mark.parametrize("task_name", _replay_stored_committed_tasks())
+def test_committed_replay_stored_demos_rebuild_on_this_machine(tmp_path, monkeypatch, task_name):
+    """The committed files replay bit for bit here too (load_npz refuses them otherwise), not only where they
+    were rolled out."""
+    monkeypatch.setenv("IRLBENCH_CACHE", str(tmp_path / "cache"))  # no earlier replay to lean on
+    task = get_task(task_name)
+    demos = load_npz(task.expert_dir / "demos.npz")
+    assert demos.observations.shape == (demos.n_transitions + demos.n_episodes, make_env(task).observation_space.shape[0])
+    assert float(demos.episode_returns().mean()) == pytest.approx(demos.meta["expert_return_mean"], rel=1e-6)
+
+
 def _rewrite(path, target, **changes):
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}

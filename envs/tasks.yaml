@@ -116,7 +116,8 @@ HalfCheetah-v4:
     # buffer: at 720k, where it also went from bf16 to fp32, and at 790k; training.json `warm_starts`); extended
     # from 1M, then stopped at 1.9M (not 2M) to end within a session. Best confirmed mean 10037.0 (at 1.88M); its
     # 25 deterministic demos 10036.8 +- 30.8, all 1000 steps (9978.6-10077.6): 81.8% of the paper's 12266.1, short
-    # of the goal (11650) by 1613.2. sac_warm_start.pt beside it (1.9M) lets it go on: `irlbench expert --env
+    # of the goal (11650) by 1613.2. sac_warm_start.pt beside it (2.37M, exported while it goes on to 3M; best
+    # confirmed mean there 11005.2) lets it go on: `irlbench expert --env
     # HalfCheetah-v4 --algo sac --steps 3000000 --work <dir> --out <dir>`. Before (in git history): SAC 1M,
     # demos 8601.7 +- 132.5; SB3 PPO 1M, 25 min, demos 1847.2 +- 26.4.
     algo: sac

@@ -26,6 +26,7 @@ Minari datasets (the Farama standard) load through the same `load_demos`.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import sys
@@ -354,8 +355,6 @@ def load_npz(path: Path) -> ExpertDemos:
                         raw_means=arrays.get("raw_means"))  # validate() below names a missing or ill-typed array
     if replayed:
         from irlbench.experts import replay_demos
-
-        import hashlib
 
         replay_demos(demos, arrays["last_observations"], str(path), hashlib.sha256(path.read_bytes()).hexdigest()[:24])
     demos.validate(str(path))

@@ -97,6 +97,10 @@ def _report(bar, steps: int, **fields: str) -> None:
 
 
 WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no replay buffer (~3 MB; committable)
+# A warm start larger than this leaves out the actor's and critics' Adam moments (half its size: Humanoid-v4's
+# 376-dim inputs make the whole one 8.1 MB, 4.7 MB without them), so that every task's stays committable.
+WARM_START_BUDGET_BYTES = 6_000_000
+DROPPABLE_OPTIMISERS = ("actor_opt", "critic_opt")
 
 
 def _sac_resume_state(agent: SAC, stepper: EnvStepper, history: list, best: float, wall: float, cfg: SACConfig,
@@ -121,9 +125,24 @@ def _warm_start_state(full: dict, best_folder: Path) -> dict:
     machine resumes from."""
     agent = {k: v for k, v in full["agent"].items() if k != "buffer"}
     best = torch.load(best_folder / POLICY_FILE, weights_only=True) if (best_folder / POLICY_FILE).exists() else {}
-    return {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
-            **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed", "confirm_episodes",
-                                    "precision_changes", "warm_starts") if k in full}}
+    state = {"agent": agent, "total_steps": full["stepper"]["total_steps"], "best_actor": best,
+             **{k: full[k] for k in ("history", "best_return", "wall_s", "sac_config", "seed", "confirm_episodes",
+                                     "precision_changes", "warm_starts") if k in full}}
+    if _tensor_bytes(state) > WARM_START_BUDGET_BYTES:
+        state["agent"] = {k: v for k, v in agent.items() if k not in DROPPABLE_OPTIMISERS}
+        state["optimisers_left_out"] = list(DROPPABLE_OPTIMISERS)
+    return state
+
+
+def _tensor_bytes(obj: object) -> int:
+    """Bytes of the tensors in a nested state dict (what its file's size is, give or take a few kB)."""
+    if isinstance(obj, torch.Tensor):
+        return obj.numel() * obj.element_size()
+    if isinstance(obj, dict):
+        return sum(_tensor_bytes(v) for v in obj.values())
+    if isinstance(obj, list | tuple):
+        return sum(_tensor_bytes(v) for v in obj)
+    return 0
 
 
 def warm_start_seed(path: Path) -> int:
@@ -183,15 +202,18 @@ def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig
     is refilled by the loaded policy for learning_starts steps (no updates) before training goes on."""
     state = torch.load(path, weights_only=True)
     changes = _precision_changes(state, _check_same_settings(path, state, cfg), int(state["total_steps"]))
-    buffer = agent.buffer.state_dict()
-    agent.load_state_dict_full({**state["agent"], "buffer": buffer})
+    fresh = agent.state_dict_full()  # the buffer (empty) and, where the file leaves them out, new optimisers
+    left_out = [k for k in DROPPABLE_OPTIMISERS if k not in state["agent"]]
+    agent.load_state_dict_full({**state["agent"], "buffer": fresh["buffer"], **{k: fresh[k] for k in left_out}})
     stepper.total_steps = int(state["total_steps"])
     if state["best_actor"]:
         best = copy.deepcopy(agent.actor)
         best.load_state_dict(state["best_actor"])
         save_policy(best, work / "best")
     warm = {"from_steps": stepper.total_steps, "file": str(path.name),
-            "note": "resumed without the replay buffer (refilled by the loaded policy for learning_starts steps)"}
+            "note": "resumed without the replay buffer (refilled by the loaded policy for learning_starts steps)"
+                    + (f" and with new Adam moments for {', '.join(left_out)} (the file left them out: size)"
+                       if left_out else "")}
     stepper.step(cfg.learning_starts, update=lambda: {})
     return (json.loads(state["history"]), float(state["best_return"]), float(state["wall_s"]),
             _stored_warm_starts(state) + [warm],

@@ -510,6 +510,37 @@ def test_a_training_warm_started_twice_records_both_warm_starts(tmp_path, monkey
     assert [h["env_steps"] for h in summary["history"]] == [150, 300, 450]
 
 
+def test_a_warm_start_over_the_size_budget_leaves_out_the_adam_moments_and_says_so(tmp_path, monkeypatch):
+    """Humanoid's whole warm start is 8.1 MB: above the budget the actor's and critics' optimiser state is left
+    out (weights, temperature and its optimiser kept), and the training goes on with new Adam moments, recorded."""
+    import irlbench.envs
+    import irlbench.experts as experts
+
+    monkeypatch.setattr(irlbench.envs, "EXPERTS_DIR", tmp_path / "experts")
+    task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
+                sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
+    first = tmp_path / "machine1"
+    train_expert(task, 0, False, first)
+    monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: first)
+    whole = torch.load(experts.export_warm_start(task, 0), weights_only=True)
+    assert "optimisers_left_out" not in whole and {"actor_opt", "critic_opt"} <= set(whole["agent"])
+    budget = experts._tensor_bytes(whole) - 1  # this tiny one is just over it
+    monkeypatch.setattr(experts, "WARM_START_BUDGET_BYTES", budget)
+    path = experts.export_warm_start(task, 0)
+    small = torch.load(path, weights_only=True)
+    assert small["optimisers_left_out"] == ["actor_opt", "critic_opt"]
+    assert not {"actor_opt", "critic_opt", "buffer"} & set(small["agent"]) and "alpha_opt" in small["agent"]
+    assert experts._tensor_bytes(small) <= budget
+    assert all(torch.equal(small["agent"]["modules"][k], v) for k, v in whole["agent"]["modules"].items())
+    longer = dataclasses.replace(task, expert=dataclasses.replace(task.expert, steps=300))
+    second = tmp_path / "machine2"
+    train_expert(longer, 0, False, second)
+    summary = json.loads((second / "training.json").read_text())
+    assert [h["env_steps"] for h in summary["history"]] == [150, 300]
+    [warm] = summary["warm_starts"]
+    assert "new Adam moments for actor_opt, critic_opt" in warm["note"]
+
+
 def test_a_checkpoint_of_the_single_warm_start_record_reads_as_a_list():
     """Checkpoints and summaries written before the list (one `warm_started` record) keep their record."""
     from irlbench.experts import _stored_warm_starts

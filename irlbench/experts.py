@@ -532,6 +532,7 @@ def replay_demos(demos: ExpertDemos, last_observations: np.ndarray, source: str,
     if m.get("env_id") not in (None, task.env_id):
         raise UserError(f"{source}: recorded on {m['env_id']}, but task {task.name} now runs {task.env_id}: "
                         "the replay would be another environment's")
+    _check_replay_actions(demos, task, source)
     played = iter(demos.actions)
     total = len(demos.actions)
 
@@ -560,6 +561,20 @@ def replay_demos(demos: ExpertDemos, last_observations: np.ndarray, source: str,
             atomic_write(_replay_cache_path(cache_key), lambda f: np.savez(f, **arrays), binary=True)  # type: ignore[arg-type]
         except UserError as exc:  # the cache only saves time: a load without it replays again
             print(f"{source}: replay not cached ({exc})", file=sys.stderr)
+
+
+def _check_replay_actions(demos: ExpertDemos, task: TaskSpec, source: str) -> None:
+    """The stored actions fit the task's action space and the episodes' lengths, so that a bad file is named
+    here and not by the simulator halfway through the replay."""
+    from irlbench.envs import make_env
+
+    env = make_env(task)
+    act_dim = env.action_space.shape[0]
+    env.close()
+    actions, expected = np.asarray(demos.actions), int(np.sum(demos.episode_lengths))
+    if actions.ndim != 2 or actions.shape[1] != act_dim or len(actions) != expected:
+        raise UserError(f"{source}: replay storage holds actions of shape {actions.shape}, but {task.name}'s episodes "
+                        f"({demos.n_episodes}, {expected} steps) need ({expected}, {act_dim})")
 
 
 def _replay_cache_path(cache_key: str) -> Path:

@@ -277,7 +277,8 @@ def _rewrite(path, target, **changes):
     return target
 
 
-@pytest.mark.parametrize("edit", ["reward", "last_observation", "action", "no_last_observations"])
+@pytest.mark.parametrize("edit", ["reward", "last_observation", "action", "no_last_observations", "action_width",
+                                  "one_action_short"])
 def test_a_replay_stored_file_that_does_not_replay_to_itself_is_refused(tmp_path, monkeypatch, edit):
     from irlbench.errors import UserError
 
@@ -288,9 +289,13 @@ def test_a_replay_stored_file_that_does_not_replay_to_itself_is_refused(tmp_path
     last[1, 0] += 1e-6
     actions[10] *= -1
     changes = {"reward": {"rewards": rewards}, "last_observation": {"last_observations": last},
-               "action": {"actions": actions}, "no_last_observations": {"last_observations": None}}[edit]
+               "action": {"actions": actions}, "no_last_observations": {"last_observations": None},
+               "action_width": {"actions": np.concatenate([actions, actions], axis=1)},
+               "one_action_short": {"actions": actions[:-1]}}[edit]
     bad = _rewrite(path, tmp_path / "bad.npz", **changes)
-    match = "missing arrays last_observations" if edit == "no_last_observations" else "does not reproduce|ran past"
+    match = {"no_last_observations": "missing arrays last_observations",
+             "action_width": r"actions of shape \(\d+, 2\), but InvertedPendulum-v4's episodes .* need \(\d+, 1\)",
+             "one_action_short": r"actions of shape \(\d+, 1\), but .* need"}.get(edit, "does not reproduce|ran past")
     with pytest.raises(UserError, match=match):
         load_npz(bad)
 

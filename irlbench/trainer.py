@@ -32,9 +32,9 @@ from irlbench.data import DEMOS_FILE, load_demos, select_episodes
 from irlbench.envs import make_env
 from irlbench.errors import UserError, one_line
 from irlbench.evaluate import EvalResult, evaluate, lockstep_envs, normalised_score
-from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, cut_jsonl, locked, read_eval_rows, read_run_config,
-                           read_status, remove_stale_temp_files, run_dir, run_metadata, truncate_rows, write_json,
-                           write_text)
+from irlbench.runs import (EVAL_FIELDS, append_row, atomic_write, cut_jsonl, locked, read_eval_rows, read_meta,
+                           read_run_config, read_status, remove_stale_temp_files, run_dir, run_metadata, truncate_rows,
+                           write_json, write_text)
 from irlbench.resolve import ResolvedConfig, resolve_config
 from irlbench.sac.native import enabled as native_kernels_enabled  # the SAC update's C++ path: other rounding
 from irlbench.seeding import seed_process
@@ -141,6 +141,22 @@ class Trainer:
                           "random_return_mean": m.get("random_return_mean"),
                           "expert": {k: training[k] for k in ("algo", "seed", "steps") if k in training}}}
 
+    def _check_same_demos(self, algo: Algorithm) -> None:
+        """A run goes on only with the demos it started with: the task's expert may have been replaced since (its
+        scores would then be normalised by two experts, half of its training on each). Folders written before
+        runs recorded their demos are not checked."""
+        started = (read_meta(self.folder) or {}).get("demos")
+        now = self._demo_metadata(algo).get("demos")
+        if not isinstance(started, dict) or now is None:
+            return
+        keys = ("expert_return_mean", "expert", "episodes", "actions")
+        if any(json.dumps(started.get(k)) != json.dumps(now.get(k)) for k in keys if k in started):
+            def said(d: dict) -> str:
+                expert = " ".join(str(v) for v in (d.get("expert") or {}).values())
+                return f"expert return {d.get('expert_return_mean')}{f' ({expert})' if expert else ''}"
+            raise UserError(f"{self.folder} was started on other demos ({said(started)}) than {self.cfg.task.name} "
+                            f"has now ({said(now)}); remove the folder to run it again on today's demos")
+
     def _check_folder(self) -> str:
         """'fresh', 'resume' or 'complete'; a folder holding another config is refused."""
         config_path = self.folder / "config.yaml"
@@ -170,6 +186,7 @@ class Trainer:
             try:
                 algo = algo or self._build()
                 if mode == "resume":
+                    self._check_same_demos(algo)
                     counters = self._load_checkpoint(algo)
                 else:
                     for stale in ("evals.csv", *JSONL_LOGS):

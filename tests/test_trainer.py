@@ -45,6 +45,38 @@ def test_interrupted_run_resumes_to_the_same_rows(results, monkeypatch):
     assert strip_wall(resumed) == strip_wall(reference)
 
 
+def test_a_run_started_on_other_demos_is_not_resumed_on_todays(results, monkeypatch):
+    """The task's expert replaced while a run stood half-way: going on would normalise its scores by two experts."""
+    import json
+
+    from irlbench.algorithms.bc import BC
+
+    original, calls = BC.train_iteration, {"n": 0}
+
+    def crashing(self, max_steps):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return original(self, max_steps)
+
+    monkeypatch.setattr(BC, "train_iteration", crashing)
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "swap", results, progress=False)
+    monkeypatch.setattr(BC, "train_iteration", original)
+    meta_path = results / "swap" / "bc" / "Pendulum-v1" / "seed0" / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    today = meta["demos"]["expert_return_mean"]
+    meta["demos"]["expert_return_mean"] = today - 50.0  # as written by a run on the expert before today's
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(UserError, match=r"started on other demos \(expert return .*\) than Pendulum-v1 has now "
+                                        r"\(expert return -1?\d+\.\d+ \(sac"):
+        run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "swap", results, progress=False)
+    meta["demos"]["expert_return_mean"] = today  # the demos it started on: it goes on
+    meta_path.write_text(json.dumps(meta))
+    _, rows = run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "swap", results, progress=False)
+    assert int(rows[-1]["updates"]) == 400
+
+
 def test_complete_run_is_skipped_and_other_config_refused(results):
     folder, rows = run_experiment("bc", "Pendulum-v1", 0, FAST, 100, "s", results, progress=False)
     mtime = (folder / "evals.csv").stat().st_mtime_ns

@@ -182,8 +182,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     _single_thread()
     from pathlib import Path
 
-    from irlbench.sweep import (describe_cost, estimate, expand, load_suite, missing_demos, run_progress, run_suite,
-                                select_runs, summarise)
+    from irlbench.sweep import (describe_cost, estimate, expand, load_suite, missing_demos, recorded_expert_change,
+                                run_progress, run_suite, select_runs, summarise)
 
     suite = load_suite(args.suite, args.scale, args.seeds)
     if args.reoptimise:
@@ -193,11 +193,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cost_line = describe_cost(estimate(runs, Path(args.results), suite.name), workers)
     lacking = missing_demos(runs)
     if args.dry_run:
+        other_expert = 0
         for spec in runs:
             state, done = run_progress(spec, suite.name, Path(args.results))
             where = {"complete": "  complete", "partial": f"  resumes near {done:,}", "new": ""}[state]
+            change = recorded_expert_change(spec, suite.name, Path(args.results)) if state != "new" else None
+            if change:
+                other_expert += 1
+                where = (f"  complete on an earlier expert ({change})" if state == "complete" else
+                         f"  started on an earlier expert ({change}): refused on resume")
             print(f"{spec.algo:<14} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'default'}{where}")
         print(f"suite {suite.name}: {cost_line}")
+        if other_expert:
+            print(f"{other_expert} run folder{'s' if other_expert > 1 else ''} from an earlier expert than the "
+                  "committed one (the table names which expert its scores are normalised by); remove "
+                  f"{'them' if other_expert > 1 else 'it'} to run again on today's demos")
         if lacking:
             print(f"tasks without demos (their runs will fail): {', '.join(lacking)}")
         return 0

@@ -324,6 +324,28 @@ def run_progress(spec: RunSpec, suite: str, results_root: Path) -> tuple[str, in
     return "partial", max(0, done)
 
 
+def recorded_expert_change(spec: RunSpec, suite: str, results_root: Path) -> str | None:
+    """For a run folder whose demos (recorded in its meta.json) came from another expert than the task's committed
+    one today: "expert return <then>, committed now <today>". None otherwise (no folder, not recorded, or
+    demos brought with run.demos). A finished one keeps its scores, normalised by its expert; an unfinished one
+    is refused on resume (Trainer._check_same_demos)."""
+    from irlbench.data import demo_meta
+    from irlbench.envs import get_task
+    from irlbench.runs import read_meta, run_dir
+
+    if (spec.overrides.get("run") or {}).get("demos"):
+        return None
+    folder = run_dir(Path(results_root), spec.suite or suite, spec.algo, spec.task, spec.seed)
+    try:
+        then = ((read_meta(folder) or {}).get("demos") or {}).get("expert_return_mean")
+        today = (demo_meta(get_task(spec.task)) or {}).get("expert_return_mean")
+    except UserError:
+        return None
+    if not isinstance(then, (int, float)) or not isinstance(today, (int, float)) or then == today:
+        return None
+    return f"expert return {then:.1f}, committed now {today:.1f}"
+
+
 def _last_evaluated_step(path: Path) -> int:
     try:
         lines = path.read_text().strip().splitlines()

@@ -57,6 +57,30 @@ def test_run_writes_the_run_folder(results, capsys):
     assert "final return" in capsys.readouterr().out
 
 
+def test_the_dry_run_names_run_folders_from_an_earlier_expert(tmp_path, monkeypatch, capsys):
+    """Run folders written before the task's expert was replaced: the dry run says which, and that a partial one
+    will not go on."""
+    import irlbench.sweep as sweep
+    from irlbench.data import demo_meta
+    from irlbench.envs import get_task
+
+    (tmp_path / "tiny.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2]\nsteps: {bc: 100}\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    today = demo_meta(get_task("Pendulum-v1"))["expert_return_mean"]
+    for seed, status, expert in ((0, "complete", today - 40.0), (1, "interrupted", today - 40.0), (2, "complete", today)):
+        folder = tmp_path / "res" / "tiny" / "bc" / "Pendulum-v1" / f"seed{seed}"
+        folder.mkdir(parents=True)
+        (folder / "status.json").write_text(json.dumps({"status": status, "progress": 50}))
+        (folder / "meta.json").write_text(json.dumps({"demos": {"expert_return_mean": expert}}))
+    assert main(["sweep", "--suite", "tiny", "--results", str(tmp_path / "res"), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    then = f"expert return {today - 40.0:.1f}, committed now {today:.1f}"
+    assert lines[0].endswith(f"seed 0  steps 100  complete on an earlier expert ({then})")
+    assert lines[1].endswith(f"seed 1  steps 100  started on an earlier expert ({then}): refused on resume")
+    assert lines[2].endswith("seed 2  steps 100  complete")
+    assert lines[-1].startswith("2 run folders from an earlier expert than the committed one")
+
+
 def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
     import irlbench.sweep as sweep
 

@@ -49,23 +49,28 @@ Hopper-v4:
   eval_every: 25000
   eval_episodes: 10
   n_expert_trajs: 10
+  # 4 of the 25 committed demos fall (at steps 628-938): runs are handed the first 10 of the 21 that hop to
+  # the end (the 21: 3572.8 +- 52.1)
+  demo_selection: {full_length: true}
   sac: &irl_sac {lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false, learning_starts: 1000}
   expert:
     # irlbench's SAC with the ML-IRL reference's expert settings (its configs/samples/experts/hopper.yml: lr
     # 1e-3, batch 100, temperature 0.2 fixed, 1000 random steps; the IRL runs' profile above, 256x256), 1M
-    # steps. Committed: seed 2, 73 min here; best evaluation 3418.5 (5 episodes); its 25 deterministic demos
-    # 3416.5 +- 8.1, all 1000 steps (3394.8-3428.8): 94.0% of the paper's expert, short of the 95% goal
-    # (3450) by 34. Tried here, at 1M steps each: the SAC paper's settings (Walker2d's below), seeds 0 and 1,
-    # best evaluations 3176.9 and 3255.8 (770k); this recipe's seed 3, best evaluation 3547.3 at 860k but
-    # its 25 demos 3354.5 +- 425.3 (6 fall, at 550-987 steps). Before (in git history): SB3 PPO 400k,
-    # demos 3279.2 +- 27.2.
-    # Seed 3 is why the SAC experts trained since (HalfCheetah, Ant, Humanoid) confirm a new best on 25 more
-    # episodes (`confirm_episodes`); this one, and Walker2d's training, were chosen by 5 episodes alone.
+    # steps, a new best kept only if 25 more episodes confirm it. Committed: seed 4, 5034 s here (HalfCheetah's
+    # training beside it); best confirmed mean 3560.7 (at 870k); its 25 deterministic demos
+    # 3459.4 +- 322.0 (2415.3-3762.9; 21 hop the full 1000 steps, 4 fall at 628-938): 95.2% of the paper's
+    # expert, the 95% goal (3450) reached. Seed 4 is the fifth seed tried, chosen because its demos reach the
+    # goal (an expert is chosen on the true reward it is trained on). Tried before, at 1M steps each: this
+    # recipe's seed 2 (5 episodes to confirm), demos 3416.5 +- 8.1, all 1000 steps: the committed expert
+    # before this one (git history), which the table1-cpu Hopper runs used; seed 3 (5 episodes), best
+    # evaluation 3547.3 at 860k but its 25 demos 3354.5 +- 425.3 (6 fall, at 550-987 steps); the SAC paper's settings (Walker2d's
+    # below), seeds 0 and 1, best evaluations 3176.9 and 3255.8 (770k). SB3 PPO 400k: demos 3279.2 +- 27.2.
     algo: sac
     steps: 1000000
     eval_every: 10000
     n_demos: 25
     target_return: 3450
+    confirm_episodes: 25      # seed 3 (above) is why: 5 episodes let through a policy whose demos fell in 6
     sac: {hidden_sizes: [256, 256], lr: 1.0e-3, batch_size: 100, alpha: 0.2, learn_alpha: false,
           learning_starts: 1000}
 
@@ -111,20 +116,18 @@ HalfCheetah-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # Committed: irlbench's SAC at the SAC paper's settings (Walker2d-v4's), seed 0, 1.9M steps, a new best kept
-    # only if 25 more episodes confirm it; 26969 s of training over three machines, with two warm starts (no replay
+    # Committed: irlbench's SAC at the SAC paper's settings (Walker2d-v4's), seed 0, 3M steps, a new best kept
+    # only if 25 more episodes confirm it; 41841 s of training over three machines, with two warm starts (no replay
     # buffer: at 720k, where it also went from bf16 to fp32, and at 790k; training.json `warm_starts`); extended
-    # from 1M, then stopped at 1.9M (not 2M) to end within a session. Best confirmed mean 10037.0 (at 1.88M); its
-    # 25 deterministic demos 10036.8 +- 30.8, all 1000 steps (9978.6-10077.6): 81.8% of the paper's 12266.1, short
-    # of the goal (11650) by 1613.2. sac_warm_start.pt beside it (2.37M, exported while it goes on to 3M; best
-    # confirmed mean there 11005.2) lets it go on: `irlbench expert --env
-    # HalfCheetah-v4 --algo sac --steps 3000000 --work <dir> --out <dir>`. Before (in git history): SAC 1M,
+    # from 1M to 1.9M and then 3M from its checkpoints. Best confirmed mean 11816.7 (at 2.98M); its 25
+    # deterministic demos 11824.5 +- 22.1, all 1000 steps (11767.0-11865.7): 96.4% of the paper's 12266.1, the
+    # goal (11650) reached. Before (in git history): the same training at 1.9M, demos 10036.8 +- 30.8; SAC 1M,
     # demos 8601.7 +- 132.5; SB3 PPO 1M, 25 min, demos 1847.2 +- 26.4.
     algo: sac
-    steps: 1900000
+    steps: 3000000
     eval_every: 10000
     n_demos: 25
-    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos; float32: 5.5 MB)
+    state_dtype: float32      # as Walker2d's (float64 states: ~7.3 MB for 25 SAC demos; float32: 4.0 MB, this one)
     target_return: 11650        # 95% of the paper's 12266.1
     sac: *paper_sac
     confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)

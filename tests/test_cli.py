@@ -33,12 +33,20 @@ def test_a_plain_expert_call_returns_the_committed_expert_whatever_its_seed(caps
     from irlbench.data import demo_meta
     from irlbench.envs import get_task
 
-    meta = demo_meta(get_task("Hopper-v4"))
-    assert meta["seed"] != 0  # the committed Hopper expert is seed 2: a default of 0 would ask to retrain it
+    from irlbench.data import load_npz
+
+    task = get_task("Hopper-v4")
+    meta = demo_meta(task)
+    assert meta["seed"] != 0  # the committed Hopper expert is seed 4: a default of 0 would ask to retrain it
     assert main(["expert", "--env", "Hopper-v4", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert f"expert return {meta['expert_return_mean']:.1f}" in out
-    assert "all 1000 steps; target 3450: short by" in out  # the demos' falls and the gap to the target
+    lengths = load_npz(task.expert_dir / "demos.npz").episode_lengths
+    short = int((lengths < 1000).sum())
+    falls = (f"{short} end before the 1000-step horizon (shortest {int(lengths.min())})" if short
+             else "all 1000 steps")
+    gap = (" reached" if meta["expert_return_mean"] >= 3450 else f": short by {3450 - meta['expert_return_mean']:.1f}")
+    assert f"{falls}; target 3450{gap}" in out  # the demos' falls and the gap to the target
 
 
 def test_run_writes_the_run_folder(results, capsys):

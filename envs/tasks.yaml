@@ -176,7 +176,7 @@ Humanoid-v4:
     # steps here). Committed: 500k steps in 19 min, best evaluation 737.0; 25 deterministic demos 616.9 +- 125.8,
     # all falling within 88-176 steps: a placeholder that lets the pipeline run, not a Humanoid expert.
     # irlbench's SAC (the SAC paper's settings, seed 0, confirm 25) is training to 3M: sac_warm_start.pt beside
-    # it (220k, best confirmed mean 1143.2; without the Adam moments, for size) lets a fresh machine go on from
+    # it (280k, best confirmed mean 3484.7; without the Adam moments, for size) lets a fresh machine go on from
     # it: `irlbench expert --env Humanoid-v4 --algo sac --steps 3000000 --work <dir> --out <dir>`.
     algo: ppo
     steps: 500000

@@ -98,7 +98,7 @@ def _report(bar, steps: int, **fields: str) -> None:
 
 WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no replay buffer (~3 MB; committable)
 # A warm start larger than this leaves out the actor's and critics' Adam moments (half its size: Humanoid-v4's
-# 376-dim inputs make the whole one 8.1 MB, 4.7 MB without them), so that every task's stays committable.
+# 376-dim inputs make the whole one 8.1 MB, 4.1 MB without them), so that every task's stays committable.
 WARM_START_BUDGET_BYTES = 6_000_000
 DROPPABLE_OPTIMISERS = ("actor_opt", "critic_opt")
 

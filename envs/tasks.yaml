@@ -172,22 +172,22 @@ Humanoid-v4:
   n_expert_trajs: 10
   sac: *irl_sac
   expert:
-    # SB3 PPO, 500k steps: a CPU-budget stand-in, far below the paper's SAC expert (5501; SAC needs millions of
-    # steps here). Committed: 500k steps in 19 min, best evaluation 737.0; 25 deterministic demos 616.9 +- 125.8,
-    # all falling within 88-176 steps: a placeholder that lets the pipeline run, not a Humanoid expert.
-    # irlbench's SAC (the SAC paper's settings, seed 0, confirm 25) is training to 3M: sac_warm_start.pt beside
-    # it (280k, best confirmed mean 3484.7; without the Adam moments, for size) lets a fresh machine go on from
-    # it: `irlbench expert --env Humanoid-v4 --algo sac --steps 3000000 --work <dir> --out <dir>`.
-    algo: ppo
-    steps: 500000
+    # Committed: irlbench's SAC at the SAC paper's settings (Walker2d-v4's), seed 0, a new best kept only if 25
+    # more episodes confirm it; stopped at 510k steps (of 3M planned) once a best held: at 500k its 5 screening
+    # episodes 5311.1 +- 14.1 and 25 confirming ones 5314.1, all 1000 steps (at 510k: 5502 screened, 5108
+    # confirmed, not kept). Its 25 deterministic demos 5320.2 +- 31.4 (5256.6-5434.6, all 1000 steps); 96.7% of
+    # the paper's 5501.0. Recorded wall time 17007 s, of which ~88 min a pause (SIGSTOP, at 230-240k) while
+    # another training had the core. Before (in git history): SB3 PPO 500k, 19 min, demos 616.9 +- 125.8, all
+    # falling within 88-176 steps (a placeholder).
+    algo: sac
+    steps: 510000
     eval_every: 10000
     n_demos: 25
     target_return: 5200         # 95% of the paper's 5501.0
     sac: *paper_sac
-    confirm_episodes: 25      # --algo sac: a new best must hold over 25 more episodes (see Hopper-v4)
+    confirm_episodes: 25      # a new best must hold over 25 more episodes (see Hopper-v4)
     # 376-dim observations: 25 full episodes with observations and states stored would be ~40 MB; replay storage
     # keeps the actions (executed, sampled, raw means), rewards and flags, and a load rebuilds the rest (data.py).
-    # The committed placeholder predates it (arrays: observations and states stored)
     demo_storage: replay
     ppo: {normalize_obs: true}
 

@@ -96,6 +96,9 @@ Walker2d-v4:
     # deterministic demos 5091.2 +- 781.1: 24 walk the full 1000 steps at 5250.4 +- 43.7, one falls at 310
     # (1270.4); 92.2% of the paper's 5524.5, short of the goal (5250) by 158.8. At 1M the same training's
     # demos were 4306.6 +- 33.7. Before (in git history): SB3 PPO 1M, 30 min, demos 4624.5 +- 667.6.
+    # Issue 18 goes on: seed 1 at these settings with `--confirm-episodes 25`, to 2M; sac_warm_start.pt beside
+    # it (seed 1 at 840k, best confirmed mean 4510.6) lets a fresh machine go on from it: `irlbench expert --env
+    # Walker2d-v4 --algo sac --seed 1 --confirm-episodes 25 --steps 2000000 --work <dir> --out <dir>`.
     algo: sac
     steps: 2000000
     eval_every: 10000

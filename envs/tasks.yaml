@@ -82,8 +82,8 @@ Walker2d-v4:
   eval_every: 25000           # see Hopper-v4's (evaluation <= 5% of a run)
   eval_episodes: 10
   n_expert_trajs: 10
-  # one of the 25 committed demos falls (the 22nd, at step 310 with 1270.4): runs are handed the 24 that walk
-  # to the end (5250.4 +- 43.7)
+  # all 25 committed demos walk the full 1000 steps; the rule stays so that a re-rolled expert's fallen
+  # episode is never handed to a run (seed 0's expert had one: at step 310, 1270.4)
   demo_selection: {full_length: true}
   sac: *irl_sac
   expert:
@@ -91,20 +91,21 @@ Walker2d-v4:
     # Hopper: the SAC paper's settings (Haarnoja et al. 2018b: 256x256, lr 3e-4, batch 256, learned
     # temperature, 10k uniform-random steps first). The temperature starts at 0.2 (softlearning's starts
     # at 1; it is learned either way).
-    # Committed: irlbench's SAC at those settings, seed 0, 2M steps (1M, then extended from its checkpoint
-    # with the replay buffer), 5.96 h of one core here; best evaluation 5234.0 (5 episodes, at 1.98M). Its 25
-    # deterministic demos 5091.2 +- 781.1: 24 walk the full 1000 steps at 5250.4 +- 43.7, one falls at 310
-    # (1270.4); 92.2% of the paper's 5524.5, short of the goal (5250) by 158.8. At 1M the same training's
-    # demos were 4306.6 +- 33.7. Before (in git history): SB3 PPO 1M, 30 min, demos 4624.5 +- 667.6.
-    # Issue 18 goes on: seed 1 at these settings with `--confirm-episodes 25`, to 2M; sac_warm_start.pt beside
-    # it (seed 1 at 840k, best confirmed mean 4510.6) lets a fresh machine go on from it: `irlbench expert --env
-    # Walker2d-v4 --algo sac --seed 1 --confirm-episodes 25 --steps 2000000 --work <dir> --out <dir>`.
+    # Committed: irlbench's SAC at those settings, seed 1, a new best kept only if 25 more episodes confirm it;
+    # stopped at 1.17M steps (of 2M planned) once a best held: at 1.15M its 5 screening episodes 5292.2 +- 65.3
+    # and 25 confirming ones 5307.7, all 1000 steps (at 1.17M: 5354 screened, 5151 confirmed, not kept). One
+    # warm start (no replay buffer, at 840k: a move to a fresh machine; training.json `warm_starts`). Its 25
+    # deterministic demos 5302.5 +- 36.5 (5226.8-5365.2, all 1000 steps); 96.0% of the paper's 5524.5.
+    # Recorded wall time 14203 s of one core over two machines. Before (in git history): seed 0 at these
+    # settings without confirmation, 2M steps, demos 5091.2 +- 781.1 (one falls at 310); SB3 PPO 1M, 30 min,
+    # demos 4624.5 +- 667.6.
     algo: sac
-    steps: 2000000
+    steps: 1170000
     eval_every: 10000
     n_demos: 25
-    state_dtype: float32      # 25 demos with float64 states: 7.3 MB; float32: 5.4 MB (this expert's)
+    state_dtype: float32      # 25 demos with float64 states: 7.3 MB; float32: 5.0 MB (this expert's)
     target_return: 5250         # issue 18: 95% of the paper's expert (5524.5)
+    confirm_episodes: 25      # a new best must hold over 25 more episodes (see Hopper-v4)
     sac: &paper_sac {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, alpha: 0.2, learn_alpha: true,
                      learning_starts: 10000}
     ppo: {normalize_obs: true}

@@ -77,11 +77,13 @@ def print_run_summary(folder: Path, rows: list[dict]) -> None:
 MISSING = "—"
 
 
-NOT_COUNTED = ("diverged", "failed")  # statuses whose last evaluation is not a final score
+# statuses whose last evaluation is not a final score: a run that broke, or one still running (or stopped
+# before its budget's end), whose last evaluation is from part of its budget
+NOT_COUNTED = ("diverged", "failed", "running", "interrupted")
 
 
 def counted_runs(final: pd.DataFrame) -> pd.DataFrame:
-    """The final rows of runs that count: not diverged or failed (their last good evaluation is no score)."""
+    """The final rows of runs that count: not diverged, failed or unfinished (their last evaluation is no score)."""
     return final[~final["status"].isin(NOT_COUNTED)] if "status" in final.columns else final
 
 
@@ -101,11 +103,12 @@ def runtime_per_iteration(final: pd.DataFrame, steps_per_iteration: int = 5000) 
 def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: dict[str, float],
                 highlight: str | None = None, paper: pd.DataFrame | None = None,
                 paper_columns: dict | None = None, gain_excludes: tuple[str, ...] = (),
-                n_seeds: int | None = None) -> pd.DataFrame:
+                n_seeds: int | None = None, expert_cells: dict[str, str] | None = None) -> pd.DataFrame:
     """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain.
-    `n_seeds`: the seeds the suite asks for; a cell with fewer counted runs says how many it has."""
+    `n_seeds`: the seeds the suite asks for; a cell with fewer counted runs says how many it has.
+    `expert_cells`: Expert cells to show instead of `experts`' number (see mixed_expert_cells)."""
     final = final_rows(df) if not df.empty else df
-    unfinished = {}  # (task, algo) -> "1 diverged, 2 failed": such runs have no final score and are not counted
+    unfinished = {}  # (task, algo) -> "1 diverged, 1 running": such runs have no final score and are not counted
     if not df.empty and "status" in final.columns:
         bad = final[final["status"].isin(NOT_COUNTED)]
         for (task, algo), group in bad.groupby(["task", "algo"]):
@@ -118,6 +121,7 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
     rows, index = [], []
     for task in tasks:
         row = {"Expert": f"{experts[task]:.1f}" if task in experts and np.isfinite(experts[task]) else MISSING}
+        row["Expert"] = (expert_cells or {}).get(task, row["Expert"])
         means = {}
         for algo in algos:
             r = lookup.get((task, algo))
@@ -222,6 +226,25 @@ def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: in
                           "ci_high": float(interval[a][1][0])} for a in scores])
 
 
+def recorded_experts(df: pd.DataFrame, task: str) -> list[float]:
+    """The distinct expert returns (to 0.1) that the task's runs recorded normalising by, lowest first."""
+    if df.empty or "expert_return" not in df.columns:
+        return []
+    runs = df[df["task"] == task].groupby(["algo", "seed"])["expert_return"].first()
+    return sorted({round(float(v), 1) for v in runs if np.isfinite(v)})
+
+
+def mixed_expert_cells(df: pd.DataFrame, tasks) -> dict[str, str]:
+    """Task -> an Expert cell naming every expert, for tasks whose runs were normalised by several: one number
+    there would claim a comparability the scores do not have."""
+    cells = {}
+    for task in tasks:
+        recorded = recorded_experts(df, task)
+        if len(recorded) > 1:
+            cells[task] = f"{' / '.join(f'{v:.1f}' for v in recorded)} (runs on {len(recorded)} experts)"
+    return cells
+
+
 def expert_returns(tasks, df: pd.DataFrame | None = None) -> dict[str, float]:
     """Task -> the expert return its runs' scores are normalised by (the table's Expert column and the curves'
     dashed line): what the runs recorded when they all recorded the same one, else the mean return of the task's
@@ -238,7 +261,7 @@ def expert_returns(tasks, df: pd.DataFrame | None = None) -> dict[str, float]:
         return out
     for name in tasks:
         runs = df[df["task"] == name].groupby(["algo", "seed"])["expert_return"].first()
-        recorded = sorted({round(float(v), 1) for v in runs if np.isfinite(v)})
+        recorded = recorded_experts(df, name)
         if len(recorded) == 1 and len(runs.dropna()) == len(runs):
             if name in out and round(out[name], 1) != recorded[0]:
                 print(f"note: the {name} runs were normalised by an expert of return {recorded[0]}, not the committed "
@@ -259,13 +282,14 @@ def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFram
     algos, tasks = suite.algo_names(), list(suite.tasks)
     paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
     table = build_table(df, algos, tasks, expert_returns(tasks, df), suite.highlight, paper, suite.paper_columns,
-                        suite.gain_excludes, n_seeds=len(suite.seeds))
+                        suite.gain_excludes, n_seeds=len(suite.seeds), expert_cells=mixed_expert_cells(df, tasks))
     excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
     gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
     caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
-               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged or failed "
-               f"runs are named in their cell and not counted (nor in the IQM). Expert = mean return "
-               f"of the committed demos the runs were normalised by.{gain} Runtime per "
+               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged, failed and "
+               f"unfinished (running or interrupted) runs are named in their cell and not counted (nor in the IQM). "
+               f"Expert = mean return of the committed demos the runs were normalised by (several where a task's "
+               f"runs were on different experts).{gain} Runtime per "
                f"iteration = wall seconds per 5,000 env steps, range over tasks.")
     return table, caption, iqm_aggregate(df, algos, tasks)
 

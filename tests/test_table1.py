@@ -54,6 +54,31 @@ def test_diverged_and_failed_runs_are_named_and_not_counted(synthetic):
     assert "gail" not in set(iqm_aggregate(df, ["gail", "piro"], ["Ant-v4"], reps=50)["algo"])
 
 
+def test_a_running_or_interrupted_run_is_no_final_score(synthetic):
+    # a table made mid-sweep: the running run's last evaluation is from part of its budget
+    df = synthetic.assign(status="complete")
+    df.loc[(df["algo"] == "piro") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "running"
+    table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
+    assert table.loc["Ant-v4", "piro"] == "5000.0 ± 0.0 (1 running, not counted)"
+    df.loc[(df["algo"] == "piro") & (df["task"] == "Ant-v4") & (df["seed"] == 0), "status"] = "interrupted"
+    table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
+    assert table.loc["Ant-v4", "piro"] == "— (1 interrupted, 1 running, not counted)"
+    assert table.loc["Ant-v4", "Gain"] == MISSING
+
+
+def test_a_task_whose_runs_were_on_several_experts_names_them_all(synthetic):
+    from irlbench.tables import mixed_expert_cells
+
+    df = synthetic.assign(expert_return=3416.5)
+    assert mixed_expert_cells(df, ["Hopper-v4", "Ant-v4"]) == {}
+    df.loc[(df["algo"] == "gail") & (df["task"] == "Hopper-v4") & (df["seed"] == 1), "expert_return"] = 3459.43
+    cells = mixed_expert_cells(df, ["Hopper-v4", "Ant-v4"])
+    assert cells == {"Hopper-v4": "3416.5 / 3459.4 (runs on 2 experts)"}
+    table = build_table(df, ["gail", "piro"], ["Hopper-v4", "Ant-v4"], {"Hopper-v4": 3459.4, "Ant-v4": 5900.0},
+                        "piro", expert_cells=cells)
+    assert table.loc["Hopper-v4", "Expert"] == cells["Hopper-v4"] and table.loc["Ant-v4", "Expert"] == "5900.0"
+
+
 def test_a_cell_with_fewer_seeds_than_the_suite_asks_says_how_many_it_has(synthetic):
     df = synthetic[~((synthetic["algo"] == "gail") & (synthetic["task"] == "Ant-v4") & (synthetic["seed"] == 1))]
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro", n_seeds=2)

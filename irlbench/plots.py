@@ -283,9 +283,12 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
 
 def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: Path) -> list[Path]:
     """`irlbench plot curves`: one figure per task group of the suite (tasks in no group under "other", or
-    "all" without groups), only the tasks with results; returns the files written."""
-    from irlbench.tables import expert_returns
+    "all" without groups), only the tasks with results; returns the files written. Runs still going are left
+    out: a mean over seeds stops at the shortest seed's end, so one just started would cut its method's curve."""
+    from irlbench.tables import UNFINISHED, expert_returns
 
+    if "status" in df.columns:
+        df = df[~df["status"].isin(UNFINISHED)]
     present = set(df["task"])
     groups = {g: [t for t in tasks if t in present] for g, tasks in groups.items()}
     groups = {g: tasks for g, tasks in groups.items() if tasks}

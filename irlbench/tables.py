@@ -77,9 +77,8 @@ def print_run_summary(folder: Path, rows: list[dict]) -> None:
 MISSING = "—"
 
 
-# statuses whose last evaluation is not a final score: a run that broke, or one still running (or stopped
-# before its budget's end), whose last evaluation is from part of its budget
-NOT_COUNTED = ("diverged", "failed", "running", "interrupted")
+UNFINISHED = ("running", "interrupted")  # runs whose last evaluation is from part of their budget
+NOT_COUNTED = ("diverged", "failed", *UNFINISHED)  # statuses whose last evaluation is not a final score
 
 
 def counted_runs(final: pd.DataFrame) -> pd.DataFrame:

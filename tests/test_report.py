@@ -199,3 +199,25 @@ def test_an_offline_method_is_drawn_at_its_final_return_on_the_env_step_axis(tmp
     assert max(gail.get_xdata()) == 1000 and isinstance(gail, Line2D)
     wall = [line.get_label() for line in fig.axes[1].get_lines()]
     assert "bc" in wall  # against wall time the offline curve is drawn as it went
+
+
+def test_suite_curves_leave_out_a_run_still_going(tmp_path, monkeypatch):
+    """A seed just started would cut its method's mean curve at the shortest seed's end (its first point)."""
+    import pandas as pd
+
+    import irlbench.plots as plots
+
+    rows = [{"algo": "gail", "task": "T", "seed": 0, "env_steps": e, "return_mean": e / 10.0, "status": "complete"}
+            for e in (0, 500, 1000)]
+    rows += [{"algo": "gail", "task": "T", "seed": 1, "env_steps": 0, "return_mean": 1.0, "status": "running"}]
+    drawn = {}
+
+    def record(df, out, experts, title):
+        drawn["df"] = df
+        return []
+
+    monkeypatch.setattr(plots, "plot_curves", record)
+    monkeypatch.setattr("irlbench.tables.expert_returns", lambda tasks, df: {})
+    plots.plot_suite_curves(pd.DataFrame(rows), "s", {}, tmp_path / "curves")
+    assert sorted(drawn["df"]["seed"].unique()) == [0] and drawn["df"]["env_steps"].max() == 1000
+    assert plots.on_common_points(pd.DataFrame(rows), "env_steps")["env_steps"].max() == 0  # what it would cut to

@@ -39,3 +39,12 @@ def pytest_collection_modifyitems(config, items):
     put them, one xdist worker ran the final pins alone while the other sat idle."""
     pins_last = os.environ.get("IRLBENCH_PINS_LAST") == "1"  # tests/mutations.py: the fast tests answer first
     items.sort(key=lambda item: ("test_pinned_score_reproduces" in item.nodeid) != (not pins_last))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def native_kernels_built():
+    """Build (or load) the C++ SAC kernels before any test: on a fresh machine the first SAC user prints a one-time
+    'building ...' line to stderr, which a test checking a one-line error would otherwise read as part of it."""
+    from irlbench.sac import native
+
+    native.kernels()

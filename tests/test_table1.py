@@ -40,13 +40,17 @@ def test_means_stds_missing_cells_and_gain(synthetic):
     assert table.loc["runtime per iteration (s)", "bc"] == MISSING
 
 
+def _set_status(df, algo: str, seed: int, status: str) -> None:
+    df.loc[(df["algo"] == algo) & (df["task"] == "Ant-v4") & (df["seed"] == seed), "status"] = status
+
+
 def test_diverged_and_failed_runs_are_named_and_not_counted(synthetic):
     df = synthetic.assign(status="complete")
-    df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "diverged"
+    _set_status(df, "gail", 1, "diverged")
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     # seeds 0 and 1 end at 900 and 1100: only seed 0 counts, the diverged one is named
     assert table.loc["Ant-v4", "gail"] == "900.0 ± 0.0 (1 diverged, not counted)"
-    df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 0), "status"] = "failed"
+    _set_status(df, "gail", 0, "failed")
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     assert table.loc["Ant-v4", "gail"] == "— (1 diverged, 1 failed, not counted)"
     from irlbench.tables import iqm_aggregate
@@ -57,10 +61,10 @@ def test_diverged_and_failed_runs_are_named_and_not_counted(synthetic):
 def test_a_running_or_interrupted_run_is_no_final_score(synthetic):
     # a table made mid-sweep: the running run's last evaluation is from part of its budget
     df = synthetic.assign(status="complete")
-    df.loc[(df["algo"] == "piro") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "running"
+    _set_status(df, "piro", 1, "running")
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     assert table.loc["Ant-v4", "piro"] == "5000.0 ± 0.0 (1 running, not counted)"
-    df.loc[(df["algo"] == "piro") & (df["task"] == "Ant-v4") & (df["seed"] == 0), "status"] = "interrupted"
+    _set_status(df, "piro", 0, "interrupted")
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     assert table.loc["Ant-v4", "piro"] == "— (1 interrupted, 1 running, not counted)"
     assert table.loc["Ant-v4", "Gain"] == MISSING

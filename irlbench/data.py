@@ -306,7 +306,19 @@ def select_episodes(demos: ExpertDemos, rule: dict, source: str = "demos") -> Ex
     out = demos.episodes(kept)
     out.meta = {**demos.meta, "selection": dict(rule), "selected_episodes": kept.tolist(),
                 "episodes_in_file": demos.n_episodes}
+    if len(kept) < demos.n_episodes:  # the runs' normaliser: the expert level of the pool they are handed from
+        out.meta[NORMALISER_KEY] = float(out.episode_returns().mean())
     return out
+
+
+NORMALISER_KEY = "selected_return_mean"
+
+
+def normaliser_return(meta: dict) -> float | None:
+    """The expert return a run's scores are normalised by: the mean return of the episodes the task's
+    demo_selection lets runs be handed (Hopper-v4: its 21 full-length demos, not all 25 with the 4 falls), or the
+    whole file's expert return when the rule drops none. One normaliser per task, whatever n_expert_trajs is."""
+    return meta.get(NORMALISER_KEY, meta.get("expert_return_mean"))
 
 
 def load_npz(path: Path) -> ExpertDemos:

@@ -35,7 +35,7 @@ def _recorded_expert_return(folder: Path, rows: pd.DataFrame) -> float:
     recorded it, solved from two of its evaluations (normalised = (R - random) / (expert - random) is linear in
     R); NaN when neither is possible."""
     demos = (read_meta(folder) or {}).get("demos")
-    value = demos.get("expert_return_mean") if isinstance(demos, dict) else None
+    value = demos.get("normalised_by", demos.get("expert_return_mean")) if isinstance(demos, dict) else None
     if isinstance(value, (int, float)):
         return float(value)
     returns = pd.to_numeric(rows["return_mean"], errors="coerce").to_numpy(float)

@@ -28,7 +28,7 @@ from tqdm.auto import tqdm
 
 from irlbench import registry
 from irlbench.algorithm import Algorithm, Context
-from irlbench.data import DEMOS_FILE, load_demos, select_episodes
+from irlbench.data import DEMOS_FILE, load_demos, normaliser_return, select_episodes
 from irlbench.envs import make_env
 from irlbench.errors import UserError, one_line
 from irlbench.evaluate import EvalResult, evaluate, lockstep_envs, normalised_score
@@ -108,7 +108,6 @@ class Trainer:
             demos.check_task(cfg.task.name, eval_env.observation_space.shape[0], eval_env.action_space.shape[0], source,
                              env_id=cfg.task.env_id, env_kwargs=dict(cfg.task.env_kwargs))
             self.random_return = demos.meta.get("random_return_mean")
-            self.expert_return = demos.meta.get("expert_return_mean")
             if getattr(cfg.algorithm, "lfo", False):
                 demos = demos.without_actions()  # learning from observation: the method never sees an action
             elif demos.actions is None:
@@ -116,7 +115,9 @@ class Trainer:
                                 f"them (--set lfo=true with {', '.join(registry.lfo_names())})")
             else:
                 demos = demos.with_actions(cfg.run.demo_actions or "executed", source)
-            demos = select_episodes(demos, cfg.task.demo_selection, source).subset(cfg.run.n_expert_trajs)
+            demos = select_episodes(demos, cfg.task.demo_selection, source)
+            self.expert_return = normaliser_return(demos.meta)
+            demos = demos.subset(cfg.run.n_expert_trajs)
         env = None if cls.offline else make_env(cfg.task)
         ctx = Context(task=cfg.task, demos=demos, sac=cfg.sac, run=cfg.run, seed=cfg.seed, env=env, eval_env=eval_env)
         seed_process(cfg.seed)  # network initialisation; every sampler has its own stream (irlbench.seeding)
@@ -139,6 +140,7 @@ class Trainer:
                           # after the task's expert was replaced, still names the expert these scores refer to
                           "expert_return_mean": m.get("expert_return_mean"),
                           "random_return_mean": m.get("random_return_mean"),
+                          "normalised_by": normaliser_return(m),  # the selection pool's mean (data.normaliser_return)
                           "expert": {k: training[k] for k in ("algo", "seed", "steps") if k in training}}}
 
     def _check_same_demos(self, algo: Algorithm) -> None:

@@ -52,15 +52,23 @@ scales:
     overrides: {default: {run: {n_expert_trajs: 10}}, bc: {run: {eval_every: 1000}}}
     steps: {default: 30000, bc: 10000}
     seeds: [0, 1]
-  cpu:                         # the MuJoCo evidence 2 CPU cores can afford (issue 26): 200k env steps, 3 seeds
-    tasks: [Hopper-v4, Walker2d-v4]
+  cpu:                         # the published cpu-scale evidence (issue 50): Hopper-v4, the paper's 5 seeds, 200k env steps
+    # One task: at 200k env steps SAC on the true reward (`sac`) reaches its expert on Hopper only (the cpu-ceiling
+    # scale below measures Walker2d-v4 and HalfCheetah-v4, where it stays near 0.2-0.3 and so cannot separate methods).
+    tasks: [Hopper-v4]
     steps: {default: 200000, bc: 500000}  # BC: the suite's, in updates (above)
-    seeds: [0, 1, 2]
+    seeds: [0, 1, 2, 3, 4]
     # ML-IRL and PIRO as released take 1 reward step per 5000 SAC steps: 200 in the reference's 1M-step run,
     # 40 in this scale's 200k, after which ML-IRL's reward has barely moved from its initialisation (Hopper,
     # seed 0: weights 2-5% from init, 0.48 final, a hopper that stands). 5 steps per iteration give them the
-    # reference's 200 (ML-IRL seed 0: 0.87; results/diagnosis/ml-irl-reward-steps). piro already takes 5 (its own K).
+    # reference's 200. Informed by the evaluation signal: the choice was confirmed on Hopper's true return
+    # (ML-IRL seed 0: 0.48 -> 0.87; results/diagnosis/ml-irl-reward-steps). piro already takes 5 (its own K).
     overrides: {ml_irl: {reward_steps: 5}, piro_released: {reward_steps: 5}}
+  cpu-ceiling:                 # what 200k env steps allow elsewhere: SAC on the true reward, the reason cpu has one task
+    algos: [sac]
+    tasks: [Walker2d-v4, HalfCheetah-v4]
+    steps: {default: 200000}
+    seeds: [0, 1, 2]
   smoke:
     tasks: [Pendulum-v1, InvertedPendulum-v4]
     steps: {default: 2000, bc: 1000}

@@ -409,6 +409,30 @@ def test_demo_selection_hands_only_full_length_episodes_above_the_return_floor_a
         select_episodes(demos, {"min_return": 100.0})
 
 
+def test_runs_are_normalised_by_the_pool_their_demos_are_handed_from_whatever_their_number():
+    from irlbench.data import normaliser_return, select_episodes
+
+    demos = _episodes([5, 3, 5, 5], [10.0, 2.0, 4.0, 9.0], [False, True, False, False])
+    demos.meta["expert_return_mean"] = 6.25  # the file's mean, the short episode included
+    assert normaliser_return(select_episodes(demos, {}).meta) == 6.25
+    pool = select_episodes(demos, {"full_length": True})  # episodes 0, 2, 3
+    assert normaliser_return(pool.meta) == pytest.approx(23.0 / 3)
+    assert normaliser_return(pool.subset(1).meta) == pytest.approx(23.0 / 3)  # one demo handed, same normaliser
+    everything = select_episodes(demos, {"min_return": 1.0})  # drops none: the file's own expert return
+    assert normaliser_return(everything.meta) == 6.25
+
+
+def test_the_committed_hopper_runs_are_normalised_by_its_full_length_demos():
+    from irlbench.data import load_demos, normaliser_return, select_episodes
+
+    task = get_task("Hopper-v4")
+    demos = load_demos(task.expert_dir / "demos.npz")
+    pool = select_episodes(demos, task.demo_selection)
+    assert len(pool.episode_lengths) < demos.n_episodes  # 5 of its 25 end in a fall (one at step 1000)
+    assert normaliser_return(pool.meta) == pytest.approx(float(pool.episode_returns().mean()))
+    assert normaliser_return(pool.meta) > demos.meta["expert_return_mean"]
+
+
 def test_a_task_spec_with_an_unknown_selection_key_is_refused():
     from irlbench.errors import UserError
 

@@ -20,7 +20,8 @@ import pandas as pd
 
 from irlbench.errors import UserError
 from irlbench.runs import load_reward_map, read_meta, read_status, run_dir, write_text
-from irlbench.tables import MISSING, expert_returns, load_results, score_matrix, suite_table
+from irlbench.tables import (COUNTING_RULE, MIN_CI_VALUES, MISSING, ci_text, expert_returns, load_results, score_matrix,
+                             suite_table)
 
 CSS = """
 body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; margin: 2em auto; max-width: 1200px;
@@ -77,11 +78,15 @@ def _table_section(suite, df: pd.DataFrame) -> str:
            "method on a continuous task) n/a; in a paper row, — is a number the paper does not give.</p>",
            _results_table_html(table, planned)]
     if len(aggregate):
-        rows = "".join(f"<tr><td>{html.escape(r.algo)}</td><td>{r.iqm:.3f}</td><td>[{r.ci_low:.3f}, {r.ci_high:.3f}]</td></tr>"
-                       for r in aggregate.itertuples())
-        out.append("<p class=\"caption\">IQM of expert-normalised final scores over tasks x seeds, 95% stratified "
-                   "bootstrap CI (rliable); methods missing a task are left out.</p>"
-                   f"<table id=\"iqm\"><thead><tr><th>algo</th><th>IQM</th><th>95% CI</th></tr></thead><tbody>{rows}</tbody></table>")
+        rows = "".join(f"<tr><td>{html.escape(r.algo)}</td><td>{r.iqm:.3f}</td>"
+                       f"<td>{ci_text(r.ci_low, r.ci_high, r.n)}</td><td>{r.n}</td></tr>" for r in aggregate.itertuples())
+        cuts = "; ".join(f"{r.algo}: {r.cut}" for r in aggregate.itertuples() if r.cut)
+        note = (f"IQM of expert-normalised final scores over tasks x every counted run ({COUNTING_RULE}), 95% "
+                f"stratified bootstrap CI (rliable; none from fewer than {MIN_CI_VALUES} values); methods missing a "
+                "task are left out" + (f"; runs beyond a method's fewest on a task left out ({cuts})" if cuts else "") + ".")
+        out.append(f"<p class=\"caption\">{html.escape(note)}</p>"
+                   "<table id=\"iqm\"><thead><tr><th>algo</th><th>IQM</th><th>95% CI</th><th>runs</th></tr></thead>"
+                   f"<tbody>{rows}</tbody></table>")
     return "\n".join(out)
 
 
@@ -126,13 +131,16 @@ def _aggregate_section(suite, df: pd.DataFrame, reps: int) -> str:
 
     algos = [a for a in suite.algo_names() if a in set(df["algo"])]
     tasks = [t for t in suite.tasks if t in set(df["task"])]
-    scores, skipped = score_matrix(df, algos, tasks)
+    cut: dict[str, str] = {}
+    scores, skipped = score_matrix(df, algos, tasks, cut)
     out = ["<h2 id=\"aggregate\">Aggregate metrics (rliable)</h2>"]
     if not scores:
         return out[0] + "<p class=\"caption\">No method has a normalised final score on every task: nothing to aggregate.</p>"
     highlight = suite.highlight if suite.highlight in scores else next(iter(scores))
-    note = (f"Over {len(tasks)} task(s) x the runs of each method, expert-normalised final scores; 95% stratified "
-            f"bootstrap confidence intervals. Probability of improvement: of {highlight} over each other method "
+    note = (f"Over {len(tasks)} task(s) x every counted run of each method ({COUNTING_RULE}), expert-normalised "
+            f"final scores; 95% stratified bootstrap confidence intervals"
+            + (f" (runs beyond a method's fewest on a task left out: {'; '.join(f'{a}: {c}' for a, c in cut.items())})"
+               if cut else "") + f". Probability of improvement: of {highlight} over each other method "
             f"({'the suite highlight' if highlight == suite.highlight else 'the first method; the suite names no highlight'}).")
     if skipped:
         note += f" Left out (no score on every task): {', '.join(skipped)}."

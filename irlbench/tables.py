@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from irlbench.runs import read_eval_rows, read_meta, read_status
+from irlbench.errors import UserError
+from irlbench.runs import read_eval_rows, read_meta, read_run_config, read_status
 
 
 def load_results(results_root: Path, suite: str) -> pd.DataFrame:
@@ -19,6 +20,9 @@ def load_results(results_root: Path, suite: str) -> pd.DataFrame:
             frame = pd.DataFrame(rows)
             frame["status"] = (read_status(path.parent) or {}).get("status", "unknown")
             frame["expert_return"] = _recorded_expert_return(path.parent, frame)
+            frame["random_return"] = _recorded_random_return(path.parent)
+            if _on_another_expert(path.parent, str(frame["task"].iloc[0])):
+                frame["status"] = OTHER_EXPERT
             frames.append(frame)
     if not frames:
         return pd.DataFrame()
@@ -46,6 +50,33 @@ def _recorded_expert_return(folder: Path, rows: pd.DataFrame) -> float:
     lo, hi = np.argmin(np.where(ok, scores, np.inf)), np.argmax(np.where(ok, scores, -np.inf))
     span = (returns[hi] - returns[lo]) / (scores[hi] - scores[lo])  # expert - random
     return float(returns[lo] - scores[lo] * span + span)
+
+
+def _recorded_random_return(folder: Path) -> float:
+    """The random return a run's normalisation starts from (its meta.json), NaN when it recorded none."""
+    demos = (read_meta(folder) or {}).get("demos")
+    value = demos.get("random_return_mean") if isinstance(demos, dict) else None
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else float("nan")
+
+
+def _on_another_expert(folder: Path, task: str) -> bool:
+    """True for a run whose meta.json records demos of another expert than the task's committed one (the task's
+    expert was replaced since): a table row names one expert, so such a run is marked and not counted. Runs that
+    recorded nothing, or brought their own demos (run.demos), are not judged."""
+    from irlbench.data import demo_meta
+    from irlbench.envs import get_task
+
+    demos = (read_meta(folder) or {}).get("demos")
+    then = demos.get("expert_return_mean") if isinstance(demos, dict) else None
+    try:
+        config = read_run_config(folder / "config.yaml")
+        own_demos = bool((config.get("run") or {}).get("demos"))
+        today = (demo_meta(get_task(task)) or {}).get("expert_return_mean")
+    except (UserError, OSError, AttributeError):
+        return False
+    if own_demos or not isinstance(then, (int, float)) or not isinstance(today, (int, float)):
+        return False
+    return round(float(then), 1) != round(float(today), 1)
 
 
 def final_rows(df: pd.DataFrame) -> pd.DataFrame:
@@ -78,12 +109,26 @@ MISSING = "—"
 
 
 UNFINISHED = ("running", "interrupted")  # runs whose last evaluation is from part of their budget
-NOT_COUNTED = ("diverged", "failed", *UNFINISHED)  # statuses whose last evaluation is not a final score
+OTHER_EXPERT = "on another expert"       # a run whose demos came from an expert the task no longer has
+NOT_COUNTED = (*UNFINISHED, OTHER_EXPERT)  # statuses whose last evaluation is no final score of this table
+AT_ZERO = ("diverged", "failed")  # runs that end without a finite final score: counted at the random level
+COUNTING_RULE = ("diverged and failed runs count at the random policy's level (0 normalised, the random return: "
+                 "an unstable method is not flattered by dropping its failures); unfinished (running or interrupted) "
+                 "runs and runs on another expert than the task's committed one are named in their cell and not counted")
 
 
 def counted_runs(final: pd.DataFrame) -> pd.DataFrame:
-    """The final rows of runs that count: not diverged, failed or unfinished (their last evaluation is no score)."""
-    return final[~final["status"].isin(NOT_COUNTED)] if "status" in final.columns else final
+    """The final rows of runs that count, as they count: finished runs at their last evaluation, diverged and
+    failed ones at 0 normalised (the random return); unfinished runs and runs on another expert are left out."""
+    if "status" not in final.columns:
+        return final
+    final = final[~final["status"].isin(NOT_COUNTED)].copy()
+    zero = final["status"].isin(AT_ZERO)
+    if zero.any():
+        final.loc[zero, "normalised"] = 0.0
+        random = final["random_return"] if "random_return" in final.columns else pd.Series(np.nan, index=final.index)
+        final.loc[zero, "return_mean"] = random[zero]
+    return final
 
 
 def cell_stats(final: pd.DataFrame) -> pd.DataFrame:
@@ -107,12 +152,15 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
     `n_seeds`: the seeds the suite asks for; a cell with fewer counted runs says how many it has.
     `expert_cells`: Expert cells to show instead of `experts`' number (see mixed_expert_cells)."""
     final = final_rows(df) if not df.empty else df
-    unfinished = {}  # (task, algo) -> "1 diverged, 1 running": such runs have no final score and are not counted
+    unfinished = {}  # (task, algo) -> "1 running, not counted; 1 diverged, counted at 0 normalised"
     if not df.empty and "status" in final.columns:
-        bad = final[final["status"].isin(NOT_COUNTED)]
-        for (task, algo), group in bad.groupby(["task", "algo"]):
+        for (task, algo), group in final.groupby(["task", "algo"]):
             counts = group["status"].value_counts()
-            unfinished[(task, algo)] = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+            notes = [", ".join(f"{counts[st]} {st}" for st in sorted(statuses) if st in counts) + f", {how}"
+                     for statuses, how in ((NOT_COUNTED, "not counted"), (AT_ZERO, "counted at 0 normalised"))
+                     if any(st in counts for st in statuses)]
+            if notes:
+                unfinished[(task, algo)] = "; ".join(notes)
         final = counted_runs(final)
     stats = cell_stats(final) if not final.empty else pd.DataFrame(columns=["task", "algo", "mean", "std", "n"])
     lookup = {(r.task, r.algo): r for r in stats.itertuples()}
@@ -128,7 +176,7 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
             if r is not None and n_seeds is not None and r.n < n_seeds:
                 row[algo] += f" ({r.n} of {n_seeds} seeds)"  # a partial cell is no mean over the suite's seeds
             if (task, algo) in unfinished:
-                row[algo] += f" ({unfinished[(task, algo)]}, not counted)"
+                row[algo] += f" ({unfinished[(task, algo)]})"
             if r is not None:
                 means[algo] = r.mean
         if "Gain" in columns:
@@ -177,20 +225,28 @@ def load_paper(path: Path) -> pd.DataFrame:
     return paper.set_index("task")
 
 
-def score_matrix(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> tuple[dict[str, np.ndarray], list[str]]:
-    """algo -> (runs, tasks) matrix of expert-normalised final scores of counted runs, for rliable; algorithms
-    without a score on every task are returned as skipped (rliable needs a full matrix)."""
+def score_matrix(df: pd.DataFrame, algos: list[str], tasks: list[str],
+                 cut: dict[str, str] | None = None) -> tuple[dict[str, np.ndarray], list[str]]:
+    """algo -> (runs, tasks) matrix of expert-normalised final scores of every counted run (counted_runs), for
+    rliable; algorithms without a score on every task are returned as skipped. rliable needs a full matrix: where
+    a method has more runs on some task than on another, each task keeps its lowest seeds up to the fewest, and
+    `cut` (when given) gets algo -> what was left out, for the caption."""
     final = counted_runs(final_rows(df))
     scores, skipped = {}, []
     for algo in algos:
-        sub = final[(final["algo"] == algo) & final["task"].isin(tasks)]
+        sub = final[(final["algo"] == algo) & final["task"].isin(tasks)].sort_values("seed")
         per_task = [sub[sub["task"] == t]["normalised"].to_numpy() for t in tasks]
         n = min((len(x) for x in per_task), default=0)
         if n == 0 or any(np.isnan(x).any() for x in per_task):
             skipped.append(algo)
             continue
+        if cut is not None and any(len(x) > n for x in per_task):
+            cut[algo] = ", ".join(f"{len(x) - n} on {t}" for t, x in zip(tasks, per_task) if len(x) > n)
         scores[algo] = np.stack([x[:n] for x in per_task], axis=1)  # (runs, tasks)
     return scores, skipped
+
+
+MIN_CI_VALUES = 3  # a bootstrap over fewer values gives an interval that says nothing: the table says so instead
 
 
 def normalised_table(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> pd.DataFrame:
@@ -216,19 +272,30 @@ def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: in
     from rliable import library as rly
     from rliable import metrics
 
-    scores, _ = score_matrix(df, algos, tasks)
+    cut: dict[str, str] = {}
+    scores, _ = score_matrix(df, algos, tasks, cut)
     if not scores:
-        return pd.DataFrame(columns=["algo", "iqm", "ci_low", "ci_high"])
+        return pd.DataFrame(columns=["algo", "iqm", "ci_low", "ci_high", "n", "cut"])
     np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
     point, interval = rly.get_interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps)
     return pd.DataFrame([{"algo": a, "iqm": float(point[a][0]), "ci_low": float(interval[a][0][0]),
-                          "ci_high": float(interval[a][1][0])} for a in scores])
+                          "ci_high": float(interval[a][1][0]), "n": int(scores[a].size), "cut": cut.get(a, "")}
+                         for a in scores])
+
+
+def ci_text(low: float, high: float, n: int) -> str:
+    """A 95% CI as the tables print it, or why there is none (fewer than MIN_CI_VALUES values)."""
+    if n < MIN_CI_VALUES:
+        return f"no CI ({n} value{'s' if n != 1 else ''})"
+    return f"[{low:.3f}, {high:.3f}]"
 
 
 def recorded_experts(df: pd.DataFrame, task: str) -> list[float]:
     """The distinct expert returns (to 0.1) that the task's runs recorded normalising by, lowest first."""
     if df.empty or "expert_return" not in df.columns:
         return []
+    if "status" in df.columns:
+        df = df[df["status"] != OTHER_EXPERT]  # marked in their cells and not counted: not the row's expert
     runs = df[df["task"] == task].groupby(["algo", "seed"])["expert_return"].first()
     return sorted({round(float(v), 1) for v in runs if np.isfinite(v)})
 
@@ -258,6 +325,8 @@ def expert_returns(tasks, df: pd.DataFrame | None = None) -> dict[str, float]:
     out = {name: m.get("expert_return_mean", float("nan")) for name, m in metas.items() if m is not None}
     if df is None or df.empty or "expert_return" not in df.columns:
         return out
+    if "status" in df.columns:
+        df = df[df["status"] != OTHER_EXPERT]
     for name in tasks:
         runs = df[df["task"] == name].groupby(["algo", "seed"])["expert_return"].first()
         recorded = recorded_experts(df, name)
@@ -282,13 +351,14 @@ def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFram
     paper = load_paper(TABLES_DIR / suite.paper) if suite.paper else None
     table = build_table(df, algos, tasks, expert_returns(tasks, df), suite.highlight, paper, suite.paper_columns,
                         suite.gain_excludes, n_seeds=len(suite.seeds), expert_cells=mixed_expert_cells(df, tasks))
-    excluded = f" (not {', '.join(suite.gain_excludes)})" if suite.gain_excludes else ""
-    gain = f" Gain = {suite.highlight} minus the best other method{excluded}." if suite.highlight in algos else ""
+    rivals = [a for a in algos if a != suite.highlight and a not in suite.gain_excludes]
+    excluded = f"; not {', '.join(suite.gain_excludes)}" if suite.gain_excludes else ""
+    gain = (f" Gain = {suite.highlight} minus the best of {', '.join(rivals)}{excluded}."
+            if suite.highlight in algos else "")
     caption = (f"{suite.description or suite.name}. Final = the last evaluation of each run, at the end of its budget "
-               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; diverged, failed and "
-               f"unfinished (running or interrupted) runs are named in their cell and not counted (nor in the IQM). "
-               f"Expert = mean return of the committed demos the runs were normalised by (several where a task's "
-               f"runs were on different experts).{gain} Runtime per "
+               f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; {COUNTING_RULE}. "
+               f"Expert = the return the runs were normalised by: the mean of the committed demos they are handed "
+               f"from (the task's demo_selection; several where a task's counted runs differ).{gain} Runtime per "
                f"iteration = wall seconds per 5,000 env steps, range over tasks.")
     return table, caption, iqm_aggregate(df, algos, tasks)
 
@@ -312,15 +382,19 @@ def write_suite_table(suite, df: pd.DataFrame, base: Path, reopt: pd.DataFrame |
     from irlbench.runs import write_text
 
     table, caption, aggregate = suite_table(suite, df)
-    agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | [{r.ci_low:.3f}, {r.ci_high:.3f}] |\n" for r in aggregate.itertuples())
+    agg_text = "".join(f"| {r.algo} | {r.iqm:.3f} | {ci_text(r.ci_low, r.ci_high, r.n)} | {r.n} |\n"
+                       for r in aggregate.itertuples())
+    cuts = "; ".join(f"{r.algo}: {r.cut}" for r in aggregate.itertuples() if r.cut)
     md = caption + "\n\n" + to_markdown(table)
     normalised = normalised_table(df, suite.algo_names(), list(suite.tasks))
     if not normalised.empty and len(normalised.columns):
         md += ("\nExpert-normalised final score, (return - random) / (expert - random) with the returns the runs "
                "recorded: mean over seeds (lowest..highest seed, seeds counted):\n\n" + to_markdown(normalised))
     if agg_text:
-        md += ("\nIQM of expert-normalised final scores over tasks x seeds, 95% stratified bootstrap CI (rliable); "
-               "methods missing a task are left out:\n\n| algo | IQM | 95% CI |\n|---|---|---|\n" + agg_text)
+        md += ("\nIQM of expert-normalised final scores over tasks x every counted run (" + COUNTING_RULE + "), 95% "
+               "stratified bootstrap CI (rliable; none from fewer than 3 values); methods missing a task are left out"
+               + (f"; rliable needs as many runs on each task, so runs beyond a method's fewest were left out "
+                  f"({cuts})" if cuts else "") + ":\n\n| algo | IQM | 95% CI | runs |\n|---|---|---|---|\n" + agg_text)
     elif not normalised.empty and len(normalised.columns):  # scores, but no method has one on every task yet
         md += ("\nNo IQM yet: no method has a final score on every task of the suite (rliable needs one per task "
                "and seed).\n")

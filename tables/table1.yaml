@@ -35,7 +35,9 @@ overrides:
 # batch 100), i.e. 500k updates (bc.yaml's MuJoCo budgets are 10k, Hopper 50k). The robotics scales keep 10k.
 steps: {bc: 500000}
 highlight: piro                # the Gain column: this algorithm minus the best other one
-gain_excludes: [piro_released] # ... other than PIRO's own released form
+# ... other than PIRO's own released form, and the methods that see more than the demos: sac trains on the true
+# reward (the evaluation signal itself), dagger queries the expert on the states it visits
+gain_excludes: [piro_released, sac, dagger]
 scales:
   full: {}                     # task-spec budgets (1M env steps), algorithm YAML budgets for offline methods
   small:                       # ~3 h with 2 workers here (irlbench sweep --suite table1 --scale small --dry-run)

@@ -77,8 +77,8 @@ def test_the_page_holds_the_table_curves_rliable_figures_grid_maps_and_every_run
     out, page = build(suite_results, tmp_path)
     table = page[page.index('<table id="results">'):page.index("</table>", page.index('<table id="results">'))]
     # bc on Pendulum: one counted seed (0.5 normalised); maxent_irl on Pendulum is n/a (tabular); the failed
-    # maxent_irl grid seed is named in its cell and not counted
-    assert "n/a" in table and "1 failed, not counted" in table
+    # maxent_irl grid seed is named in its cell and counted at the random level
+    assert "n/a" in table and "1 failed, counted at 0 normalised" in table
     paper_row = re.search(r'<tr class="paper"><td>Pendulum-v1 \(paper\)</td>(.*?)</tr>', table).group(1)
     assert "-200.3 (paper)" in paper_row and "-1000.2 (paper)" in paper_row and "missing" not in paper_row
     gain = re.search(r"<tr><td>Pendulum-v1</td>(.*?)</tr>", table).group(1).split("<td>")[-1]
@@ -148,7 +148,7 @@ def test_the_page_renders_in_headless_chromium_and_loads_nothing_external(suite_
     assert requests == [url]  # the page itself and nothing else: data URIs are not fetched
     assert len(widths) == 6 and all(w > 300 for w in widths)  # every figure decoded
     assert tables == ["results", "iqm", "run-details"]
-    assert "Pendulum-v1" in cells and "1 failed, not counted" in cells and "n/a" in cells  # the rendered text
+    assert "Pendulum-v1" in cells and "1 failed, counted at 0 normalised" in cells and "n/a" in cells  # the rendered text
     assert shot.stat().st_size > 50_000
     from PIL import Image
 

@@ -65,10 +65,10 @@ def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, mon
     assert main(["sweep", "--workers", "1", "--suite", "mixed", "--results", str(results), "--keep-going", "--wait"]) == 0
     assert json.loads((run("bc", 0) / "status.json").read_text())["status"] == "complete"
     assert json.loads((run("bc", 2) / "status.json").read_text())["status"] == "complete"  # resumed, fixed
-    # the table names the diverged runs and does not count them
+    # the table names the diverged runs and counts them at the random level
     assert main(["table", "mixed", "--results", str(results), "--out", str(tmp_path / "t")]) == 0
     table = (tmp_path / "t.md").read_text()
-    assert "3 diverged, not counted" in table
+    assert "3 diverged, counted at 0 normalised" in table
 
 
 DRIVER = textwrap.dedent("""

@@ -44,18 +44,18 @@ def _set_status(df, algo: str, seed: int, status: str) -> None:
     df.loc[(df["algo"] == algo) & (df["task"] == "Ant-v4") & (df["seed"] == seed), "status"] = status
 
 
-def test_diverged_and_failed_runs_are_named_and_not_counted(synthetic):
-    df = synthetic.assign(status="complete")
+def test_diverged_and_failed_runs_are_named_and_counted_at_the_random_level(synthetic):
+    # dropping them would flatter an unstable method: they count at 0 normalised, i.e. at the random return
+    df = synthetic.assign(status="complete", random_return=100.0)
     _set_status(df, "gail", 1, "diverged")
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
-    # seeds 0 and 1 end at 900 and 1100: only seed 0 counts, the diverged one is named
-    assert table.loc["Ant-v4", "gail"] == "900.0 ± 0.0 (1 diverged, not counted)"
+    # seeds 0 and 1 end at 900 and 1100: seed 1 diverged, so it counts at the random return 100
+    assert table.loc["Ant-v4", "gail"] == "500.0 ± 400.0 (1 diverged, counted at 0 normalised)"
     _set_status(df, "gail", 0, "failed")
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
-    assert table.loc["Ant-v4", "gail"] == "— (1 diverged, 1 failed, not counted)"
-    from irlbench.tables import iqm_aggregate
-
-    assert "gail" not in set(iqm_aggregate(df, ["gail", "piro"], ["Ant-v4"], reps=50)["algo"])
+    assert table.loc["Ant-v4", "gail"] == "100.0 ± 0.0 (1 diverged, 1 failed, counted at 0 normalised)"
+    agg = iqm_aggregate(df, ["gail", "piro"], ["Ant-v4"], reps=50).set_index("algo")
+    assert agg.loc["gail", "iqm"] == 0.0 and agg.loc["gail", "n"] == 2  # both runs, at 0
 
 
 def test_a_running_or_interrupted_run_is_no_final_score(synthetic):
@@ -68,6 +68,67 @@ def test_a_running_or_interrupted_run_is_no_final_score(synthetic):
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     assert table.loc["Ant-v4", "piro"] == "— (1 interrupted, 1 running, not counted)"
     assert table.loc["Ant-v4", "Gain"] == MISSING
+
+
+def test_a_gain_is_over_the_methods_that_see_only_the_demos(synthetic):
+    from irlbench.sweep import load_suite
+    from irlbench.tables import suite_table
+
+    suite = load_suite("table1", "cpu")
+    df = synthetic.assign(status="complete")
+    df = df[df["task"] == "Hopper-v4"]
+    plain = build_table(df, ["gail", "piro"], ["Hopper-v4"], {}, "piro", gain_excludes=suite.gain_excludes)
+    oracles = [df[df["algo"] == "gail"].assign(algo=a, return_mean=lambda d: d["return_mean"] + 5000) for a in ("sac", "dagger")]
+    table = build_table(pd.concat([df, *oracles]), ["gail", "piro", "sac", "dagger"], ["Hopper-v4"], {}, "piro",
+                        gain_excludes=suite.gain_excludes)
+    assert table.loc["Hopper-v4", "sac"].startswith("8400.0")  # the best column ...
+    assert table.loc["Hopper-v4", "Gain"] == plain.loc["Hopper-v4", "Gain"] == "-200.0"  # ... is not PIRO's rival
+    _, caption, _ = suite_table(suite, pd.concat([df, *oracles]))
+    assert "Gain = piro minus the best of airl, bc, csil, dac, f_irl, filter, gail, hype" in caption
+    assert "; not piro_released, sac, dagger." in caption
+
+
+def test_a_run_on_another_expert_than_the_committed_one_is_marked_and_not_counted(tmp_path, synthetic):
+    import json
+
+    from irlbench.data import demo_meta
+    from irlbench.envs import get_task
+    from irlbench.runs import run_dir
+    from irlbench.tables import OTHER_EXPERT, expert_returns, load_results
+
+    committed = demo_meta(get_task("Pendulum-v1"))["expert_return_mean"]
+    for seed, expert in enumerate([committed, committed - 50.0]):
+        folder = run_dir(tmp_path, "s", "bc", "Pendulum-v1", seed)
+        folder.mkdir(parents=True)
+        row = rows("bc", "Pendulum-v1", [-150.0])[1] | {"seed": seed}
+        (folder / "evals.csv").write_text(",".join(row) + "\n" + ",".join(str(v) for v in row.values()) + "\n")
+        (folder / "status.json").write_text(json.dumps({"status": "complete"}))
+        (folder / "meta.json").write_text(json.dumps({"demos": {"expert_return_mean": expert, "normalised_by": expert,
+                                                                "random_return_mean": -1200.0}}))
+        (folder / "config.yaml").write_text("algo: bc\ntask: Pendulum-v1\nseed: 0\nalgorithm: {}\nsac: {}\nrun: {}\n")
+    df = load_results(tmp_path, "s")
+    assert list(df.groupby("seed")["status"].first()) == ["complete", OTHER_EXPERT]
+    table = build_table(df, ["bc"], ["Pendulum-v1"], expert_returns(["Pendulum-v1"], df))
+    assert table.loc["Pendulum-v1", "bc"] == f"-150.0 ± 0.0 (1 {OTHER_EXPERT}, not counted)"
+    assert table.loc["Pendulum-v1", "Expert"] == f"{committed:.1f}"  # one expert names the row
+
+
+def test_a_ci_from_fewer_than_three_values_says_so():
+    from irlbench.tables import ci_text
+
+    assert ci_text(0.5, 0.5, 2) == "no CI (2 values)" and ci_text(0.5, 0.5, 1) == "no CI (1 value)"
+    assert ci_text(0.25, 0.75, 3) == "[0.250, 0.750]"
+
+
+def test_the_aggregate_counts_every_run_and_says_which_it_cut(synthetic):
+    from irlbench.tables import score_matrix
+
+    df = pd.concat([synthetic, pd.DataFrame(rows("gail", "Hopper-v4", [3500, 3300, 3100]))])  # 3 Hopper, 2 Ant
+    cut: dict = {}
+    scores, _ = score_matrix(df, ["gail"], ["Hopper-v4"], cut)
+    assert scores["gail"].shape == (3, 1) and not cut  # one task: all three runs
+    scores, _ = score_matrix(df, ["gail"], ["Hopper-v4", "Ant-v4"], cut)
+    assert scores["gail"].shape == (2, 2) and cut == {"gail": "1 on Hopper-v4"}
 
 
 def test_a_task_whose_runs_were_on_several_experts_names_them_all(synthetic):

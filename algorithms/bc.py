@@ -5,8 +5,19 @@ Offline: the budget counts gradient updates and the environment is touched only 
 
 Deviations from the reference (imitation's bc.py): L2 over weights only and without a 1/2 factor
 (l2_weight w is Adam weight decay 2w); a plain (unsquashed) Gaussian whose actions are clipped to the
-bounds; the defaults (256x256, lr 1e-3, batch 256) are imitation-like, the PIRO authors' BC runs used
-[64, 64], lr 1e-4, weight decay 1e-3, batch 100 (what tables/table1.yaml sets).
+bounds; the defaults (256x256 ReLU, lr 1e-3, batch 256) are imitation-like.
+
+What the PIRO authors' BC ran (PolynomialTime/PIRO 689bf3f, baselines/BC/bc_imitation_trainer.py:253-264, read
+again): `imitation.algorithms.bc.BC` given only batch_size, lr, ent_weight (default 1e-3) and l2_weight (default 0)
+from its config, and no policy, so imitation's FeedForward32Policy: SB3's ActorCriticPolicy with [32, 32] tanh
+layers, a state-independent log-std starting at 0 and SB3's orthogonal initialisation. The config's
+hidden_sizes [64, 64], activation relu and weight_decay 1e-3 (baselines/BC/configs/bc_*.yml) are never read.
+tables/table1.yaml gives BC that: [32, 32] tanh, init_log_std 0, orthogonal_init, lr 1e-4, batch 100, no L2;
+50000 epochs over the 1 demo at batch 100 are its 500k updates. The reference evaluates 20 episodes; irlbench's
+evaluator its own (run.eval_episodes).
+
+Reference budget: the PIRO authors' BC ran 50000 epochs over its 1 demo at batch 100, 500k updates
+(tables/table1.yaml's BC budget); bc.yaml's own budgets are 10k updates (Hopper 50k).
 """
 
 from __future__ import annotations
@@ -32,6 +43,18 @@ class BCConfig:
     l2_weight: float = 0.0          # L2 penalty on the weights
     updates_per_iteration: int = 500  # gradient steps between trainer callbacks
     init_log_std: float = -0.5      # initial state-independent log-std
+    orthogonal_init: bool = False   # SB3 ActorCriticPolicy's init (imitation's default BC policy): see sb3_init
+
+
+def sb3_init(policy: GaussianPolicy) -> None:
+    """SB3's ActorCriticPolicy initialisation (ortho_init): orthogonal weights with gain sqrt(2) in the hidden
+    layers and 0.01 on the action mean head, zero biases."""
+    for layer in policy.trunk:
+        if isinstance(layer, torch.nn.Linear):
+            torch.nn.init.orthogonal_(layer.weight, gain=2 ** 0.5)
+            torch.nn.init.zeros_(layer.bias)
+    torch.nn.init.orthogonal_(policy.mean_head.weight, gain=0.01)
+    torch.nn.init.zeros_(policy.mean_head.bias)
 
 
 def bc_loss(policy: GaussianPolicy, obs: torch.Tensor, act: torch.Tensor, ent_weight: float,
@@ -55,6 +78,8 @@ class BC(Algorithm):
         self.policy = GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
                                      state_dependent_std=False, action_low=ctx.action_low,
                                      action_high=ctx.action_high, init_log_std=cfg.init_log_std)
+        if cfg.orthogonal_init:
+            sb3_init(self.policy)
         self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
         expert = ctx.expert_tensors()
         self.obs, self.actions = expert["obs"], expert["act"]

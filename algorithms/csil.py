@@ -22,6 +22,9 @@ updates start after `sac.learning_starts` steps collected by pi_BC itself (the r
 starts sampling at min_replay_size 10k); the critic is the reference's LayerNorm MLP (csil.yaml).
 Deviations: one actor collects (the reference runs 4 in its distributed mode); the cheap tasks' blocks
 turn the reward refinement off (measured there: it pulls the expert rewards down, csil.yaml says how far).
+
+Reference budget: the CSIL reference's 250k env steps (google-deepmind/csil); the PIRO authors' harness
+(baselines/CSIL/run_csil.py num_steps) 500k. irlbench: the task's budget (1M on MuJoCo).
 """
 
 from __future__ import annotations

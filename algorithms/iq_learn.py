@@ -17,6 +17,10 @@ sac.lr (3e-4) by default where the official MuJoCo runs use 3e-5 (tables/table1.
 uniform-random warm-up for sac.learning_starts steps (reference: none; `sac.random_warmup=false` lets the
 policy act); the log-std is clamped to [-20, 2] (reference: tanh-rescaled to [-5, 2]; `log_std_min=-5` clamps
 to the reference's range).
+
+Reference budget: the official MuJoCo runs take learn_steps 5e5 (Div99/IQ-Learn run_mujoco.sh); the PIRO
+authors' harness 1e5 (baselines/IQ-Learn/iq_learn/conf/env/hopper.yaml). irlbench: the task's budget (1M on
+MuJoCo), 2-10x theirs.
 """
 
 from __future__ import annotations

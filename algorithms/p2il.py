@@ -7,6 +7,7 @@ An explicit reward r_w(s, a) and the critic Q are trained jointly on (reference 
            + sum_b w_b (y(b) - Q(b))                    (importance-weighted logistic Bellman error)
            + E_E[V(s) - y]                              ('value_expert')
            + 1 / (4 alpha_chi) E_{E u pi}[r_w^2]        (chi^2, 'regularize'; E_E only with regularize false)
+           + 1 / (4 alpha_chi) E_{E u pi}[Q^2]          (with 'regularize' only, as deep_PPIL/iq.py:219-221)
 then SAC's actor step.
 
 `objective: sil_port` (the default) is the form of the CSIL authors' port (google-deepmind/csil sil/config.py::ProximalPointConfig,
@@ -15,6 +16,9 @@ then SAC's actor step.
     loss   = -E_E[r_w] + sum_c w_c delta_c + (1 - gamma) E_E[V(s)] + 0.5 E_c[r_w^2]
 (the reward is not optimised through the Bellman error: "empirically this produced worse results").
 `critic_steps` critic/reward steps per actor step (reference: 20; fewer on CPU budgets, see the YAML).
+
+Reference budget: not read from lviano/P2IL's scripts (its deep_PPIL is an IQ-Learn fork, whose MuJoCo runs take
+5e5); PIRO's harness ran baselines/P2IL/offline_PPIL. irlbench: the task's budget (1M on MuJoCo).
 """
 
 from __future__ import annotations
@@ -41,7 +45,9 @@ class P2ILConfig(SoftQConfig):
 
 
 def p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau: float, chi_alpha: float,
-              regularize: bool = True) -> tuple[torch.Tensor, dict]:
+              regularize: bool = True, q_exp: torch.Tensor | None = None) -> tuple[torch.Tensor, dict]:
+    """lviano/P2IL's ppil_loss (online). With `regularize` its chi^2 term also bounds Q on expert and policy
+    samples (q_exp and q_pol): 1/(4 alpha) (E[r^2] + E[Q^2]) over the whole batch."""
     delta = (r_pol - q_pol + y_pol).detach()
     w = torch.softmax(tau * delta, dim=0)
     reward_term = -r_exp.mean() + (w * r_pol).sum()
@@ -51,6 +57,9 @@ def p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau: float, chi_alpha: f
     # without the policy half nothing bounds r_w on policy samples from below.
     r_reg = torch.cat([r_exp, r_pol]) if regularize else r_exp
     chi = (r_reg ** 2).mean() / (4 * chi_alpha)
+    if regularize:
+        q_all = torch.cat([q_exp, q_pol]) if q_exp is not None else q_pol
+        chi = chi + (q_all ** 2).mean() / (4 * chi_alpha)
     total = reward_term + bellman + value + chi
     return total, {"p2il_loss": total.detach(), "reward_term": reward_term.detach(), "bellman": bellman.detach(),
                    "value_term": value.detach(), "chi2": chi.detach()}
@@ -109,9 +118,10 @@ class P2IL(SoftQImitation):
         y_pol = (1 - pol["terminated"]) * gamma * self.next_value(pol["next_obs"])
         y_exp = (1 - exp["terminated"]) * gamma * self.next_value(exp["next_obs"])
         q_pol = sac.critic(pol["obs"], pol["act"]).mean(0)
+        q_exp = sac.critic(exp["obs"], exp["act"]).mean(0)
         v_exp = self.value(sac.critic, exp["obs"])
         return p2il_loss(self.reward_value(pol["obs"], pol["act"]), self.reward_value(exp["obs"], exp["act"]),
-                         q_pol, y_pol, v_exp, y_exp, self.cfg.tau, self.cfg.chi_alpha, self.cfg.regularize)
+                         q_pol, y_pol, v_exp, y_exp, self.cfg.tau, self.cfg.chi_alpha, self.cfg.regularize, q_exp)
 
     def update(self) -> dict:
         sac = self.sac

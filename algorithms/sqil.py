@@ -5,6 +5,8 @@ with r = 0, and every SAC minibatch is balanced, half demos, half agent samples 
 both squared soft Bellman errors weigh the same). The paper's continuous-control form runs an off-policy
 actor-critic; here that is irlbench's SAC with the task's settings (entropy weight, targets, schedule).
 Terminations keep their done flags (the paper's soft Bellman target has no absorbing-state treatment).
+
+Reference budget: not part of PIRO's Table 1 and not read from a reference script; irlbench: the task's budget.
 """
 
 from __future__ import annotations

@@ -2,6 +2,22 @@
 # algorithm that runs on continuous-control tasks (new algorithms appear automatically).
 description: "Table 1: final deterministic return on the true reward, mean ± std over seeds. Data: 1 expert
   trajectory per task (as the PIRO authors re-ran every baseline; the robotics scales hand 10); budget: the
+  task spec's (1M env steps on MuJoCo) unless a scale says otherwise, the same for every method; the paper's rows
+  are at their own budgets (PIRO's harness: GAIL 2.1M and AIRL 4.2M env steps on PPO, IQ-Learn 0.1M, PIRO as
+  released 2M on Walker2d/HalfCheetah/Ant; each method's docstring names its reference's). Baselines at the
+  settings of the PIRO authors' harness (PolynomialTime/PIRO baselines/) where it has one: MM/FILTER/HyPE lr 3e-4,
+  an f-step every 1000 steps on 1 sampled trajectory, batch 100, HyPE's expert share 0.2 to 900k updates then to
+  0.1 by 3M; BC as its trainer ran ([32, 32] tanh, lr 1e-4, batch 100, no L2, 500k updates on MuJoCo); IQ-Learn's
+  actor lr 3e-5 is IQ-Learn's official run_mujoco.sh (the harness config holds 3e-4); rank-game as its
+  reference's CLI. piro is PIRO as intended (5 reward steps on expert and agent pairs, 1 agent trajectory, the
+  adaptive penalty); piro_released is the code behind the paper's PIRO numbers (penalty identically 0, 1 reward
+  step on agent pairs, the reference's quirks); ml_irl takes 1 reward step on 10 agent trajectories (the cpu
+  scale: 5 for both, the 1M-step run's 200 reward steps in its 200k, a choice confirmed on Hopper's true return).
+  Gain compares piro with the methods that see only the demos"
+algos: all` = every registered
+# algorithm that runs on continuous-control tasks (new algorithms appear automatically).
+description: "Table 1: final deterministic return on the true reward, mean ± std over seeds. Data: 1 expert
+  trajectory per task (as the PIRO authors re-ran every baseline; the robotics scales hand 10); budget: the
   task spec's (1M env steps on MuJoCo) unless a scale says otherwise; baselines at the settings of the PIRO
   authors' runs (IQ-Learn actor lr 3e-5; MM/FILTER/HyPE lr 3e-4, an f-step every 1000 steps on 1 sampled
   trajectory, batch 100; BC [64, 64], lr 1e-4, 500k updates on MuJoCo; rank-game as its reference's
@@ -23,12 +39,17 @@ paper_columns: {bc: BC, gail: GAIL, airl: AIRL, dac: DAC, iq_learn: IQ-Learn, ml
 # harness"); other suites keep irlbench's defaults.
 overrides:
   default: {run: {n_expert_trajs: 1}}          # every method: 1 expert trajectory
-  iq_learn: {sac: {actor_lr: 3.0e-5}}          # official run_mujoco.sh
-  mm: &hype_overrides {f_lr: 3.0e-4, policy_steps: 1000, agent_trajs: 1, f_batch_size: 100}  # baselines/HyPE overrides
-  filter: *hype_overrides
-  hype: *hype_overrides
-  # baselines/BC (wd 1e-3 = l2 5e-4: no 1/2 in our L2); an evaluation every 10k of its 500k updates (steps: below)
-  bc: {hidden_sizes: [64, 64], lr: 1.0e-4, l2_weight: 5.0e-4, batch_size: 100, run: {eval_every: 10000}}
+  iq_learn: {sac: {actor_lr: 3.0e-5}}          # IQ-Learn's official run_mujoco.sh (PIRO's harness config: 3e-4)
+  # PIRO's baselines/HyPE/garage/config/overrides/model_free_*.yaml (689bf3f), the same for every task
+  mm: &moment_overrides {f_lr: 3.0e-4, policy_steps: 1000, agent_trajs: 1, f_batch_size: 100}
+  filter: *moment_overrides
+  hype: {f_lr: 3.0e-4, policy_steps: 1000, agent_trajs: 1, f_batch_size: 100,
+         hybrid_schedule: [[0.2, 0.2, 900000], [0.2, 0.1, 3000000]]}  # its sampling_schedule, not garage's per task
+  # what PIRO's baselines/BC/bc_imitation_trainer.py ran (algorithms/bc.py's docstring): imitation's default policy
+  # ([32, 32] tanh, log-std 0, SB3's orthogonal init), lr 1e-4, batch 100, ent_weight 1e-3, no L2 (its config's
+  # [64, 64] relu and weight decay are never read); an evaluation every 10k of its 500k updates (steps: below)
+  bc: {hidden_sizes: [32, 32], activation: tanh, init_log_std: 0.0, orthogonal_init: true, lr: 1.0e-4, batch_size: 100,
+       run: {eval_every: 10000}}
   rank_pal: {patience: 1}                      # the reference CLI's --irl_epochs default
   rank_ral: {max_reward_updates: null}         # one full pass over all past data per iteration
 # BC's budget, in gradient updates: the PIRO authors' BC ran 50000 epochs over its 1 demo (1000 transitions,

@@ -101,10 +101,12 @@ def test_p2il_loss_by_hand():
     common = -r_exp.mean() + (w * r_pol).sum() + (w * (y_pol - q_pol)).sum() + (v_exp - y_exp).mean()
     chi_expert = (r_exp ** 2).mean() / 2                       # 1 / (4 * 0.5) E_E[r^2]
     chi_both = (torch.cat([r_exp, r_pol]) ** 2).mean() / 2      # on expert and policy rewards
-    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5, regularize=False)
+    q_exp = torch.tensor([0.7, -0.2])
+    q_both = (torch.cat([q_exp, q_pol]) ** 2).mean() / 2        # the reference's + 1/(4 alpha) E[Q^2] (regularize)
+    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5, regularize=False, q_exp=q_exp)
     assert loss.item() == pytest.approx((common + chi_expert).item(), rel=1e-6)
-    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5, regularize=True)
-    assert loss.item() == pytest.approx((common + chi_both).item(), rel=1e-6)
+    loss, _ = p2il_loss(r_pol, r_exp, q_pol, y_pol, v_exp, y_exp, tau=2.0, chi_alpha=0.5, regularize=True, q_exp=q_exp)
+    assert loss.item() == pytest.approx((common + chi_both + q_both).item(), rel=1e-6)
 
 
 def test_p2il_sil_port_loss_by_hand():
@@ -245,3 +247,19 @@ def test_stationary_policy_faithful_loss_cuts_the_nll_from_the_mean():
     # the predictive std never exceeds the prior's
     _, log_std = pol.distribution_params(100 * torch.randn(64, 3))
     assert (log_std.exp() <= math.sqrt(0.75) + 1e-6).all()
+
+
+def test_bc_sb3_init_is_orthogonal_with_sb3s_gains_and_zero_biases():
+    from irlbench.algorithms.bc import sb3_init
+    from irlbench.networks import GaussianPolicy
+
+    torch.manual_seed(0)
+    policy = GaussianPolicy(11, 3, (32, 32), "tanh", squash=False, state_dependent_std=False)
+    sb3_init(policy)
+    hidden = [m for m in policy.trunk if isinstance(m, torch.nn.Linear)]
+    assert [tuple(m.weight.shape) for m in hidden] == [(32, 11), (32, 32)]
+    first = hidden[0].weight  # orthogonal rows (32 > 11: the columns are orthonormal) times sqrt(2)
+    assert torch.allclose(first.T @ first, 2 * torch.eye(11), atol=1e-5)
+    head = policy.mean_head.weight
+    assert torch.allclose(head @ head.T, 1e-4 * torch.eye(3), atol=1e-8)
+    assert all(float(m.bias.abs().max()) == 0.0 for m in [*hidden, policy.mean_head])

@@ -288,8 +288,13 @@ def test_table1_runs_the_baselines_as_the_paper_did():
     for algo in ("mm", "filter", "hype"):
         c = cfg(algo).algorithm
         assert (c.f_lr, c.policy_steps, c.agent_trajs, c.f_batch_size) == (3e-4, 1000, 1, 100)
+    # HyPE's expert share as PIRO's harness set it for every task, not garage's per-task schedules
+    for task in ("Hopper-v4", "Walker2d-v4", "Ant-v4"):
+        assert cfg("hype", task).algorithm.hybrid_schedule == ((0.2, 0.2, 900_000), (0.2, 0.1, 3_000_000)), task
+    # BC as PIRO's BC trainer ran: imitation's default policy, no L2 (its config's [64, 64] relu were never read)
     bc = cfg("bc").algorithm
-    assert (bc.hidden_sizes, bc.lr, bc.batch_size) == ((64, 64), 1e-4, 100)
+    assert (bc.hidden_sizes, bc.activation, bc.init_log_std, bc.orthogonal_init) == ((32, 32), "tanh", 0.0, True)
+    assert (bc.lr, bc.batch_size, bc.ent_weight, bc.l2_weight) == (1e-4, 100, 1e-3, 0.0)
     # the reference's 50000 epochs over 1 demo of 1000 transitions at batch 100: 500k updates, full and cpu scales
     cpu = {r.task: r for r in expand(load_suite("table1", "cpu")) if r.algo == "bc" and r.seed == 0}
     for task, run in [*((t, runs[("bc", t)]) for t in ("Hopper-v4", "Ant-v4", "Humanoid-v4")), *cpu.items()]:

@@ -34,6 +34,9 @@ Deviations from the reference (imitation's airl.py / BasicShapedRewardNet):
   gradient penalty of 4 too (-15575 at 36k; the penalty bounds g's input gradient, not the potential h): once
   the reward's scale outgrows the temperature, SAC's std collapses, log pi of off-policy actions reaches -1e5
   and the discriminator pushes f down after it. It is not a MuJoCo setting. Issue 20's note has the readings.
+
+Reference budget: imitation's AIRL on PPO; the PIRO authors' harness (baselines/AIRL/configs/airl_*.yml)
+ran 4.2M env steps on every MuJoCo task (4 envs). irlbench: the task's budget (1M on MuJoCo).
 """
 
 from __future__ import annotations

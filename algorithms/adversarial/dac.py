@@ -7,12 +7,16 @@ Off-policy discriminator on the whole replay buffer, updated every env step, gra
 
 Absorbing states as the reference (google-research dac, ddpg_td3.py): the Bellman target into s_abs is
 r + gamma Q_target(s_abs, 0), the zero action it is trained at and no entropy term, and s_abs rows are
-kept out of the actor and entropy-weight losses (irlbench/sac.py, `absorbing`). Until this was fixed
+kept out of the actor and entropy-weight losses (irlbench/sac, `absorbing`). Until this was fixed
 the target sampled a' ~ pi(s_abs) and added -alpha log pi there, which made terminating worth an
-extrapolated Q plus about alpha H / (1 - gamma). That masking runs in SAC's autograd update, so DAC does
-not use the hand-derived / C++ one (slower per update; same maths, tested against each other).
+extrapolated Q plus about alpha H / (1 - gamma). The masking is in all three of SAC's update paths (autograd,
+the hand-derived Python ops and the C++ kernels, tested against each other), so DAC runs the C++ update like
+every other SAC-based method (a run's meta.json records native_kernels).
 
 Other deviations: SAC instead of TD3 (the shared backend).
+
+Reference budget: 1M env steps on MuJoCo (google-research dac; ../shared/reference/algorithms.md section 14);
+PIRO's baselines/ has no DAC harness. irlbench: the task's budget (1M on MuJoCo), the same.
 """
 
 from dataclasses import dataclass

@@ -16,7 +16,13 @@ termination, as the reference's SAC (common/sac.py) does: the padded terminal st
 buffer. `--set fixed_horizon=false` hands the reward step the raw, variable-length episodes.
 
 Deviations from the reference (twni2016/f-IRL): SAC from the shared backend; the discriminator is a
-plain MLP (the reference's ResNetAIRLDisc has a linear first layer and residual tanh blocks).
+plain MLP (the reference's ResNetAIRLDisc has a linear first layer and residual tanh blocks); the reward net's
+first layer is non-linear (the reference's MLPReward has a linear `first_fc`; `reward_first_linear: true` gives
+it, algorithms/irl/core.py).
+
+Reference budget: 1M env steps on Hopper (twni2016/f-IRL configs; algorithms.md section 14). The paper's
+f-IRL column (PIRO's Table 1) came from PIRO's baselines/f-IRL/firl.py, an SB3/PPO-based f-IRL from the TRRL repo:
+a different algorithm from this one (SAC, the reference's covariance gradient). irlbench: the task's budget.
 """
 
 from __future__ import annotations

@@ -9,6 +9,10 @@ Per outer iteration, after the shared policy phase (k SAC steps on r_old):
 `variant: as_released` reproduces the released code (PolynomialTime/PIRO trainPIRO.py): r_old is
 copied right before each single step, so D == 0, the penalty adds neither value nor gradient,
 D is taken on agent pairs only, and mu decays to mu_min.
+
+Reference budget: the released configs (configs/samples/agents/*.yml: n_itrs x 5 SAC epochs x T 1000) run
+1M env steps on Hopper and Humanoid and 2M on Walker2d, HalfCheetah and Ant. irlbench: the task's budget (1M on
+MuJoCo), half the released one on those three.
 """
 
 from __future__ import annotations

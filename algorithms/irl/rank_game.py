@@ -25,6 +25,9 @@ at `max_reward_updates` 2000 per iteration (the reference makes one full pass ov
 stochastic episodes of the policy after its phase (the family's shared collection), where the reference
 hands the episodes its SAC completed during the phase (update_and_collect: the changing policy, as many
 episodes as ended within T steps).
+
+Reference budget: the reference CLI's 2000 iterations of 1000 env steps, 2M (hari-sikchi/rank-game;
+algorithms.md section 14); PIRO's baselines/ has no rank-game harness. irlbench: the task's budget (1M on MuJoCo).
 """
 
 from __future__ import annotations

@@ -11,6 +11,10 @@ k-th f-step and (by default) optimistic Adam. The variants override one piece ea
 update, whose minibatches get a share of expert transitions annealed piecewise-linearly (hybrid_ratio).
 Deviation: SAC is irlbench's backend with the task's settings (the reference used SB3 SAC with
 gamma 0.98, 64 updates every 64 steps and trembling-hand noise).
+
+Reference budget: garage's model-free configs (jren03/garage) and the PIRO authors' harness
+(baselines/HyPE/garage/config/overrides/model_free_*.yaml, total_env_steps) run 1M env steps. irlbench: the task's
+budget (1M on MuJoCo), the same.
 """
 
 from __future__ import annotations

@@ -2,7 +2,10 @@
 transitions (relabelled with -f like the learner's), the expert share annealed by `hybrid_schedule`.
 
 Deviations from the reference: as MM (irlbench's SAC); the expert share follows garage's
-HybridReplayBuffer._get_ratio schedule exactly.
+HybridReplayBuffer._get_ratio schedule exactly. The default schedule is garage's Hopper one (jren03/garage
+config/overrides/model_free_hopper.yaml; hype.yaml holds its Walker2d/Ant ones). The PIRO authors' harness
+(PolynomialTime/PIRO 689bf3f, baselines/HyPE/garage/config/overrides/model_free_*.yaml) set
+[[0.2, 0.2, 900000], [0.2, 0.1, 3000000]] for every task: tables/table1.yaml runs that.
 """
 
 from dataclasses import dataclass

@@ -288,6 +288,21 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """`irlbench compare`: a user's runs beside a suite's published ones (irlbench.compare)."""
+    from pathlib import Path
+
+    from irlbench.compare import compare
+    from irlbench.sweep import load_suite
+
+    if args.bootstrap_reps <= 0:
+        raise UserError(f"--bootstrap-reps must be a positive integer, got {args.bootstrap_reps}")
+    text, path = compare(Path(args.runs), load_suite(args.suite, args.scale), Path(args.results),
+                         Path(args.out) if args.out else None, args.bootstrap_reps)
+    print(text + f"(written to {path})")
+    return 0
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     """`irlbench plot`: a suite's reward curves, or the grid world's recovered rewards."""
     from pathlib import Path
@@ -583,6 +598,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="the HTML file (default: tables/<suite>.html)")
     s.add_argument("--bootstrap-reps", type=int, default=2000, help="bootstrap replicates of rliable's intervals")
     s.set_defaults(func=cmd_report)
+
+    s = sub.add_parser("compare", help="your runs of a suite's scale beside its published runs, with the "
+                                       "probability of improvement over each")
+    s.add_argument("runs", help="a folder of your runs, <algo>/<task>/seed<k>/ (e.g. mine/table1-cpu of your sweep)")
+    s.add_argument("--suite", required=True, help="the published suite (a name of tables/ or a suite YAML's path)")
+    s.add_argument("--scale", default=None)
+    s.add_argument("--results", default="results", help="the results root holding the published runs")
+    s.add_argument("--out", default=None, help="the Markdown file (default: <runs>/compare-<suite>.md)")
+    s.add_argument("--bootstrap-reps", type=int, default=2000, help="bootstrap replicates of rliable's intervals")
+    s.set_defaults(func=cmd_compare)
 
     s = sub.add_parser("plot", help="reward curves from result rows")
     s.add_argument("kind", choices=["curves", "grid"], help="curves: reward curves; grid: recovered grid rewards")

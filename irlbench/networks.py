@@ -26,6 +26,35 @@ def mlp(sizes: list[int], activation: str = "relu", out_activation: bool = False
     return nn.Sequential(*layers)
 
 
+class RunningNorm(nn.Module):
+    """Inputs standardised by the running mean and variance of every batch given to `update_stats` (imitation's
+    RunningNorm: Chan et al.'s pairwise update, eps 1e-5; the identity until the first update). The statistics
+    are buffers, so they travel with the module's state_dict (checkpoints)."""
+
+    running_mean: torch.Tensor
+    running_var: torch.Tensor
+    count: torch.Tensor
+
+    def __init__(self, num_features: int, eps: float = 1e-5):
+        super().__init__()
+        self.eps = eps
+        self.register_buffer("running_mean", torch.zeros(num_features))
+        self.register_buffer("running_var", torch.ones(num_features))
+        self.register_buffer("count", torch.zeros((), dtype=torch.int64))
+
+    @torch.no_grad()
+    def update_stats(self, batch: torch.Tensor) -> None:
+        mean, var, n = batch.mean(0), batch.var(0, unbiased=False), batch.shape[0]
+        total = self.count + n
+        delta = mean - self.running_mean
+        self.running_mean += delta * n / total
+        self.running_var.mul_(self.count).add_(var * n + delta ** 2 * self.count * n / total).div_(total)
+        self.count += n
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.running_mean) / torch.sqrt(self.running_var + self.eps)
+
+
 class GaussianPolicy(nn.Module):
     """Diagonal Gaussian policy over a box action space.
 

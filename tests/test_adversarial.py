@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from irlbench.absorbing import absorbing_state, absorbing_transitions, with_indicator
 from irlbench.algorithms.adversarial.core import discriminator_loss, gradient_penalty, reward_from_logits
@@ -387,3 +389,43 @@ def test_one_discriminator_pass_over_expert_and_agent_rows_gives_the_same_logits
     e_logits, a_logits = a.pair_logits(exp, ag)
     assert torch.allclose(e_logits, a.logits(exp), atol=1e-6) and torch.allclose(a_logits, a.logits(ag), atol=1e-6)
     assert e_logits.shape == a_logits.shape == (32,)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.integers(1, 7), min_size=1, max_size=5), st.integers(0, 10_000))
+def test_running_norm_statistics_equal_those_of_all_batches_together(sizes, seed):
+    from irlbench.networks import RunningNorm
+
+    rng = np.random.default_rng(seed)
+    batches = [torch.as_tensor(rng.normal(3.0, 2.0, (n, 3)), dtype=torch.float32) for n in sizes]
+    norm = RunningNorm(3)
+    x = torch.zeros(1, 3)
+    assert torch.allclose(norm(x), x / math.sqrt(1 + 1e-5))  # the identity (up to eps) before any update
+    for b in batches:
+        norm.update_stats(b)
+    every = torch.cat(batches).double()
+    assert int(norm.count) == len(every)
+    assert torch.allclose(norm.running_mean.double(), every.mean(0), atol=1e-4)
+    assert torch.allclose(norm.running_var.double(), every.var(0, unbiased=False), atol=1e-3)
+
+
+def test_gails_input_normalisation_learns_from_discriminator_batches_only(tmp_path):
+    algo = build("gail", tmp_path, disc_input_norm=True, disc_hidden_sizes=[8, 8], disc_batch_size=4)
+    algo.train_iteration(60)  # past learning_starts: the buffer holds agent rows
+    norm = algo.disc[0]
+    count = int(norm.count)
+    batch = algo.sac.buffer.sample(16, algo.sac.generator)
+    algo.policy_reward(batch)  # rewards SAC reads: the statistics stay fixed
+    assert int(norm.count) == count
+    algo.disc_update()  # 4 expert + 4 agent rows
+    assert int(norm.count) == count + 8
+    restored = build("gail", tmp_path / "again", disc_input_norm=True, disc_hidden_sizes=[8, 8], disc_batch_size=4)
+    restored.load_state_dict(algo.state_dict())  # the statistics are checkpointed with the discriminator
+    assert torch.equal(restored.disc[0].running_mean, norm.running_mean) and int(restored.disc[0].count) == count + 8
+
+
+def test_airl_refuses_an_input_normalisation_it_does_not_have(tmp_path):
+    from irlbench.errors import UserError
+
+    with pytest.raises(UserError, match="airl: disc_input_norm is not supported"):
+        build("airl", tmp_path, disc_input_norm=True)

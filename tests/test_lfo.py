@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import torch
 
 from irlbench.data import load_demos
 from irlbench.errors import UserError
@@ -72,5 +73,6 @@ def test_gail_lfo_discriminator_reads_state_pairs(obs_only_demos, tmp_path):
     cfg = resolve_config("gail", "Pendulum-v1", 0, {"lfo": True, "sac": TINY_SAC,
                                                     "run": {"demos": str(obs_only_demos)}})
     algo = Trainer(cfg, tmp_path / "run", progress=False)._build()
-    assert algo.disc[0].in_features == 2 * 3  # (s, s') on Pendulum's 3-dim observations
+    first = next(m for m in algo.disc if isinstance(m, torch.nn.Linear))
+    assert first.in_features == 2 * 3  # (s, s') on Pendulum's 3-dim observations
     assert "act" not in algo.expert

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import torch
 
 from irlbench.absorbing import is_absorbing
+from irlbench.errors import UserError
 from irlbench.algorithms.adversarial.core import AdversarialConfig, AdversarialImitation
 from irlbench.networks import mlp
 
@@ -67,6 +68,9 @@ class AIRL(AdversarialImitation):
 
     def build_discriminator(self) -> None:
         cfg = self.cfg
+        if cfg.disc_input_norm:
+            raise UserError("airl: disc_input_norm is not supported (AIRL's g and h networks take their inputs "
+                            "unnormalised here); accepted: disc_input_norm=false")
         g_in = self.obs_dim + (0 if cfg.g_state_only else self.ctx.act_dim)
         self.g = mlp([g_in, *cfg.reward_hidden_sizes, 1], "relu")
         self.h = mlp([self.obs_dim, *cfg.potential_hidden_sizes, 1], "relu")

@@ -23,7 +23,7 @@ from torch.nn import functional as F
 from irlbench.absorbing import absorbing_transitions, with_indicator
 from irlbench.algorithm import Context
 from irlbench.envs.absorbing import AbsorbingIndicator
-from irlbench.networks import mlp
+from irlbench.networks import RunningNorm, mlp
 from irlbench.online import OnlineSAC
 from irlbench.seeding import torch_generator
 
@@ -38,6 +38,7 @@ class AdversarialConfig:
     disc_every: int = 1000             # SAC updates between discriminator rounds (1: every step, DAC)
     disc_steps: int = 8                # discriminator updates per round
     agent_window: int = 10000          # agent samples: the most recent N transitions (0: the whole buffer)
+    disc_input_norm: bool = False      # imitation's RunningNorm on D's inputs, updated on each discriminator batch
     grad_penalty: float = 0.0          # weight of (||grad D(x_hat)|| - 1)^2 on expert/agent interpolates
     absorbing: bool = False            # absorbing states for true terminations
     lfo: bool = False                  # learning from observation: D(s, s') on demos without actions
@@ -86,6 +87,7 @@ class AdversarialImitation(OnlineSAC):
             "obs": expert["obs"], "next_obs": expert["next_obs"], "terminated": expert["terminated"].astype(np.float32),
             **{k: expert[k] for k in ("act", "raw_act") if k in expert}}
         self.expert = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in expert.items()}
+        self.disc_norm: RunningNorm | None = None  # build_discriminator's input normalisation, if it makes one
         self.build_discriminator()
         # fused: one kernel for all the discriminator's tensors (a resumed run keeps the kind its checkpoint saved)
         self.disc_opt = torch.optim.Adam(self.disc_parameters(), lr=cfg.disc_lr, fused=True)
@@ -98,7 +100,17 @@ class AdversarialImitation(OnlineSAC):
 
     def build_discriminator(self) -> None:
         second = self.obs_dim if self.cfg.lfo else self.ctx.act_dim
-        self.disc = mlp([self.obs_dim + second, *self.cfg.disc_hidden_sizes, 1], self.cfg.disc_activation)
+        width = self.obs_dim + second
+        self.disc = mlp([width, *self.cfg.disc_hidden_sizes, 1], self.cfg.disc_activation)
+        self.disc_norm = RunningNorm(width) if self.cfg.disc_input_norm else None
+        if self.disc_norm is not None:  # imitation's BasicRewardNet(normalize_input_layer=RunningNorm)
+            self.disc = torch.nn.Sequential(self.disc_norm, *self.disc)
+
+    def update_input_stats(self, exp: dict, ag: dict) -> None:
+        """The running input normalisation learns from the discriminator's training batches only (as imitation's,
+        which updates in training mode): the rewards SAC reads between rounds use fixed statistics."""
+        if self.disc_norm is not None:
+            self.disc_norm.update_stats(torch.cat([self.disc_input(exp), self.disc_input(ag)]))
 
     def disc_parameters(self):
         return self.disc.parameters()
@@ -139,6 +151,7 @@ class AdversarialImitation(OnlineSAC):
     def disc_update(self) -> dict[str, float]:
         b = self.cfg.disc_batch_size
         exp, ag = self.expert_batch(b), self.agent_batch(b)
+        self.update_input_stats(exp, ag)
         e_logits, a_logits = self.pair_logits(exp, ag)
         loss = discriminator_loss(e_logits, a_logits)
         gp = torch.zeros(())

@@ -5,17 +5,34 @@ authors' choice, so results are comparable with theirs; positive, so on terminat
 favours long episodes: switch `absorbing: true` to remove that bias), log_d = log D
 (negative: favours ending early), logit = log D - log(1 - D) (the sum of both).
 
+The discriminator is the reference's reward net: imitation's BasicRewardNet on (s, a), a 32x32 ReLU MLP behind a
+RunningNorm of its inputs, whose statistics learn from the discriminator's training batches only (the PIRO
+authors' harness builds it with normalize_input_layer=RunningNorm). Until issue 49 it was a 256x256 tanh MLP on
+raw inputs, which does not hold InvertedPendulum-v4: `irlbench run --algo gail --env InvertedPendulum-v4`, seeds
+0/1/2, finals 0.08 / 0.16 / 0.13 at the task's 20k. With the reference's net: 1.00 / 1.00 / 1.00 at 20k and
+1.00 / 1.00 / 1.00 at 40k (issue 49's note has the curves and the discriminator's metrics).
+
 Deviations from the reference (imitation's gail.py): SAC instead of PPO as the policy optimiser (the
-shared backend); the discriminator is a 256x256 tanh MLP without imitation's RunningNorm input
-normalisation (imitation: BasicRewardNet 32x32 with RunningNorm).
+shared backend), with its discriminator schedule (disc_every / disc_steps / agent_window, on the replay buffer's
+recent rows, where imitation trains on each PPO rollout).
 
 Reference budget: imitation's GAIL on PPO; the PIRO authors' harness (PolynomialTime/PIRO
 baselines/GAIL/configs/gail_*.yml) ran 2.1M env steps on Hopper and 4.2M on the other MuJoCo tasks. irlbench runs
 every method at the task's budget (1M on MuJoCo), so the paper's GAIL rows are at 2-4x ours.
 """
 
-from irlbench.algorithms.adversarial.core import AdversarialImitation
+from dataclasses import dataclass
+
+from irlbench.algorithms.adversarial.core import AdversarialConfig, AdversarialImitation
+
+
+@dataclass(frozen=True)
+class GAILConfig(AdversarialConfig):
+    disc_hidden_sizes: tuple[int, ...] = (32, 32)  # imitation's BasicRewardNet
+    disc_activation: str = "relu"
+    disc_input_norm: bool = True                   # its normalize_input_layer=RunningNorm
 
 
 class GAIL(AdversarialImitation):
     name = "gail"
+    Config = GAILConfig

@@ -20,14 +20,14 @@ from pathlib import Path
 
 import torch
 
-from irlbench.algorithms.adversarial.core import AdversarialConfig, reward_from_logits
-from irlbench.algorithms.adversarial.gail import GAIL
+from irlbench.algorithms.adversarial.core import reward_from_logits
+from irlbench.algorithms.adversarial.gail import GAIL, GAILConfig
 from irlbench.config import positive
 from irlbench.registry import ALGORITHMS, register
 
 
 @dataclass(frozen=True)
-class ClippedGAILConfig(AdversarialConfig):
+class ClippedGAILConfig(GAILConfig):
     reward_clip: float = 5.0  # upper bound of the policy reward -log(1 - D)
 
     def __post_init__(self):

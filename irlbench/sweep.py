@@ -31,6 +31,7 @@ class ScaleSpec:
     seeds: tuple[int, ...] | None = None
     steps: dict = field(default_factory=dict)  # algo (or "default") -> budget in the algorithm's unit
     overrides: dict = field(default_factory=dict)  # algo (or "default") -> settings, over the suite's
+    note: str = ""  # appended to the suite's description (the table caption) at this scale
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,9 @@ class SuiteSpec:
         sc = build_dataclass(ScaleSpec, self.scales[scale] or {}, where=f"suite[{self.name}].scales.{scale}")
         overrides = {a: deep_merge(self.overrides.get(a, {}), sc.overrides.get(a, {}))
                      for a in {*self.overrides, *sc.overrides}}
+        description = f"{self.description}. {sc.note}" if sc.note else self.description
         return replace(self, algos=sc.algos or self.algos, tasks=sc.tasks or self.tasks, seeds=sc.seeds or self.seeds,
-                       steps={**self.steps, **sc.steps}, overrides=overrides)
+                       steps={**self.steps, **sc.steps}, overrides=overrides, description=description)
 
     def overrides_for(self, algo: str) -> dict:
         """The settings a run of `algo` gets: the suite's `default` overrides, then the algorithm's own."""

@@ -14,18 +14,6 @@ description: "Table 1: final deterministic return on the true reward, mean ± st
   step on agent pairs, the reference's quirks); ml_irl takes 1 reward step on 10 agent trajectories (the cpu
   scale: 5 for both, the 1M-step run's 200 reward steps in its 200k, a choice confirmed on Hopper's true return).
   Gain compares piro with the methods that see only the demos"
-algos: all` = every registered
-# algorithm that runs on continuous-control tasks (new algorithms appear automatically).
-description: "Table 1: final deterministic return on the true reward, mean ± std over seeds. Data: 1 expert
-  trajectory per task (as the PIRO authors re-ran every baseline; the robotics scales hand 10); budget: the
-  task spec's (1M env steps on MuJoCo) unless a scale says otherwise; baselines at the settings of the PIRO
-  authors' runs (IQ-Learn actor lr 3e-5; MM/FILTER/HyPE lr 3e-4, an f-step every 1000 steps on 1 sampled
-  trajectory, batch 100; BC [64, 64], lr 1e-4, 500k updates on MuJoCo; rank-game as its reference's
-  CLI). piro is PIRO as intended
-  (5 reward steps on expert and agent pairs, 1 agent trajectory, the adaptive penalty); piro_released is the
-  code behind the paper's PIRO numbers (penalty identically 0, 1 reward step on agent pairs, the reference's
-  quirks); ml_irl takes 1 reward step on 10 agent trajectories (the cpu scale: 5 for both, the 1M-step run's
-  200 reward steps in its 200k)"
 algos: all
 tasks: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4]
 groups: {mujoco: [Ant-v4, Humanoid-v4, Walker2d-v4, Hopper-v4, HalfCheetah-v4],
@@ -81,6 +69,9 @@ scales:
     tasks: [Hopper-v4]
     steps: {default: 200000, bc: 500000}  # BC: the suite's, in updates (above)
     seeds: [0, 1, 2, 3, 4]
+    note: "The cpu scale: 200k env steps (BC 500k updates), the paper's 5 seeds, Hopper-v4 alone, because at 200k
+      only there does SAC on the true reward reach its expert (tables/table1-cpu-ceiling.md: sac on Walker2d-v4 and
+      HalfCheetah-v4)"
     # ML-IRL and PIRO as released take 1 reward step per 5000 SAC steps: 200 in the reference's 1M-step run,
     # 40 in this scale's 200k, after which ML-IRL's reward has barely moved from its initialisation (Hopper,
     # seed 0: weights 2-5% from init, 0.48 final, a hopper that stands). 5 steps per iteration give them the
@@ -92,6 +83,7 @@ scales:
     tasks: [Walker2d-v4, HalfCheetah-v4]
     steps: {default: 200000}
     seeds: [0, 1, 2]
+    note: "The ceiling of the cpu scale's budget: SAC on the true reward at 200k env steps"
   smoke:
     tasks: [Pendulum-v1, InvertedPendulum-v4]
     steps: {default: 2000, bc: 1000}

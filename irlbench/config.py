@@ -20,18 +20,62 @@ import yaml
 from irlbench.errors import UserError, did_you_mean
 
 
-def load_yaml(path: Path) -> dict:
-    """Safe-load a YAML mapping; syntax errors become one-line UserErrors."""
+YAML_MAX_VALUES = 100_000  # values a config or suite expands to, aliases expanded: far above any real one
+YAML_MAX_DEPTH = 50         # nesting levels (irlbench's deepest file has 4)
+YAML_MAX_BYTES = 1_000_000  # a settings file, not a dataset
+
+
+def decode_text(raw: bytes, path: Path) -> str:
+    """A settings file's text: UTF-8 (a UTF-8 byte-order mark allowed), else a one-line UserError that says which
+    encoding it looks like."""
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise UserError(f"{path} is UTF-16 encoded; save it as UTF-8")
     try:
-        text = Path(path).read_text()
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{path} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+
+
+def check_expansion(data: Any, path: Path) -> None:
+    """Refuse a document whose aliases expand it beyond YAML_MAX_VALUES values or YAML_MAX_DEPTH levels (a
+    'billion laughs' file is 1 KB that names 1e9 values: whatever walks it later, an error message included,
+    would hang). Counts as if every alias were copied, stopping at the limit."""
+    count = 0
+    stack: list[tuple[Any, int]] = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > YAML_MAX_VALUES:
+            raise UserError(f"{path} expands to more than {YAML_MAX_VALUES:,} values (YAML anchors and aliases "
+                            "repeated inside each other?); a settings file is far smaller")
+        if depth > YAML_MAX_DEPTH:
+            raise UserError(f"{path} nests deeper than {YAML_MAX_DEPTH} levels; a settings file is far flatter")
+        if isinstance(node, dict):
+            stack.extend((v, depth + 1) for kv in node.items() for v in kv)
+        elif isinstance(node, list):
+            stack.extend((v, depth + 1) for v in node)
+
+
+def load_yaml(path: Path) -> dict:
+    """Safe-load a YAML mapping from a UTF-8 file of bounded size, expansion and depth; anything else (syntax,
+    encoding, an alias bomb, a document nested too deep for the parser) is a one-line UserError."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(YAML_MAX_BYTES + 1)
     except OSError as exc:
         raise UserError(f"cannot read config {path}: {exc.strerror}") from None
+    if len(raw) > YAML_MAX_BYTES:
+        raise UserError(f"{path} is over {YAML_MAX_BYTES:,} bytes; a settings file is far smaller")
+    text = decode_text(raw, Path(path))
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise UserError(f"YAML syntax error in {path}{where}: {getattr(exc, 'problem', exc)}") from None
+    except RecursionError:
+        raise UserError(f"{path} nests too deep to parse; a settings file is far flatter") from None
+    check_expansion(data, Path(path))
     if data is None:
         return {}
     if not isinstance(data, dict):
@@ -49,8 +93,9 @@ def parse_set_overrides(items: list[str]) -> dict[str, Any]:
             raise UserError(f"malformed --set {item!r}: expected key=value, e.g. --set lr=3e-4")
         try:
             value = yaml.safe_load(raw) if raw.strip() else None
-        except yaml.YAMLError:
-            raise UserError(f"malformed --set {item!r}: value {raw!r} is not a YAML scalar") from None
+        except (yaml.YAMLError, RecursionError):
+            raise UserError(f"malformed --set {item[:80]!r}: its value is not a YAML scalar") from None
+        check_expansion(value, Path(f"--set {key}"))
         if isinstance(value, dict):
             if re.fullmatch(r"[^\s:{}]+:", raw.strip()):  # `run.demos=minari:` is a string ending in a colon
                 value = raw.strip()

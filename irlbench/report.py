@@ -45,6 +45,8 @@ def build_report(suite, results_root: Path, out: Path, reps: int = 2000) -> Path
     """Write the suite's report page to `out` (atomically) and return its path. `reps`: bootstrap replicates
     of rliable's intervals."""
     results_root = Path(results_root)
+    if Path(out).is_dir():
+        raise UserError(f"--out {out} is a folder; name the HTML file to write, e.g. {Path(out) / (suite.name + '.html')}")
     df = load_results(results_root, suite.name)
     if df.empty:
         raise UserError(f"no results under {results_root / suite.name}; run `irlbench sweep --suite {suite.name}` first")

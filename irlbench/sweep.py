@@ -98,7 +98,7 @@ def check_suite_name(name: str, nested: bool = False) -> None:
     """Suite names become folders under the results root: plain names only (`nested`: a/b for transfers),
     never absolute or with '..', so no suite writes outside the results root."""
     parts = name.split("/") if nested else [name]
-    if not name or not all(SUITE_NAME.match(p) and p not in (".", "..") for p in parts):
+    if not name or not all(SUITE_NAME.fullmatch(p) and p not in (".", "..") for p in parts):
         raise UserError(f"suite name {name!r} must be letters, digits, '_', '-' or '.'"
                         f"{' (parts joined by /)' if nested else ''}, not a path")
 

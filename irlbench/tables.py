@@ -80,8 +80,18 @@ def _on_another_expert(folder: Path, task: str) -> bool:
 
 
 def final_rows(df: pd.DataFrame) -> pd.DataFrame:
-    """The last evaluation of each (algo, task, seed) run: the number a table reports."""
-    return df.sort_values(["iteration", "env_steps", "updates"]).groupby(["algo", "task", "seed"], as_index=False).last()
+    """The last evaluation of each (algo, task, seed) run, whole: every number a table reports from it comes from
+    that one row (groupby.last() would take each column's last non-missing value, so a NaN final return would
+    show the evaluation before it). A run whose final return or score is not finite is marked diverged."""
+    ordered = df.sort_values(["iteration", "env_steps", "updates"], kind="stable")
+    final = ordered.groupby(["algo", "task", "seed"], as_index=False, sort=True).tail(1).reset_index(drop=True)
+    if "status" in final.columns and not final.empty:
+        broken = ~np.isfinite(final["return_mean"].astype(float))
+        if "normalised" in final.columns:
+            broken |= final["normalised"].isna() & final["expert_return"].notna() if "expert_return" in final.columns \
+                else final["normalised"].isna()
+        final.loc[broken & ~final["status"].isin(UNFINISHED), "status"] = "diverged"
+    return final.sort_values(["algo", "task", "seed"]).reset_index(drop=True)
 
 
 def to_markdown(table: pd.DataFrame) -> str:

@@ -269,7 +269,41 @@ def _suite_file(t, text):
 
 
 SUITE_OK = "algos: [bc, gail]\ntasks: [Pendulum-v1]\nseeds: [0]\n"
+
+
+def alias_bomb(levels: int = 9) -> str:
+    """A billion-laughs document: each level lists the one before ten times (10^9 values from ~600 bytes)."""
+    lines = ['a0: &a0 ["lol"]'] + [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, levels + 1)]
+    return "\n".join(lines) + "\n"
+
+
+def _write_bytes(path, raw: bytes) -> str:
+    path.write_bytes(raw)
+    return str(path)
+
+
+YAML_CASES = [  # the settings files irlbench reads: a run's --config and a suite, each damaged the same ways
+    ("alias-bomb", lambda: alias_bomb(), "expands to more than 100,000 values"),
+    ("deep-nesting", lambda: "default: " + "[" * 60 + "]" * 60 + "\n", "nests deeper than 50 levels"),
+    ("parser-recursion", lambda: "default: " + "[" * 20000 + "]" * 20000 + "\n", "nests too deep to parse"),
+    ("utf16", lambda: "default: {lr: 1.0e-3}\n".encode("utf-16"), "is UTF-16 encoded; save it as UTF-8"),
+    ("latin1", lambda: "# caf\xe9\ndefault: {lr: 1.0e-3}\n".encode("latin-1"), "is not UTF-8 text"),
+]
+
+
+def _yaml_file(t, name, content):
+    raw = content() if callable(content) else content
+    return _write_bytes(t / name, raw if isinstance(raw, bytes) else raw.encode())
+
+
 COMMAND_CASES = [
+    *((f"run-config-{n}", lambda t, c=c: RUN + ["--config", _yaml_file(t, "bc.yaml", c)], f) for n, c, f in YAML_CASES),
+    *((f"suite-file-{n}", lambda t, c=c: ["sweep", "--suite", _yaml_file(t, "mine.yaml", c), "--dry-run"], f)
+      for n, c, f in YAML_CASES),
+    ("set-alias-bomb", lambda t: RUN + ["--set", "hidden_sizes=[&a [1,1,1,1,1,1,1,1,1,1], " + ", ".join(["*a"] * 10) + "]",
+                                        "--set", "lr=" + "[" * 60 + "]" * 60], "nests deeper than 50 levels"),
+    ("suite-name-trailing-newline", lambda t: ["sweep", "--suite", "demo\n", "--dry-run"], "suite name 'demo\\n' must be"),
+    ("report-out-a-folder", lambda t: ["report", "--suite", "demo", "--out", str(t)], "is a folder; name the HTML file"),
     ("expert-n-demos-negative", lambda t: ["expert", "--env", "Pendulum-v1", "--n-demos", "-1", "--out", str(t / "o")], "--n-demos must be a positive integer, got -1"),
     ("expert-n-demos-zero", lambda t: ["expert", "--env", "Pendulum-v1", "--n-demos", "0", "--out", str(t / "o")], "--n-demos must be a positive integer, got 0"),
     ("expert-steps-zero", lambda t: ["expert", "--env", "Pendulum-v1", "--steps", "0", "--out", str(t / "o")], "--steps must be a positive integer"),

@@ -425,3 +425,16 @@ def test_the_normaliser_solved_from_two_evaluations_is_the_one_used(tmp_path_fac
         assert np.isnan(solved)
     else:
         assert solved == pytest.approx(expert, rel=1e-6, abs=1e-6)
+
+
+def test_a_nan_final_return_marks_the_run_diverged_and_shows_no_earlier_number(synthetic):
+    from irlbench.tables import final_rows
+
+    df = synthetic.assign(status="complete", random_return=100.0)
+    last = (df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1) & (df["iteration"] == 1)
+    df.loc[last, ["return_mean", "normalised"]] = float("nan")
+    row = final_rows(df).query("algo == 'gail' and task == 'Ant-v4' and seed == 1").iloc[0]
+    assert row["iteration"] == 1 and np.isnan(row["return_mean"])  # the final row itself, not seed 1's 550 before it
+    assert row["status"] == "diverged"
+    table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
+    assert table.loc["Ant-v4", "gail"] == "500.0 ± 400.0 (1 diverged, counted at 0 normalised)"

@@ -272,6 +272,14 @@ def cmd_table(args: argparse.Namespace) -> int:
     return 0
 
 
+MAX_BOOTSTRAP_REPS = 100_000  # rliable holds reps x runs x tasks scores per method: 2,000 is its default
+
+
+def check_bootstrap_reps(reps: int) -> None:
+    if not 0 < reps <= MAX_BOOTSTRAP_REPS:
+        raise UserError(f"--bootstrap-reps must be a positive integer up to {MAX_BOOTSTRAP_REPS:,}, got {reps}")
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     """`irlbench report`: a suite's self-contained HTML report."""
     from pathlib import Path
@@ -280,8 +288,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from irlbench.sweep import load_suite
 
     suite = load_suite(args.suite, args.scale)
-    if args.bootstrap_reps <= 0:
-        raise UserError(f"--bootstrap-reps must be a positive integer, got {args.bootstrap_reps}")
+    check_bootstrap_reps(args.bootstrap_reps)
     path = build_report(suite, Path(args.results), Path(args.out) if args.out else default_path(suite),
                         reps=args.bootstrap_reps)
     print(f"report: {path.resolve()} (one self-contained page: open it in a browser, no network needed)")
@@ -295,8 +302,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from irlbench.compare import compare
     from irlbench.sweep import load_suite
 
-    if args.bootstrap_reps <= 0:
-        raise UserError(f"--bootstrap-reps must be a positive integer, got {args.bootstrap_reps}")
+    check_bootstrap_reps(args.bootstrap_reps)
     text, path = compare(Path(args.runs), load_suite(args.suite, args.scale), Path(args.results),
                          Path(args.out) if args.out else None, args.bootstrap_reps)
     print(text + f"(written to {path})")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import types
 import typing
@@ -246,8 +247,46 @@ NON_NEGATIVE = {"agent_window", "reward_clamp", "disc_clamp", "reward_bound", "g
                 "pref_weight", "chi_alpha", "mu_init", "mu_min", "mu_max", "epsilon", "alpha", "learning_starts",
                 "prior_variance", "refine_scale", "target_distance", "bound_scale", "scale_factor"}
 FRACTIONS = {"holdout_fraction", "reset_prob", "beta_decay"}  # (sac.tau and gamma: SACConfig checks them)
-# Hard limits that keep a typo from allocating the machine away (a 1e13-row buffer, a 1e12 batch).
-UPPER_LIMITS = {"buffer_size": 100_000_000, "batch_size": 1_000_000, "hidden_sizes": 65_536}
+# Hard limits that keep a typo from allocating the machine away (a 1e13-row buffer, a 1e12 batch), checked where
+# the config resolves, before a run folder is written. Each is far above any real setting:
+#  total_steps 1e9: a billion env steps is years of one core here (MuJoCo SAC: ~100 steps/s) and days of a cluster;
+#  eval_episodes 10,000: each is one environment stepped in lock-step (its memory and a simulator each);
+#  learning rates 10: above it Adam's steps leave float32's range within a few updates (1e308 does not even
+#  convert to a float32 tensor).
+UPPER_LIMITS = {"buffer_size": 100_000_000, "batch_size": 1_000_000, "hidden_sizes": 65_536,
+                "total_steps": 1_000_000_000, "eval_episodes": 10_000}
+MAX_LEARNING_RATE = 10.0
+MAX_SEEDS = 10_000  # seeds of one suite (a sweep plans a run folder per seed, algorithm and task)
+
+
+def physical_memory() -> int:
+    """Bytes of memory this machine has (a 16 GiB guess where the OS does not say)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return 16 * 2 ** 30
+
+
+# A network's float32 weights are held ~16 times over (weights, gradients, Adam's two moments, target copies,
+# twin critics, a checkpoint being written): a hidden stack may hold at most memory / (4 bytes x 16) / 4
+# parameters, so four networks of the largest allowed size still fit (24 GiB here: ~100M parameters each; a
+# 1024x1024 MLP has ~1M).
+def max_network_parameters() -> int:
+    return physical_memory() // (4 * 16 * 4)
+
+
+def check_hidden_sizes(value: tuple, where: str) -> None:
+    """Each width positive and within the limit, and the stack's weights within what this machine can hold."""
+    for i, width in enumerate(value):
+        if not isinstance(width, int) or isinstance(width, bool) or width <= 0:
+            raise UserError(f"{where}[{i}] must be a positive layer width, got {width!r}")
+        if width > UPPER_LIMITS["hidden_sizes"]:
+            raise UserError(f"{where}[{i}] = {width} is above the limit {UPPER_LIMITS['hidden_sizes']:,}")
+    weights = sum(a * b for a, b in zip(value, value[1:]))
+    if weights > max_network_parameters():
+        raise UserError(f"{where} = {list(value)} holds {weights:,} weights between its hidden layers, above the "
+                        f"{max_network_parameters():,} this machine can hold ({physical_memory() / 2 ** 30:.0f} GiB "
+                        "for weights, gradients, optimiser moments and target copies)")
 
 
 def _is_rate(name: str) -> bool:
@@ -265,11 +304,7 @@ def check_range(name: str, value: Any, where: str) -> None:
         return
     if isinstance(value, tuple):
         if name.endswith("hidden_sizes"):
-            for i, width in enumerate(value):
-                if not isinstance(width, int) or width <= 0:
-                    raise UserError(f"{where}[{i}] must be a positive layer width, got {width!r}")
-                if width > UPPER_LIMITS["hidden_sizes"]:
-                    raise UserError(f"{where}[{i}] = {width} is above the limit {UPPER_LIMITS['hidden_sizes']:,}")
+            check_hidden_sizes(value, where)
         return
     if isinstance(value, str):
         if name.endswith("activation"):
@@ -285,6 +320,9 @@ def check_range(name: str, value: Any, where: str) -> None:
         raise UserError(f"{where} must be a finite number, got {value!r}")
     if (_is_rate(name) or _is_positive_count(name)) and value <= 0:
         raise UserError(f"{where} must be > 0, got {value!r}")
+    if _is_rate(name) and value > MAX_LEARNING_RATE:
+        raise UserError(f"{where} = {value!r} is above the limit {MAX_LEARNING_RATE} (a typo? Adam's steps would "
+                        "leave float32's range)")
     if name in NON_NEGATIVE and value < 0:
         raise UserError(f"{where} must be >= 0, got {value!r}")
     if name in FRACTIONS and not 0 <= value <= 1:
@@ -293,5 +331,7 @@ def check_range(name: str, value: Any, where: str) -> None:
         raise UserError(f"{where} must be >= 0, got {value!r}")
     limit = UPPER_LIMITS.get(name) or (UPPER_LIMITS["batch_size"] if name.endswith("batch_size") else None)
     if limit is not None and value > limit:
-        raise UserError(f"{where} = {value:,} is above the limit {limit:,} (a typo? it would allocate "
-                        f"{'that many transitions' if name == 'buffer_size' else 'a batch that large'})")
+        what = {"buffer_size": "allocate that many transitions", "total_steps": "train for years",
+                "eval_episodes": "build that many evaluation environments"}.get(name, "allocate a batch that large")
+        shown = f"{value:,}" if abs(value) < 1e15 else f"{float(value):.3g}"
+        raise UserError(f"{where} = {shown} is above the limit {limit:,} (a typo? it would {what})")

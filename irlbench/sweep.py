@@ -16,7 +16,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from irlbench.config import build_dataclass, deep_merge, load_yaml
+from irlbench.config import MAX_SEEDS, build_dataclass, deep_merge, load_yaml
 from irlbench.errors import UserError, did_you_mean, one_line
 from irlbench.runs import REPO_ROOT
 
@@ -138,8 +138,8 @@ def load_suite(name: str, scale: str | None = None, n_seeds: int | None = None) 
     if scale not in (None, "full"):
         suite = replace(suite, name=f"{name}-{scale}")  # results/<suite>-<scale>/: scales never mix
     if n_seeds is not None:
-        if n_seeds <= 0:
-            raise UserError(f"--seeds must be a positive integer, got {n_seeds}")
+        if not 0 < n_seeds <= MAX_SEEDS:
+            raise UserError(f"--seeds must be a positive integer up to {MAX_SEEDS:,}, got {n_seeds}")
         suite = replace(suite, seeds=tuple(range(n_seeds)))
     return suite
 
@@ -173,6 +173,11 @@ def validate_suite(suite: SuiteSpec) -> None:
     from irlbench.resolve import resolve_config
 
     where = f"suite[{suite.name}]"
+    for label, seeds in [("seeds", suite.seeds), *((f"scales.{n}.seeds", (sc or {}).get("seeds") or ())
+                                                    for n, sc in suite.scales.items() if isinstance(sc, dict))]:
+        if len(seeds) > MAX_SEEDS:
+            raise UserError(f"{where}.{label} lists {len(seeds):,} seeds, above the limit {MAX_SEEDS:,} (a run folder "
+                            "each, per algorithm and task)")
     if isinstance(suite.algos, str) and suite.algos != "all":
         raise UserError(f"{where}.algos must be a list of algorithms or 'all', got {suite.algos!r}")
     algos = suite.algo_names()

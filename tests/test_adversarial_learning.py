@@ -43,9 +43,10 @@ def test_airl_learns_pendulum_at_the_task_budget_and_holds_it(seed, results):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_gail_learns_inverted_pendulum_at_the_budget_and_still_holds_it_at_twice_the_budget(seed, results):
-    """Issue 49: GAIL with the reference's reward net (32x32 ReLU behind a RunningNorm). Measured at the commit that
-    made it (10 episodes every 2000 steps): 1.00 / 1.00 / 1.00 at 20k and at 40k on seeds 0/1/2 (seed 2 dips once,
-    0.30 at 26k); the 256x256 tanh net on raw inputs it replaced ended at 0.08 / 0.16 / 0.13 at 20k."""
+    """Issue 49: GAIL with the reference's reward net (32x32 ReLU behind a RunningNorm, Adam lr 1e-3). Measured at
+    the commit that made it (10 episodes every 2000 steps): 1.00 / 1.00 / 1.00 at 20k and at 40k on seeds 0/1/2
+    (seeds 0 and 2 dip once, 0.29 and 0.36 at 26k); the 256x256 tanh net on raw inputs at lr 3e-4 it replaced ended
+    at 0.08 / 0.16 / 0.13 at 20k."""
     _, rows = run_experiment("gail", "InvertedPendulum-v4", seed, {}, 40000, "learn", results, progress=False)
     score = {int(r["env_steps"]): float(r["normalised"]) for r in rows}
     assert max(score) == 40000

@@ -7,10 +7,13 @@ favours long episodes: switch `absorbing: true` to remove that bias), log_d = lo
 
 The discriminator is the reference's reward net: imitation's BasicRewardNet on (s, a), a 32x32 ReLU MLP behind a
 RunningNorm of its inputs, whose statistics learn from the discriminator's training batches only (the PIRO
-authors' harness builds it with normalize_input_layer=RunningNorm). Until issue 49 it was a 256x256 tanh MLP on
-raw inputs, which does not hold InvertedPendulum-v4: `irlbench run --algo gail --env InvertedPendulum-v4`, seeds
-0/1/2, finals 0.08 / 0.16 / 0.13 at the task's 20k. With the reference's net: 1.00 / 1.00 / 1.00 at 20k and
-1.00 / 1.00 / 1.00 at 40k (issue 49's note has the curves and the discriminator's metrics).
+authors' harness builds it with normalize_input_layer=RunningNorm), trained by Adam at torch's default lr 1e-3
+(imitation passes the discriminator's Adam no lr). Until issue 49 it was a 256x256 tanh MLP on raw inputs at lr
+3e-4, which does not hold InvertedPendulum-v4: `irlbench run --algo gail --env InvertedPendulum-v4`, seeds
+0/1/2, finals 0.08 / 0.16 / 0.13 at the task's 20k (seed 0: 0.92 at 16k, 1.00 at 18k, 0.08 at 20k), its
+discriminator 0.65-0.86 accurate on the 10 demos while the policy still fell. With the reference's net and lr:
+1.00 / 1.00 / 1.00 at 20k and at 40k (one evaluation at 26k dips on seeds 0 and 2: 0.29, 0.36); its accuracy
+stays near 0.5 until the policy balances. Issue 49's note has the curves.
 
 Deviations from the reference (imitation's gail.py): SAC instead of PPO as the policy optimiser (the
 shared backend), with its discriminator schedule (disc_every / disc_steps / agent_window, on the replay buffer's
@@ -31,6 +34,7 @@ class GAILConfig(AdversarialConfig):
     disc_hidden_sizes: tuple[int, ...] = (32, 32)  # imitation's BasicRewardNet
     disc_activation: str = "relu"
     disc_input_norm: bool = True                   # its normalize_input_layer=RunningNorm
+    disc_lr: float = 1e-3                          # torch Adam's default: imitation sets none
 
 
 class GAIL(AdversarialImitation):

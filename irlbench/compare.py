@@ -44,16 +44,16 @@ def _budget(suite, task: str) -> int:
 def published_rules(suite, task: str) -> Rules:
     """The rules the suite's runs on `task` were made under: its scale's budget, its demo count, and the task's
     committed expert with the normaliser of the demos runs are handed (data.normaliser_return)."""
-    from irlbench.data import load_demos, normaliser_return, select_episodes
+    from irlbench.data import handed_demos_meta, normaliser_return
     from irlbench.envs import get_task
 
     spec = get_task(task)
-    demos = select_episodes(load_demos(spec.expert_dir / "demos.npz"), spec.demo_selection)
+    meta = handed_demos_meta(spec) or {}
     n = ((suite.overrides_for("default").get("run") or {}).get("n_expert_trajs")) or spec.n_expert_trajs
-    normaliser = normaliser_return(demos.meta)
+    normaliser = normaliser_return(meta)
     if normaliser is None:
-        raise UserError(f"{task}'s committed demos record no expert return: there is no normalised score to compare")
-    return Rules(_budget(suite, task), int(n), float(demos.meta["expert_return_mean"]), float(normaliser))
+        raise UserError(f"{task} has no committed demos with an expert return: there is no normalised score to compare")
+    return Rules(_budget(suite, task), int(n), float(meta["expert_return_mean"]), float(normaliser))
 
 
 def check_user_run(folder: Path, suite, rules: dict[str, Rules]) -> None:

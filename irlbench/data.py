@@ -314,6 +314,15 @@ def select_episodes(demos: ExpertDemos, rule: dict, source: str = "demos") -> Ex
 NORMALISER_KEY = "selected_return_mean"
 
 
+def handed_demos_meta(task) -> dict | None:
+    """The metadata of the demos a run of `task` is handed from (its committed demos after its demo_selection):
+    what data.normaliser_return reads. None when the task has no committed demos."""
+    meta = demo_meta(task)
+    if meta is None or not task.demo_selection:
+        return meta
+    return select_episodes(load_demos(Path(task.expert_dir) / DEMOS_FILE), task.demo_selection).meta
+
+
 def normaliser_return(meta: dict) -> float | None:
     """The expert return a run's scores are normalised by: the mean return of the episodes the task's
     demo_selection lets runs be handed (Hopper-v4: its 21 full-length demos, not all 25 with the 4 falls), or the

@@ -328,11 +328,11 @@ def expert_returns(tasks, df: pd.DataFrame | None = None) -> dict[str, float]:
     several, is named on stderr: a table mixing experts is not comparable across them."""
     import sys
 
-    from irlbench.data import demo_meta
+    from irlbench.data import handed_demos_meta, normaliser_return
     from irlbench.envs import get_task
 
-    metas = {name: demo_meta(get_task(name)) for name in tasks}
-    out = {name: m.get("expert_return_mean", float("nan")) for name, m in metas.items() if m is not None}
+    metas = {name: handed_demos_meta(get_task(name)) for name in tasks}
+    out = {name: normaliser_return(m) or float("nan") for name, m in metas.items() if m is not None}
     if df is None or df.empty or "expert_return" not in df.columns:
         return out
     if "status" in df.columns:
@@ -343,7 +343,8 @@ def expert_returns(tasks, df: pd.DataFrame | None = None) -> dict[str, float]:
         if len(recorded) == 1 and len(runs.dropna()) == len(runs):
             if name in out and round(out[name], 1) != recorded[0]:
                 print(f"note: the {name} runs were normalised by an expert of return {recorded[0]}, not the committed "
-                      f"demos' {out[name]:.1f}; the Expert column shows the runs'", file=sys.stderr)
+                      f"demos' {out[name]:.1f} (the mean of those a run is handed); the Expert column shows the runs'",
+                      file=sys.stderr)
             out[name] = recorded[0]
         elif recorded:
             print(f"warning: the {name} runs were normalised by different experts ({', '.join(map(str, recorded))}"

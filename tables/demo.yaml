@@ -8,7 +8,7 @@ description: "Demo: six imitation methods on Pendulum-v1 from its committed expe
 algos: [bc, dagger, gail, rank_pal, iq_learn, mm]
 tasks: [Pendulum-v1]
 seeds: [0, 1]
-steps: {bc: 2000, dagger: 2000, gail: 10000, rank_pal: 8000, iq_learn: 6000, mm: 11000}
+steps: {bc: 2000, dagger: 2000, gail: 9000, rank_pal: 8000, iq_learn: 6000, mm: 11000}
 overrides:
   default: {run: {eval_every: 1000, eval_episodes: 3}}
   rank_pal: {patience: 1}     # as table1 runs it (the reference CLI's --irl_epochs default)

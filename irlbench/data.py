@@ -31,6 +31,7 @@ import json
 import os
 import sys
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -330,6 +331,47 @@ def normaliser_return(meta: dict) -> float | None:
     return meta.get(NORMALISER_KEY, meta.get("expert_return_mean"))
 
 
+MAX_MEMBER_BYTES = 4 * 2 ** 30  # one array of a demo file: far above any task's (Humanoid's 25 full demos ~40 MB)
+
+
+def check_npz_members(path: Path) -> None:
+    """Every member of the .npz read by its header before any is loaded: a plain .npy whose header's shape and
+    dtype fit in the bytes the member holds. A header claiming (1e12, 3) would make numpy allocate terabytes; an
+    object dtype would need a pickle; either is a one-line UserError naming the member."""
+    with zipfile.ZipFile(path) as zf:
+        for info in zf.infolist():
+            name = info.filename.removesuffix(".npy")
+            if info.file_size > MAX_MEMBER_BYTES:
+                raise UserError(f"{path}: member {name} is {info.file_size:,} bytes, above the limit "
+                                f"{MAX_MEMBER_BYTES:,} for one demo array")
+            with zf.open(info) as fh:
+                try:
+                    version = np.lib.format.read_magic(fh)
+                    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                                   else np.lib.format.read_array_header_2_0)
+                    shape, _, dtype = read_header(fh)
+                except ValueError as exc:
+                    raise UserError(f"{path}: member {name} is not a plain .npy array ({one_line(exc)[:100]})") from None
+            if dtype.hasobject:
+                raise UserError(f"{path}: member {name} holds pickled objects, which irlbench never loads; expected "
+                                "plain arrays")
+            claimed = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+            if claimed > info.file_size:
+                raise UserError(f"{path}: member {name} claims shape {tuple(shape)} ({claimed:,} bytes) but holds "
+                                f"{info.file_size:,} bytes (corrupt or forged)")
+
+
+META_NUMBERS = ("expert_return_mean", "random_return_mean", "expert_return_std", NORMALISER_KEY)
+
+
+def check_meta_types(meta: dict, path: Path) -> None:
+    """The metadata fields runs compute with: numbers (or null) where numbers are expected."""
+    for key in META_NUMBERS:
+        value = meta.get(key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise UserError(f"{path}: metadata {key} must be a number, got {type(value).__name__} {str(value)[:40]!r}")
+
+
 def load_npz(path: Path) -> ExpertDemos:
     """Demos from an irlbench .npz, validated (a one-line error names what is wrong)."""
     path = Path(path)
@@ -344,6 +386,7 @@ def load_npz(path: Path) -> ExpertDemos:
     if magic[:2] != b"PK":
         raise UserError(f"{path}: not an .npz file (corrupt or truncated demo file, or another format)")
     try:
+        check_npz_members(path)
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
     except UserError:
@@ -351,17 +394,20 @@ def load_npz(path: Path) -> ExpertDemos:
     except ValueError as exc:
         if "pickle" in str(exc).lower():
             raise UserError(f"{path}: holds pickled objects, which irlbench never loads; expected plain arrays") from None
-        raise UserError(f"{path}: corrupt or truncated demo file ({exc})") from None
-    except (zipfile.BadZipFile, OSError, EOFError, KeyError) as exc:
-        raise UserError(f"{path}: corrupt or truncated demo file ({type(exc).__name__}: {exc})") from None
+        raise UserError(f"{path}: corrupt or truncated demo file ({one_line(exc)[:120]})") from None
+    except (zipfile.BadZipFile, zlib.error, OSError, EOFError, KeyError) as exc:
+        raise UserError(f"{path}: corrupt or truncated demo file ({type(exc).__name__}: {one_line(exc)[:120]})") from None
     meta = {}
     if "meta_json" in arrays:
         try:
             meta = json.loads(str(arrays.pop("meta_json")))
         except json.JSONDecodeError:
             raise UserError(f"{path}: metadata is not valid JSON") from None
+        except RecursionError:
+            raise UserError(f"{path}: metadata (meta_json) nests too deep to read") from None
         if not isinstance(meta, dict):
             raise UserError(f"{path}: metadata (meta_json) must be a JSON object, got {type(meta).__name__}")
+        check_meta_types(meta, path)
     replayed = meta.get("storage") == "replay"
     absent_by_design = {"observations"} if replayed else set()
     missing = [k for k in REQUIRED if k not in arrays and k not in OPTIONAL_FOR_LFO and k not in absent_by_design]

@@ -38,7 +38,41 @@ def setf(d, name, value):
     setattr(d, name, value)
 
 
+def flipped_bytes(tmp_path):
+    raw = bytearray(good_bytes(tmp_path))
+    middle = len(raw) // 2
+    raw[middle:middle + 16] = bytes(b ^ 0xFF for b in raw[middle:middle + 16])
+    return bytes(raw)
+
+
+def forged_shape(tmp_path):
+    """A demo file whose observations member claims (1e12, 3) float32 in a 100-byte member."""
+    import io
+    import zipfile
+
+    path = tmp_path / "forged.npz"
+    with zipfile.ZipFile(path, "w") as zf:
+        header = io.BytesIO()
+        np.lib.format.write_array_header_1_0(header, {"descr": "<f4", "fortran_order": False, "shape": (10 ** 12, 3)})
+        zf.writestr("observations.npy", np.lib.format.MAGIC_PREFIX + bytes([1, 0]) + header.getvalue()[8:] + b"\0" * 100)
+    return path.read_bytes()
+
+
+def meta_file(tmp_path, name, meta_json: str):
+    path = tmp_path / f"{name}.npz"
+    demos = make_demos()
+    arrays = {k: getattr(demos, k) for k in ("observations", "actions", "rewards", "terminations", "truncations",
+                                             "episode_lengths")}
+    np.savez(path, **arrays, meta_json=np.array(meta_json))
+    return path
+
+
+TEXT_RETURN = '{"task": "Pendulum-v1", "expert_return_mean": "lots"}'
 CATALOGUE = [
+    ("flipped-bytes", lambda t: RUN + ["--set", f"run.demos={demo_file(t, 'x', raw=flipped_bytes(t))}"], "corrupt"),
+    ("forged-member-shape", lambda t: RUN + ["--set", f"run.demos={demo_file(t, 'y', raw=forged_shape(t))}"], "claims shape (1000000000000, 3)"),
+    ("meta-nested-deep", lambda t: RUN + ["--set", f"run.demos={meta_file(t, 'm', '[' * 200_000 + ']' * 200_000)}"], "nests too deep to read"),
+    ("meta-expert-return-text", lambda t: RUN + ["--set", "run.demos=" + str(meta_file(t, "e", TEXT_RETURN))], "metadata expert_return_mean must be a number, got str 'lots'"),
     # (id, argv builder(tmp_path) -> list, expected fragment)
     ("garbage-demo-file", lambda t: RUN + ["--set", f"run.demos={demo_file(t, 'g', raw=b'not a zip at all')}"], "not an .npz file"),
     ("zip-lookalike", lambda t: RUN + ["--set", "run.demos=" + str(demo_file(t, "z", raw=ZIP_JUNK))], "corrupt or truncated"),

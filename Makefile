@@ -39,6 +39,10 @@ table1: $(STAMP)
 	$(BIN)/irlbench table table1 --scale $(SCALE)
 	$(BIN)/irlbench plot curves --suite table1 --scale $(SCALE)
 	$(BIN)/irlbench report --suite table1 --scale $(SCALE)
+	@# the cpu scale's ceiling (SAC on the true reward on the tasks the scale leaves out) and its table
+	@if [ "$(SCALE)" = "cpu" ]; then \
+	  $(BIN)/irlbench sweep --suite table1 --scale cpu-ceiling --workers $(WORKERS) --keep-going && \
+	  $(BIN)/irlbench table table1 --scale cpu-ceiling; fi
 
 # irlbench's SAC beside stable-baselines3's (same run), the matmul floor, peak memory -> results/bench/
 bench: $(STAMP)

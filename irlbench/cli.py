@@ -7,6 +7,7 @@ import os
 import signal
 import sys
 from typing import TYPE_CHECKING
+from importlib.metadata import version
 
 from irlbench.errors import UserError, one_line
 
@@ -276,6 +277,7 @@ MAX_BOOTSTRAP_REPS = 100_000  # rliable holds reps x runs x tasks scores per met
 
 
 def check_bootstrap_reps(reps: int) -> None:
+    """A one-line UserError unless `reps` is a bootstrap count rliable can hold."""
     if not 0 < reps <= MAX_BOOTSTRAP_REPS:
         raise UserError(f"--bootstrap-reps must be a positive integer up to {MAX_BOOTSTRAP_REPS:,}, got {reps}")
 
@@ -467,6 +469,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     p = argparse.ArgumentParser(prog="irlbench", description="Unified IRL / imitation learning benchmark")
     p.add_argument("--debug", action="store_true", help="show tracebacks for input errors")
+    p.add_argument("--version", action="version", version=f"irlbench {version('irlbench')}")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("list", help="algorithms and tasks known, with demo status")

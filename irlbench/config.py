@@ -272,6 +272,7 @@ def physical_memory() -> int:
 # parameters, so four networks of the largest allowed size still fit (24 GiB here: ~100M parameters each; a
 # 1024x1024 MLP has ~1M).
 def max_network_parameters() -> int:
+    """The weights one hidden stack may hold on this machine (see the comment above)."""
     return physical_memory() // (4 * 16 * 4)
 
 

@@ -44,6 +44,7 @@ class RunningNorm(nn.Module):
 
     @torch.no_grad()
     def update_stats(self, batch: torch.Tensor) -> None:
+        """Merge a (n, features) batch's mean and variance into the running ones."""
         mean, var, n = batch.mean(0), batch.var(0, unbiased=False), batch.shape[0]
         total = self.count + n
         delta = mean - self.running_mean
@@ -52,6 +53,7 @@ class RunningNorm(nn.Module):
         self.count += n
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """x standardised by the running statistics (not updated here)."""
         return (x - self.running_mean) / torch.sqrt(self.running_var + self.eps)
 
 

@@ -210,9 +210,19 @@ def test_a_sweep_spreads_over_the_usable_cores_by_default(monkeypatch, capsys):
 def test_a_sweep_runs_only_the_named_runs_in_their_order(capsys, tmp_path):
     # an empty results root: the committed results/table1-cpu runs would count as complete
     assert main(["sweep", "--suite", "table1", "--scale", "cpu", "--only", "gail:Hopper-v4:2", "--only",
-                 "bc:Walker2d-v4", "--dry-run", "--results", str(tmp_path)]) == 0
+                 "bc:*:3", "--only", "bc:Hopper-v4", "--dry-run", "--results", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[:4] for line in lines[:-1]] == [
-        ["gail", "Hopper-v4", "seed", "2"], ["bc", "Walker2d-v4", "seed", "0"], ["bc", "Walker2d-v4", "seed", "1"],
-        ["bc", "Walker2d-v4", "seed", "2"]]
-    assert lines[-1].startswith("suite table1-cpu: 4 runs (3 offline")
+        ["gail", "Hopper-v4", "seed", "2"], ["bc", "Hopper-v4", "seed", "3"], ["bc", "Hopper-v4", "seed", "0"],
+        ["bc", "Hopper-v4", "seed", "1"], ["bc", "Hopper-v4", "seed", "2"], ["bc", "Hopper-v4", "seed", "4"]]
+    assert lines[-1].startswith("suite table1-cpu: 6 runs (5 offline")
+
+
+def test_version_names_the_installed_package(capsys):
+    from importlib.metadata import version
+
+    from irlbench.cli import main
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == f"irlbench {version('irlbench')}"

@@ -54,12 +54,35 @@ def atomic_write(path: Path, write: Callable, binary: bool = False) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are meant to be shared
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, Exception) and disk_full(exc, path.parent):
+            previous = f"the previous {path.name} is intact" if path.exists() else f"no {path.name} was written"
+            raise UserError(f"no space left on the disk of {path.parent} while writing {path.name}; {previous}; "
+                            "free space and run the same command to resume") from None
         raise
+
+
+# Under this many free bytes a failed write is taken for a full disk: torch's zip writer reports ENOSPC as a
+# RuntimeError about file positions ("unexpected pos ..."), which never says the disk is full.
+FULL_DISK_MARGIN = 16 * 2 ** 20
+
+
+def disk_full(exc: Exception, folder: Path) -> bool:
+    """Whether a failed write failed for want of space: ENOSPC/EDQUOT, or any error while the folder's file system
+    has (almost) no free space left."""
+    import errno
+    import shutil
+
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return True
+    try:
+        return shutil.disk_usage(folder).free < FULL_DISK_MARGIN
+    except OSError:
+        return False
 
 
 def write_text(path: Path, text: str) -> None:

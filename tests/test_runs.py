@@ -81,3 +81,43 @@ def test_options_added_later_leave_older_run_configs_resumable():
     assert not same_config(stored, {"run": {"eval_every": 5, "keep_best": True}, "task_spec": {"expert": {"algo": "ppo"}}})
     assert not same_config(stored, {"run": {"eval_every": 6}, "task_spec": {"expert": {"algo": "ppo"}}})
     assert not same_config(stored, {"run": {}, "task_spec": {"expert": {"algo": "ppo"}}})  # a key gone
+
+
+@pytest.mark.parametrize("failure", ["enospc", "torch-zip-writer"])
+def test_a_full_disk_is_said_as_such_and_the_previous_file_stays(tmp_path, monkeypatch, failure):
+    """Issue 53: a full disk during a write (a checkpoint) says so in one line, keeps the file before it and leaves
+    no temp file. torch's zip writer says only 'unexpected pos ...', so a failure while the disk has no space left
+    counts too."""
+    import errno
+    import shutil
+
+    from irlbench.errors import UserError
+    from irlbench.runs import atomic_write
+
+    path = tmp_path / "checkpoint.pt"
+    path.write_bytes(b"the previous checkpoint")
+
+    def write(f):
+        f.write(b"half of it")
+        if failure == "enospc":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        raise RuntimeError("[enforce fail at inline_container.cc:664] . unexpected pos 282752 vs 282644")
+
+    if failure == "torch-zip-writer":
+        usage = shutil.disk_usage(tmp_path)
+        monkeypatch.setattr(shutil, "disk_usage", lambda p: usage._replace(free=4096))
+    with pytest.raises(UserError, match="no space left on the disk of .* while writing checkpoint.pt; the previous "
+                                         "checkpoint.pt is intact; free space and run the same command to resume"):
+        atomic_write(path, write, binary=True)
+    assert path.read_bytes() == b"the previous checkpoint"
+    assert [p.name for p in tmp_path.iterdir()] == ["checkpoint.pt"]
+
+
+def test_another_write_error_is_not_called_a_full_disk(tmp_path):
+    from irlbench.runs import atomic_write
+
+    def write(f):
+        raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        atomic_write(tmp_path / "x.json", write)

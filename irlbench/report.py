@@ -231,7 +231,10 @@ def _details(folder: Path, meta: dict) -> str:
     if not folder.exists():
         return "—"
     config = folder / "config.yaml"
-    config_text = config.read_text() if config.exists() else "(no config.yaml)"
+    try:
+        config_text = config.read_text() if config.exists() else "(no config.yaml)"
+    except (OSError, UnicodeDecodeError):  # a folder or binary file where config.yaml should be
+        config_text = "(config.yaml unreadable)"
     versions = ", ".join(f"{k} {v}" for k, v in (meta.get("versions") or {}).items())
     return (f"<details><summary>config, command</summary><pre>command: {html.escape(str(meta.get('command', '—')))}\n"
             f"commit: {html.escape(str(meta.get('commit', '—')))}\nversions: {html.escape(versions or '—')}\n"

@@ -134,9 +134,9 @@ def read_eval_rows(path: Path) -> list[dict]:
         return rows
     for i, row in enumerate(rows):
         try:
-            for key in ("seed", "iteration", "env_steps", "updates"):
+            for key in ("seed", "iteration", "env_steps", "updates", "n_episodes"):
                 int(row[key])
-            for key in ("wall_s", "return_mean", "return_std", "normalised"):
+            for key in ("wall_s", "return_mean", "return_std", "length_mean", "normalised"):
                 float(row[key])
         except (TypeError, ValueError):
             raise UserError(f"{path}: row {i + 1} is damaged ({key}={row.get(key)!r}); remove the run folder "
@@ -165,9 +165,16 @@ def read_meta(folder: Path) -> dict | None:
     demos), and the run's results stand without it."""
     try:
         meta = json.loads((Path(folder) / "meta.json").read_text())
-    except (OSError, UnicodeDecodeError, ValueError):
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
         return None
-    return meta if isinstance(meta, dict) else None
+    if not isinstance(meta, dict):
+        return None
+    # a field of the wrong type (a user's edit, a crash) is dropped, as a missing file is: readers need not check
+    return {k: v for k, v in meta.items() if k not in META_TYPES or isinstance(v, META_TYPES[k])}
+
+
+META_TYPES: dict[str, type | tuple[type, ...]] = {"versions": dict, "demos": dict, "command": str, "commit": str,
+                                                  "started": str, "host": str, "argv": list}
 
 
 def read_run_config(path: Path) -> dict:

@@ -458,6 +458,7 @@ FOLDER_CASES = [
     ("status-truncated-in-table", _damage("status.json", '{"sta'), "table", "status.json: damaged status file"),
     ("evals-garbage-in-table", _damage("evals.csv", "a,b\n1,2\n"), "table", "evals.csv: not an irlbench evals.csv"),
     ("evals-bad-number-in-table", None, "table", "evals.csv: row 1 is damaged"),
+    ("evals-bad-episodes-in-table", None, "table", "evals.csv: row 1 is damaged (n_episodes='ten')"),
     ("evals-garbage-in-plot", _damage("evals.csv", "\x00\x01garbage\n"), "plot", "evals.csv: not an irlbench evals.csv"),
     ("checkpoint-truncated-transfer", _damage("checkpoint.pt", b"PK\x03\x04trunc"), "transfer", "checkpoint.pt: unreadable or foreign checkpoint"),
     ("checkpoint-pickle-transfer", _pickle_checkpoint, "transfer", "checkpoint.pt: unreadable or foreign checkpoint"),
@@ -466,10 +467,10 @@ FOLDER_CASES = [
 ]
 
 
-def _bad_number(folder):
+def _bad_number(folder, column: int = 7, value: str = "lots"):
     lines = (folder / "evals.csv").read_text().splitlines()
     cells = lines[1].split(",")
-    cells[7] = "lots"  # return_mean
+    cells[column] = value  # return_mean by default
     (folder / "evals.csv").write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
 
 
@@ -484,6 +485,8 @@ def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_pa
     folder = results / "runs" / "bc" / "Pendulum-v1" / "seed0"
     if name == "evals-bad-number-in-table":
         damage = _bad_number
+    if name == "evals-bad-episodes-in-table":
+        damage = lambda f: _bad_number(f, column=11, value="ten")  # noqa: E731 (n_episodes)
     if command == "resume":  # an unfinished run with a truncated checkpoint
         (folder / "status.json").write_text('{"status": "running"}')
         damage = _damage("checkpoint.pt", b"PK\x03\x04trunc")
@@ -597,3 +600,40 @@ def test_the_native_build_name_follows_the_source(tmp_path, monkeypatch):
     other.write_bytes(native.SOURCE.read_bytes() + b"\n// another version\n")
     monkeypatch.setattr(native, "SOURCE", other)
     assert native.build_name() != name and native.build_name().startswith("irlbench_sac_native_")
+
+
+@pytest.mark.parametrize("damage", ["versions-a-list", "demos-a-string", "meta-nested-deep", "config-binary",
+                                    "config-a-folder"])
+def test_a_report_stands_on_damaged_descriptions_of_a_run(damage, finished_bc, tmp_path, monkeypatch, capsys):
+    """meta.json describes a run and config.yaml is shown in the report: a damaged field or file there is left out
+    of the page (shown as unreadable), the run's results still report, and nothing is written into the folder."""
+    import json
+    import shutil
+
+    import irlbench.sweep as sweep
+
+    results = tmp_path / "results"
+    shutil.copytree(finished_bc, results)
+    folder = results / "runs" / "bc" / "Pendulum-v1" / "seed0"
+    meta = json.loads((folder / "meta.json").read_text())
+    if damage == "versions-a-list":
+        (folder / "meta.json").write_text(json.dumps({**meta, "versions": ["torch", "2.13"]}))
+    elif damage == "demos-a-string":
+        (folder / "meta.json").write_text(json.dumps({**meta, "demos": "all of them"}))
+    elif damage == "meta-nested-deep":
+        (folder / "meta.json").write_text("[" * 200_000 + "]" * 200_000)
+    elif damage == "config-binary":
+        (folder / "config.yaml").write_bytes(b"\xff\xfe\x00\x01binary")
+    else:
+        (folder / "config.yaml").unlink()
+        (folder / "config.yaml").mkdir()
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    before = sorted(p.name for p in folder.iterdir())
+    code = main(["report", "--suite", "runs", "--results", str(results), "--out", str(tmp_path / "r.html"),
+                 "--bootstrap-reps", "50"])
+    assert code == 0, capsys.readouterr().err
+    page = (tmp_path / "r.html").read_text()
+    assert "Pendulum-v1" in page and ("unreadable" in page) == damage.startswith("config-")
+    assert sorted(p.name for p in folder.iterdir()) == before

@@ -196,6 +196,22 @@ def _check_same_settings(path: Path, state: dict, cfg: SACConfig) -> dict | None
     return {**{k: current.get(k) for k in compute}, "was": {k: stored.get(k, defaults.get(k)) for k in compute}}
 
 
+def load_training_state(path: Path, keys: tuple[str, ...]) -> dict:
+    """An expert training's checkpoint, loaded with weights_only (a pickle payload is refused by torch, never run)
+    and holding `keys`; anything else is one line naming the file (torch's own refusal runs to 24 lines)."""
+    try:
+        state = torch.load(path, weights_only=True)
+    except Exception as exc:  # UnpicklingError for a payload, RuntimeError for a torn zip, ...
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise UserError(f"{path}: unreadable expert-training checkpoint ({type(exc).__name__}: {first[:100]}); "
+                        "irlbench loads weights only; remove it to train from scratch") from None
+    missing = [k for k in keys if not isinstance(state, dict) or k not in state]
+    if missing:
+        raise UserError(f"{path}: not an irlbench expert-training checkpoint (missing {', '.join(missing)}); remove "
+                        "it to train from scratch")
+    return state
+
+
 def _load_warm_start(path: Path, agent: SAC, stepper: EnvStepper, cfg: SACConfig,
                      work: Path) -> tuple[list, float, float, list, int | None, list]:
     """Weights, optimisers and temperature from a committed warm start; the replay buffer starts empty and
@@ -249,13 +265,20 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     ckpt_path, warm_path = work / "checkpoint.pt", task.expert_dir / WARM_START_FILE
     history, best, wall, warm, confirm, changes = [], {"return": -np.inf}, 0.0, [], spec.confirm_episodes, []
     if ckpt_path.exists():
-        state = torch.load(ckpt_path, weights_only=True)
-        changes = _precision_changes(state, _check_same_settings(ckpt_path, state, cfg),
-                                     int(state["stepper"]["total_steps"]))
-        agent.load_state_dict_full(state["agent"])
-        stepper.load_state_dict(state["stepper"])
-        torch.set_rng_state(state["torch_rng"])
-        history, best, wall = json.loads(state["history"]), {"return": float(state["best_return"])}, float(state["wall_s"])
+        state = load_training_state(ckpt_path, ("agent", "stepper", "torch_rng", "history", "best_return", "wall_s"))
+        try:
+            changes = _precision_changes(state, _check_same_settings(ckpt_path, state, cfg),
+                                         int(state["stepper"]["total_steps"]))
+            agent.load_state_dict_full(state["agent"])
+            stepper.load_state_dict(state["stepper"])
+            torch.set_rng_state(state["torch_rng"])
+            history, best = json.loads(state["history"]), {"return": float(state["best_return"])}
+            wall = float(state["wall_s"])
+        except UserError:
+            raise
+        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+            raise UserError(f"{ckpt_path}: damaged expert-training checkpoint ({one_line(exc)[:100]}); remove it to "
+                            "train from scratch") from None
         warm = _stored_warm_starts(state)
         confirm = _resumed_confirm(ckpt_path, state.get("confirm_episodes"), confirm)
     elif warm_path.exists() and warm_start_seed(warm_path) == seed:  # another seed's weights are no start for this one

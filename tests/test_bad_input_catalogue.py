@@ -637,3 +637,33 @@ def test_a_report_stands_on_damaged_descriptions_of_a_run(damage, finished_bc, t
     page = (tmp_path / "r.html").read_text()
     assert "Pendulum-v1" in page and ("unreadable" in page) == damage.startswith("config-")
     assert sorted(p.name for p in folder.iterdir()) == before
+
+
+class _Payload:
+    def __reduce__(self):  # what a malicious checkpoint would run on a plain torch.load
+        import os
+
+        return (os.system, ("touch PWNED",))
+
+
+@pytest.mark.parametrize("name, write, fragment", [
+    ("pickle-payload", lambda p: p.write_bytes(pickle.dumps({"agent": _Payload()})), "unreadable expert-training checkpoint"),
+    ("torn-zip", lambda p: p.write_bytes(b"PK\x03\x04torn"), "unreadable expert-training checkpoint"),
+    ("missing-keys", lambda p: __import__("torch").save({"agent": {}}, p), "not an irlbench expert-training checkpoint (missing stepper"),
+])
+def test_a_damaged_expert_training_checkpoint_is_one_line(name, write, fragment, tmp_path, monkeypatch, capsys):
+    """Issue 53: `irlbench expert --work W` resumes from W's checkpoint; a damaged one is refused in one line and
+    nothing of it runs."""
+    from irlbench.envs import get_task
+    from irlbench.experts import work_dir_for
+
+    monkeypatch.chdir(tmp_path)
+    work = work_dir_for(get_task("Pendulum-v1"), 0, tmp_path / "work")
+    work.mkdir(parents=True)
+    write(work / "checkpoint.pt")
+    code = main(["expert", "--env", "Pendulum-v1", "--steps", "200", "--work", str(tmp_path / "work"),
+                 "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("irlbench: error: ") and fragment in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "PWNED").exists() and not (tmp_path / "out").exists()

@@ -262,4 +262,4 @@ def test_bc_sb3_init_is_orthogonal_with_sb3s_gains_and_zero_biases():
     assert torch.allclose(first.T @ first, 2 * torch.eye(11), atol=1e-5)
     head = policy.mean_head.weight
     assert torch.allclose(head @ head.T, 1e-4 * torch.eye(3), atol=1e-8)
-    assert all(float(m.bias.abs().max()) == 0.0 for m in [*hidden, policy.mean_head])
+    assert all(float(m.bias.detach().abs().max()) == 0.0 for m in [*hidden, policy.mean_head])

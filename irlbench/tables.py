@@ -90,7 +90,7 @@ def final_rows(df: pd.DataFrame) -> pd.DataFrame:
         if "normalised" in final.columns:
             broken |= final["normalised"].isna() & final["expert_return"].notna() if "expert_return" in final.columns \
                 else final["normalised"].isna()
-        final.loc[broken & ~final["status"].isin(UNFINISHED), "status"] = "diverged"
+        final.loc[broken & ~final["status"].isin([*NOT_COUNTED, *AT_ZERO]), "status"] = "diverged"  # finished ones
     return final.sort_values(["algo", "task", "seed"]).reset_index(drop=True)
 
 

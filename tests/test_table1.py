@@ -436,5 +436,9 @@ def test_a_nan_final_return_marks_the_run_diverged_and_shows_no_earlier_number(s
     row = final_rows(df).query("algo == 'gail' and task == 'Ant-v4' and seed == 1").iloc[0]
     assert row["iteration"] == 1 and np.isnan(row["return_mean"])  # the final row itself, not seed 1's 550 before it
     assert row["status"] == "diverged"
+    for status in ("running", "on another expert", "failed"):  # a NaN does not turn these into diverged runs
+        df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = status
+        assert final_rows(df).query("algo == 'gail' and task == 'Ant-v4' and seed == 1")["status"].iloc[0] == status
+    df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "complete"
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     assert table.loc["Ant-v4", "gail"] == "500.0 ± 400.0 (1 diverged, counted at 0 normalised)"

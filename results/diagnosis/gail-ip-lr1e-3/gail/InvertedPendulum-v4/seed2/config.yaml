@@ -1,0 +1,98 @@
+algo: gail
+task: InvertedPendulum-v4
+seed: 2
+algorithm:
+  reward_type: gail
+  disc_hidden_sizes:
+  - 32
+  - 32
+  disc_activation: relu
+  disc_lr: 0.001
+  disc_batch_size: 256
+  disc_every: 1000
+  disc_steps: 8
+  agent_window: 10000
+  disc_input_norm: true
+  grad_penalty: 0.0
+  absorbing: false
+  lfo: false
+sac:
+  hidden_sizes:
+  - 64
+  - 64
+  activation: relu
+  lr: 0.001
+  actor_lr: null
+  alpha_lr: null
+  batch_size: 64
+  gamma: 0.99
+  tau: 0.005
+  alpha: 0.2
+  learn_alpha: true
+  target_entropy: null
+  buffer_size: 1000000
+  learning_starts: 500
+  random_warmup: true
+  update_every: 1
+  gradient_steps: 1
+  n_critics: 2
+  critic_layer_norm: false
+  manual_gradients: true
+  precision: fp32
+run:
+  total_steps: 40000
+  eval_every: 2000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  deterministic_eval: true
+  checkpoint_every: null
+  demos: null
+  keep_best: false
+  divergence_bound: null
+  divergence_patience: null
+  tensorboard: false
+  demo_actions: null
+  chunk: 1000
+task_spec:
+  name: InvertedPendulum-v4
+  summary: MuJoCo cart-pole balance, 1000-step episodes, terminates on falling (cheap;
+    used by tests)
+  gym_id: null
+  env_kwargs: {}
+  horizon: 1000
+  total_steps: 20000
+  eval_every: 2000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  demo_selection: {}
+  sac:
+    hidden_sizes:
+    - 64
+    - 64
+    lr: 0.001
+    batch_size: 64
+    learning_starts: 500
+  expert:
+    algo: sac
+    steps: 15000
+    eval_every: 2500
+    eval_episodes: 5
+    confirm_episodes: 0
+    n_demos: 25
+    deterministic_demos: true
+    state_dtype: float64
+    demo_storage: arrays
+    target_return: 1000.0
+    sac:
+      hidden_sizes:
+      - 256
+      - 256
+      batch_size: 256
+      lr: 0.0003
+      learning_starts: 1000
+    ppo: {}
+    warm_start: null
+    walker: null
+    temperature: null
+  obs_labels: []
+  paper_expert_return: null

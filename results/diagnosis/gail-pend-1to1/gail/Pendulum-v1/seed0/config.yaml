@@ -1,0 +1,97 @@
+algo: gail
+task: Pendulum-v1
+seed: 0
+algorithm:
+  reward_type: gail
+  disc_hidden_sizes:
+  - 32
+  - 32
+  disc_activation: relu
+  disc_lr: 0.0003
+  disc_batch_size: 256
+  disc_every: 1
+  disc_steps: 1
+  agent_window: 1000
+  disc_input_norm: true
+  grad_penalty: 0.0
+  absorbing: false
+  lfo: false
+sac:
+  hidden_sizes:
+  - 64
+  - 64
+  activation: relu
+  lr: 0.001
+  actor_lr: null
+  alpha_lr: null
+  batch_size: 64
+  gamma: 0.99
+  tau: 0.005
+  alpha: 0.2
+  learn_alpha: true
+  target_entropy: null
+  buffer_size: 1000000
+  learning_starts: 500
+  random_warmup: true
+  update_every: 1
+  gradient_steps: 1
+  n_critics: 2
+  critic_layer_norm: false
+  manual_gradients: true
+  precision: fp32
+run:
+  total_steps: 12000
+  eval_every: 1000
+  eval_episodes: 3
+  n_expert_trajs: 10
+  deterministic_eval: true
+  checkpoint_every: null
+  demos: null
+  keep_best: false
+  divergence_bound: null
+  divergence_patience: null
+  tensorboard: false
+  demo_actions: null
+  chunk: 1000
+task_spec:
+  name: Pendulum-v1
+  summary: Classic swing-up, 200-step episodes, no termination (cheap; used by tests)
+  gym_id: null
+  env_kwargs: {}
+  horizon: 200
+  total_steps: 20000
+  eval_every: 2000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  demo_selection: {}
+  sac:
+    hidden_sizes:
+    - 64
+    - 64
+    lr: 0.001
+    batch_size: 64
+    learning_starts: 500
+  expert:
+    algo: sac
+    steps: 15000
+    eval_every: 2500
+    eval_episodes: 5
+    confirm_episodes: 0
+    n_demos: 25
+    deterministic_demos: true
+    state_dtype: float64
+    demo_storage: arrays
+    target_return: null
+    sac:
+      hidden_sizes:
+      - 256
+      - 256
+      batch_size: 256
+      learning_starts: 1000
+      lr: 0.001
+    ppo: {}
+    warm_start: null
+    walker: null
+    temperature: null
+  obs_labels: []
+  paper_expert_return: null

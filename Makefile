@@ -9,7 +9,7 @@ WORKERS ?= $(shell nproc 2>/dev/null || echo 1)
 export OMP_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: setup demo test test-all lint typecheck mutations table1 bench clean
+.PHONY: setup demo test test-all lint typecheck docs wheel-check mutations table1 bench clean
 
 setup: $(STAMP)
 
@@ -53,13 +53,23 @@ TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow" -n $(TEST_WORKERS)
 
-# ruff (pyflakes, pycodestyle, bugbear, pyupgrade; settings in pyproject.toml) over the package, tests and examples.
+# ruff (pyflakes, pycodestyle, bugbear, pyupgrade; settings in pyproject.toml) over the package, tests and examples,
+# then the wings' import contracts (.importlinter; every import counts, inside functions too).
 lint: $(STAMP)
-	$(BIN)/ruff check irlbench algorithms envs tests examples
+	$(BIN)/ruff check irlbench algorithms envs tests examples tools
+	$(BIN)/python tools/staged.py lint-imports
 
-# mypy over irlbench/, algorithms/ and envs/ (settings in pyproject.toml).
+# mypy over the package as it installs (irlbench/, algorithms/ and envs/; settings in pyproject.toml).
 typecheck: $(STAMP)
-	$(BIN)/mypy
+	$(BIN)/python tools/staged.py mypy
+
+# The manual (docs/, mkdocs-material) into build/site; --strict: a broken link or anchor fails it.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
+
+# The built wheel in a fresh venv outside the checkout: the demo suite found, one short run, the install untouched.
+wheel-check: $(STAMP)
+	bash tools/wheel_check.sh
 
 # Everything, slow learning tests and slow pins included.
 test-all: $(STAMP)

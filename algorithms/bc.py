@@ -28,9 +28,9 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from irlbench.algorithm import Algorithm, Context, IterationInfo
-from irlbench.networks import GaussianPolicy
-from irlbench.seeding import torch_generator
+from irlbench.common.seeding import torch_generator
+from irlbench.core.algorithm import Algorithm, Context, IterationInfo
+from irlbench.sac.networks import GaussianPolicy
 
 
 @dataclass(frozen=True)

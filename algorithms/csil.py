@@ -37,11 +37,11 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
-from irlbench.algorithm import Context
-from irlbench.networks import StationaryHeteroscedasticPolicy
-from irlbench.online import OnlineSAC
-from irlbench.sac import joint_step
-from irlbench.seeding import torch_generator
+from irlbench.common.seeding import torch_generator
+from irlbench.core.algorithm import Context
+from irlbench.core.online import OnlineSAC
+from irlbench.sac.agent import joint_step
+from irlbench.sac.networks import StationaryHeteroscedasticPolicy
 
 
 @dataclass(frozen=True)

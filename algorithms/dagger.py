@@ -18,11 +18,13 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from irlbench.algorithm import Algorithm, Context, IterationInfo
 from irlbench.algorithms.bc import bc_loss
-from irlbench.errors import UserError
-from irlbench.networks import GaussianPolicy
-from irlbench.seeding import numpy_generator, torch_generator
+from irlbench.common.errors import UserError
+from irlbench.common.seeding import numpy_generator, torch_generator
+from irlbench.core.algorithm import Algorithm, Context, IterationInfo
+from irlbench.data.policy_file import load_policy
+from irlbench.envs import env_state, restore_env_state
+from irlbench.sac.networks import GaussianPolicy
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,6 @@ class DAgger(Algorithm):
 
     def __init__(self, cfg: DAggerConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        from irlbench.policy_file import load_policy
 
         self.expert = load_policy(ctx.task.expert_dir)
         self.policy = GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
@@ -114,12 +115,9 @@ class DAgger(Algorithm):
 
     def state_dict(self) -> dict:
         """The checkpointed attributes and the env mid-episode (DAgger steps the training env itself)."""
-        from irlbench.envs import env_state
-
         return {**super().state_dict(), "env": env_state(self.ctx.env)}
 
     def load_state_dict(self, state: dict) -> None:
-        from irlbench.envs import restore_env_state
 
         super().load_state_dict(state)
         restore_env_state(self.ctx.env, state["env"])

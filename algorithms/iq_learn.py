@@ -30,9 +30,9 @@ from typing import ClassVar, Literal
 
 import torch
 
-from irlbench.algorithm import Context
-from irlbench.online import OnlineSAC
-from irlbench.seeding import torch_generator
+from irlbench.common.seeding import torch_generator
+from irlbench.core.algorithm import Context
+from irlbench.core.online import OnlineSAC
 
 
 @dataclass(frozen=True)

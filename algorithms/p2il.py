@@ -29,8 +29,8 @@ from typing import ClassVar, Literal
 import torch
 
 from irlbench.algorithms.iq_learn import SoftQConfig, SoftQImitation
-from irlbench.networks import mlp
-from irlbench.sac import joint_step
+from irlbench.sac.agent import joint_step
+from irlbench.sac.networks import mlp
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 import torch
 
-from irlbench.algorithm import Context
-from irlbench.online import OnlineSAC
+from irlbench.common.errors import UserError
+from irlbench.core.algorithm import Context
+from irlbench.core.online import OnlineSAC
 
 
 @dataclass(frozen=True)
@@ -26,9 +27,10 @@ class SACRL(OnlineSAC):
         super().__init__(cfg, ctx)
         self.learned = None
         if cfg.reward_from:
-            from irlbench.transfer import load_learned_reward
-
-            self.learned = load_learned_reward(cfg.reward_from, ctx.obs_dim, ctx.act_dim, cfg.reward_from_best)
+            if ctx.load_reward is None:
+                raise UserError("reward_from: this Context has no way to load a run's reward; build with "
+                                "irlbench.run.build.build_algorithm(cfg)")
+            self.learned = ctx.load_reward(cfg.reward_from, ctx.obs_dim, ctx.act_dim, cfg.reward_from_best)
 
     def reward_fn(self):
         return self.policy_reward if self.learned is not None else None

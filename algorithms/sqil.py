@@ -16,10 +16,10 @@ from typing import ClassVar
 
 import torch
 
-from irlbench.algorithm import Context
-from irlbench.errors import UserError
-from irlbench.online import OnlineSAC
-from irlbench.seeding import torch_generator
+from irlbench.common.errors import UserError
+from irlbench.common.seeding import torch_generator
+from irlbench.core.algorithm import Context
+from irlbench.core.online import OnlineSAC
 
 
 @dataclass(frozen=True)

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import json
+import warnings
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import Any
 
-from irlbench.config import build_dataclass, load_yaml, positive
-from irlbench.errors import UserError, did_you_mean
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium.wrappers import TimeLimit
+
+from irlbench.common.config import build_dataclass, load_yaml, positive
+from irlbench.common.errors import UserError, did_you_mean
 
 TASKS_FILE = Path(__file__).with_name("tasks.yaml")
 EXPERTS_DIR = Path(__file__).with_name("experts")
@@ -17,6 +24,10 @@ EXPERTS_DIR = Path(__file__).with_name("experts")
 EXPERT_ALGOS = ("sac", "ppo", "exact", "maze_walker", "tracks")
 TABULAR_EXPERTS = ("exact", "tracks")  # tasks whose MDP is an exact table
 DEMO_STORAGES = ("arrays", "replay")  # how a task's demo file holds its episodes (ExpertSpec.demo_storage)
+
+
+# the keys of a task's demo_selection rule (irlbench.data.demos.select_episodes applies them)
+SELECTION_KEYS = ("full_length", "min_return")
 
 
 @dataclass(frozen=True)
@@ -95,8 +106,6 @@ class TaskSpec:
         positive(f"task {self.name}", horizon=self.horizon, total_steps=self.total_steps,
                  eval_every=self.eval_every, eval_episodes=self.eval_episodes,
                  n_expert_trajs=self.n_expert_trajs)
-        from irlbench.data import SELECTION_KEYS
-
         unknown = sorted(set(self.demo_selection) - set(SELECTION_KEYS))
         if unknown:
             raise UserError(f"task {self.name}: demo_selection has unknown key(s) {', '.join(unknown)}; "
@@ -135,13 +144,9 @@ def get_task(name: str, overrides: dict | None = None) -> TaskSpec:
 
 def make_env(task: TaskSpec, render_mode: str | None = None):
     """The task's gymnasium env with its horizon as the time limit; dict observations flattened. Nothing else."""
-    import warnings
-
-    import gymnasium as gym
-
     if task.env_id.startswith("irlbench/"):
-        import irlbench.envs.gridworld  # noqa: F401  (registers irlbench/GridWorld-v0)
         import irlbench.envs.arena  # noqa: F401  (registers irlbench/ZoneArena-v0)
+        import irlbench.envs.gridworld  # noqa: F401  (registers irlbench/GridWorld-v0)
         import irlbench.envs.maze_walker  # noqa: F401  (registers irlbench/AntHeading-v0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gymnasium's "v4 is out of date" notice: v4 is what the paper uses
@@ -165,8 +170,6 @@ def is_mujoco(env) -> bool:
 
 def _time_limit(env):
     """The TimeLimit wrapper itself (an attribute-forwarding wrapper above it must not stand in for it)."""
-    from gymnasium.wrappers import TimeLimit
-
     w = env
     while w is not None:
         if isinstance(w, TimeLimit):
@@ -181,11 +184,6 @@ def env_state(env) -> dict:
     Plain tensors and JSON strings only (checkpoints load with weights_only=True). Covers MuJoCo
     envs (qpos, qvel, warm start), classic-control envs with a `state` attribute and the grid world.
     """
-    import json
-
-    import numpy as np
-    import torch
-
     base = env.unwrapped
     out: dict[str, Any] = {"np_random": json.dumps(base.np_random.bit_generator.state),
            "action_rng": json.dumps(env.action_space.np_random.bit_generator.state)}
@@ -202,10 +200,6 @@ def env_state(env) -> dict:
 
 def restore_env_state(env, state: dict) -> None:
     """Inverse of env_state; the env must have been reset once (gymnasium's order checks)."""
-    import json
-
-    import numpy as np
-
     base = env.unwrapped
     base.np_random.bit_generator.state = json.loads(state["np_random"])
     env.action_space.np_random.bit_generator.state = json.loads(state["action_rng"])
@@ -224,8 +218,6 @@ def restore_env_state(env, state: dict) -> None:
 def sim_state(env):
     """(qpos, qvel) of the simulator, or None. MuJoCo: data.qpos/qvel. Classic-control envs with a
     float `state` vector (Pendulum: [theta, theta_dot]) store the whole vector as qpos, qvel empty."""
-    import numpy as np
-
     base = env.unwrapped
     if is_mujoco(env):
         return base.data.qpos.copy(), base.data.qvel.copy()
@@ -237,8 +229,6 @@ def sim_state(env):
 
 def set_sim_state(env, qpos, qvel):
     """Put the simulator into a recorded state; returns the observation there."""
-    import numpy as np
-
     base = env.unwrapped
     if is_mujoco(env):
         base.set_state(qpos, qvel)

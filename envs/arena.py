@@ -22,8 +22,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from irlbench.common.errors import UserError
 from irlbench.envs.gridworld import MOVES, GridWorld, TabularMDP, action_index
-from irlbench.errors import UserError
 
 FISH_SOURCE = "trajectorytools:trajectories_with_points"
 CSV_COLUMNS = ("track", "frame", "x", "y")

@@ -20,6 +20,7 @@ from collections import deque
 
 import gymnasium as gym
 import numpy as np
+import torch
 
 # Ant observation layout (Ant-v4 with x, y excluded; AntMaze's "observation" key is the same):
 # 0 z, 1:5 torso quaternion (w, x, y, z), 5:13 joint angles, 13:16 torso linear velocity (world frame),
@@ -146,7 +147,6 @@ class MazeWalkerExpert:
         return rotate_into_heading(obs[MAZE_ANT], self.heading(obs))
 
     def __call__(self, obs, deterministic: bool = True, with_log_prob: bool = False):
-        import torch
 
         rows = np.atleast_2d(np.asarray(obs, dtype=np.float64))
         walker_in = torch.as_tensor(np.stack([self.walker_obs(o) for o in rows]), dtype=torch.float32)

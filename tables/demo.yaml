@@ -1,5 +1,5 @@
 # The `make demo` suite: six imitation methods of five families that learn Pendulum-v1 from its committed
-# demos within minutes here. Budgets and evaluation are the pins' (irlbench/pins.py: where both seeds reach
+# demos within minutes here. Budgets and evaluation are the pins' (irlbench/suite/pins.py: where both seeds reach
 # >= 0.8 expert-normalised, under two roundings), so every cell of the demo table is a pinned, CI-checked
 # score. InvertedPendulum-v4 is not in the demo: at a few minutes' budget BC and DAgger learn it, but rank-PAL
 # does not hold it (<= 0.28 at 20k) and DAC, AIRL and GAIL, which do (GAIL since issue 49's reference reward

@@ -16,7 +16,7 @@ def results(tmp_path):
 
 
 def make_demos(n_eps=3, T=5, obs_dim=3, act_dim=1, task="Pendulum-v1", seed=0):
-    from irlbench.data import ExpertDemos
+    from irlbench.data.demos import ExpertDemos
 
     rng = np.random.default_rng(seed)
     lengths = np.full(n_eps, T, dtype=np.int64)

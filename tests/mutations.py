@@ -51,7 +51,7 @@ MUTATIONS = [
              "return f_agent.mean() - f_expert.mean()", "MM/FILTER/HyPE: the moment loss's sign flipped"),
     Mutation("CSIL", "algorithms/csil.py", "return alpha * ratio", "return -alpha * ratio",
              "CSIL: the coherent reward's sign flipped"),
-    Mutation("tabular", "algorithms/maxent_irl.py", "self.theta = self.theta + self.cfg.lr * grad",
+    Mutation("tabular", "algorithms/tabular/maxent_irl.py", "self.theta = self.theta + self.cfg.lr * grad",
              "self.theta = self.theta - self.cfg.lr * grad", "MaxEnt IRL: gradient descent on the likelihood"),
 ]
 

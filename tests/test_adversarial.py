@@ -8,11 +8,12 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from irlbench.absorbing import absorbing_state, absorbing_transitions, with_indicator
 from irlbench.algorithms.adversarial.core import discriminator_loss, gradient_penalty, reward_from_logits
 from irlbench.algorithms.iq_learn import iq_loss
-from irlbench.trainer import Trainer, run_experiment
-from irlbench.resolve import resolve_config
+from irlbench.core.resolve import resolve_config
+from irlbench.envs.absorbing import absorbing_state, absorbing_transitions, with_indicator
+from irlbench.run.build import build_algorithm
+from irlbench.run.trainer import run_experiment
 
 FAST = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
         "run": {"chunk": 100, "eval_every": 100, "eval_episodes": 1}}
@@ -20,7 +21,7 @@ FAST = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16
 
 def build(algo, tmp_path, task="Pendulum-v1", **over):
     cfg = resolve_config(algo, task, 0, {**FAST, **over})
-    return Trainer(cfg, tmp_path / algo, progress=False)._build()
+    return build_algorithm(cfg).algorithm
 
 
 def test_policy_rewards_from_logits():
@@ -79,7 +80,7 @@ def test_airl_logit_is_shaped_reward_minus_log_pi(tmp_path, absorbing):
         assert torch.allclose(algo.logits(b), f - algo.sac.actor.log_prob(b["obs"], b["act"]), atol=1e-5)
         assert torch.allclose(algo.reward(b["obs"][:, :3], b["act"], b["next_obs"][:, :3]), g, atol=1e-6)
         # at the absorbing state the action is not the policy's: no log pi term there
-        from irlbench.absorbing import absorbing_state
+        from irlbench.envs.absorbing import absorbing_state
 
         s_abs = torch.as_tensor(absorbing_state(4)).expand(2, 4)
         ab = {"obs": s_abs, "act": torch.zeros(2, 1), "next_obs": s_abs, "terminated": torch.zeros(2)}
@@ -134,14 +135,14 @@ def test_smoke_run_and_reward(algo, results, tmp_path):
 
 
 def _absorbing_agent():
-    from irlbench.sac import SAC, SACConfig
+    from irlbench.sac.agent import SAC, SACConfig
 
     cfg = SACConfig(hidden_sizes=(16, 16), batch_size=4, learning_starts=0)
     return SAC(3, 2, -np.ones(2), np.ones(2), cfg, seed=0, absorbing=True)
 
 
 def _batch_with_absorbing_rows():
-    from irlbench.absorbing import absorbing_state, with_indicator
+    from irlbench.envs.absorbing import absorbing_state, with_indicator
 
     real = with_indicator(np.array([[0.1, -0.2], [0.3, 0.4]], np.float32))
     s_abs = absorbing_state(3)
@@ -183,9 +184,9 @@ def test_absorbing_agents_hand_derived_update_equals_the_autograd_one(learn_alph
     """The hand-derived update with DAC's absorbing-state masks, as Python ops and as the C++ kernels, against
     SAC's autograd update (td_target / actor_loss, tested above) on batches with absorbing rows: same weights,
     targets, Adam moments and metrics after several steps. The C++ case needs the kernels built (as CI has)."""
-    from irlbench.absorbing import absorbing_state
-    from irlbench.sac import SAC, SACConfig
+    from irlbench.envs.absorbing import absorbing_state
     from irlbench.sac import native as native_module
+    from irlbench.sac.agent import SAC, SACConfig
     from irlbench.sac.update import ManualSACUpdate
 
     if native and not native_module.enabled():  # the user switched the C++ path off (as test_sac's native tests)
@@ -220,7 +221,7 @@ def test_airl_log_pi_of_actions_at_the_bound_is_finite_and_honest():
     width (checked against sampled actions), and unchanged in the interior."""
     import math
 
-    from irlbench.networks import ACTION_EDGE, GaussianPolicy
+    from irlbench.sac.networks import ACTION_EDGE, GaussianPolicy
 
     policy = GaussianPolicy(2, 1, (8,), squash=True, action_low=np.array([-2.0]), action_high=np.array([2.0]))
     with torch.no_grad():
@@ -249,7 +250,7 @@ def test_log_pi_through_the_recorded_preimage_is_exact_where_tanh_saturates():
     """A squashed expert's mean action recorded with its tanh preimage u: log pi through u equals the
     tanh-Gaussian density through atanh in the interior, and stays the exact density where tanh(u) rounds
     to the bound in float32 (u = 10), where inverting tanh has nothing left to invert."""
-    from irlbench.networks import GaussianPolicy
+    from irlbench.sac.networks import GaussianPolicy
 
     torch.manual_seed(0)
     policy = GaussianPolicy(2, 1, (8,), squash=True, action_low=np.array([-2.0]), action_high=np.array([2.0]))
@@ -265,9 +266,10 @@ def test_log_pi_through_the_recorded_preimage_is_exact_where_tanh_saturates():
 
 
 def test_airl_reads_the_expert_preimages_when_the_demos_hold_them(tmp_path):
-    from irlbench.experts import _finish_demos, rollout_demos
-    from irlbench.policy_file import policy_step_fn
-    from irlbench.networks import GaussianPolicy
+    from irlbench.data.policy_file import policy_step_fn
+    from irlbench.data.rollout import rollout_demos
+    from irlbench.experts.pipeline import _finish_demos
+    from irlbench.sac.networks import GaussianPolicy
 
     task = __import__("irlbench.envs", fromlist=["get_task"]).get_task("Pendulum-v1")
     torch.manual_seed(1)
@@ -324,7 +326,7 @@ def _plain_iq_learn_update(algo) -> None:
 def _plain_p2il_update(algo) -> None:
     """P2IL's (sil_port) update as first written: separate critic passes, autograd actor step."""
     from irlbench.algorithms.p2il import p2il_sil_port_loss
-    from irlbench.sac import joint_step
+    from irlbench.sac.agent import joint_step
 
     sac, B = algo.sac, algo.sac.cfg.batch_size
     pol, exp = sac.buffer.sample(B, sac.generator), algo.expert_batch(B)
@@ -394,7 +396,7 @@ def test_one_discriminator_pass_over_expert_and_agent_rows_gives_the_same_logits
 @settings(max_examples=30, deadline=None)
 @given(st.lists(st.integers(1, 7), min_size=1, max_size=5), st.integers(0, 10_000))
 def test_running_norm_statistics_equal_those_of_all_batches_together(sizes, seed):
-    from irlbench.networks import RunningNorm
+    from irlbench.sac.networks import RunningNorm
 
     rng = np.random.default_rng(seed)
     batches = [torch.as_tensor(rng.normal(3.0, 2.0, (n, 3)), dtype=torch.float32) for n in sizes]
@@ -425,7 +427,7 @@ def test_gails_input_normalisation_learns_from_discriminator_batches_only(tmp_pa
 
 
 def test_airl_refuses_an_input_normalisation_it_does_not_have(tmp_path):
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
 
     with pytest.raises(UserError, match="airl: disc_input_norm is not supported"):
         build("airl", tmp_path, disc_input_norm=True)

@@ -15,7 +15,7 @@ from 20k on checked (10 episodes every 2000 steps), not the best. Measured at 93
 
 import pytest
 
-from irlbench.trainer import run_experiment
+from irlbench.run.trainer import run_experiment
 
 
 @pytest.mark.slow

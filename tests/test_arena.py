@@ -5,9 +5,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from irlbench.envs.arena import (ZoneArena, policy_visitation, read_track_csv, table_visitation, visitation_error,
-                                 zone_paths)
-from irlbench.errors import UserError
+from irlbench.common.errors import UserError
+from irlbench.envs.arena import (
+    ZoneArena,
+    policy_visitation,
+    read_track_csv,
+    table_visitation,
+    visitation_error,
+    zone_paths,
+)
 
 
 def write_csv(path, tracks):
@@ -81,7 +87,7 @@ def test_the_visitation_report_leaves_the_training_rng_alone(tmp_path):
     import torch
 
     from irlbench.envs.gridworld import ACTION_VECTORS
-    from irlbench.evaluate import visitation_report
+    from irlbench.run.recovery import visitation_report
 
     arena = ZoneArena(source=f"csv:{write_csv(tmp_path / 't.csv', random_tracks())}", zones=4, frame_step=2, horizon=20)
 
@@ -101,7 +107,7 @@ def test_the_fish_arena_end_to_end(tmp_path, monkeypatch):
     """As a user runs it: the packaged zebrafish (trajectorytools), demos built on first use, a tabular reward
     learner and BC swept, `irlbench table` writes the visitation table (reference rows included) and figure."""
     pytest.importorskip("trajectorytools")
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
     from irlbench.cli import main
     from irlbench.envs import get_task
 

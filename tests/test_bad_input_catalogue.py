@@ -134,7 +134,7 @@ def test_unwritable_results_folder(tmp_path, capsys):
 
 
 def test_yaml_syntax_error_in_a_suite_file(tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / "broken.yaml").write_text("algos: [bc\ntasks: x\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
@@ -177,8 +177,8 @@ def _field_cases() -> list[tuple[str, list[str], str]]:
     activation. Each must fail where the config is resolved, before anything is written."""
     import dataclasses
 
-    from irlbench import registry
-    from irlbench.config import _is_positive_count, _is_rate
+    from irlbench.common.config import _is_positive_count, _is_rate
+    from irlbench.core import registry
 
     cases = []
     for algo in registry.algorithm_names(include_tabular=False):
@@ -398,8 +398,8 @@ COMMAND_CASES = [
 
 @pytest.mark.parametrize("name,argv,fragment", COMMAND_CASES, ids=[c[0] for c in COMMAND_CASES])
 def test_other_commands(name, argv, fragment, tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
-    from irlbench.runs import REPO_ROOT
+    import irlbench.suite.sweep as sweep
+    from irlbench.common.files import REPO_ROOT
 
     if name.startswith("suite-"):
         monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
@@ -464,7 +464,16 @@ FOLDER_CASES = [
     ("checkpoint-pickle-transfer", _pickle_checkpoint, "transfer", "checkpoint.pt: unreadable or foreign checkpoint"),
     ("config-broken-transfer", _damage("config.yaml", "algo: [\n"), "transfer", "config.yaml: damaged run config"),
     ("checkpoint-truncated-resume", None, "resume", "checkpoint.pt: unreadable checkpoint"),
+    ("checkpoint-string-counters-resume", None, "resume", "checkpoint.pt: damaged counters (progress='10'"),
 ]
+
+
+def _string_counters(folder):
+    import torch
+
+    state = torch.load(folder / "checkpoint.pt", weights_only=True)
+    state["counters"]["progress"] = str(state["counters"]["progress"])
+    torch.save(state, folder / "checkpoint.pt")
 
 
 def _bad_number(folder, column: int = 7, value: str = "lots"):
@@ -478,7 +487,7 @@ def _bad_number(folder, column: int = 7, value: str = "lots"):
 def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_path, monkeypatch, capsys):
     import shutil
 
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     results = tmp_path / "results"
     shutil.copytree(finished_bc, results)
@@ -487,9 +496,10 @@ def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_pa
         damage = _bad_number
     if name == "evals-bad-episodes-in-table":
         damage = lambda f: _bad_number(f, column=11, value="ten")  # noqa: E731 (n_episodes)
-    if command == "resume":  # an unfinished run with a truncated checkpoint
+    if command == "resume":  # an unfinished run with a damaged checkpoint
         (folder / "status.json").write_text('{"status": "running"}')
-        damage = _damage("checkpoint.pt", b"PK\x03\x04trunc")
+        damage = _string_counters if name == "checkpoint-string-counters-resume" else \
+            _damage("checkpoint.pt", b"PK\x03\x04trunc")
     damage(folder)
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
@@ -519,7 +529,7 @@ def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_pa
 def test_a_held_run_is_in_use_not_damaged(finished_bc, tmp_path, capsys):
     import shutil
 
-    from irlbench.runs import locked
+    from irlbench.common.files import locked
 
     results = tmp_path / "results"
     shutil.copytree(finished_bc, results)
@@ -546,21 +556,20 @@ def test_finite_divergence_is_flagged_with_its_reason(tmp_path, capsys):
 
 
 def test_bench_speed_never_rewrites_the_tracked_estimate_unless_asked(tmp_path, monkeypatch, capsys):
-    import irlbench.runs as runs
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     tables = tmp_path / "tables"
     tables.mkdir()
     (tables / "measured_speed.yaml").write_text("env_steps_per_s: {Pendulum-v1: 100.0}\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tables)
-    monkeypatch.setattr(runs, "REPO_ROOT", tmp_path)
+    monkeypatch.setattr("irlbench.common.files.REPO_ROOT", tmp_path)
     assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "20"]) == 0
     assert (tables / "measured_speed.yaml").read_text() == "env_steps_per_s: {Pendulum-v1: 100.0}\n"
     assert "Pendulum-v1" in (tmp_path / "results" / "bench" / "measured_speed.yaml").read_text()
 
 
 def test_the_estimate_survives_a_zero_or_junk_speed(tmp_path, monkeypatch):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / "measured_speed.yaml").write_text("env_steps_per_s: {Pendulum-v1: 0.0, InvertedPendulum-v4: fast}\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
@@ -570,7 +579,7 @@ def test_the_estimate_survives_a_zero_or_junk_speed(tmp_path, monkeypatch):
 
 
 def test_plot_into_an_unwritable_place(finished_bc, tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
@@ -581,7 +590,7 @@ def test_plot_into_an_unwritable_place(finished_bc, tmp_path, monkeypatch, capsy
 
 
 def test_table_caption_without_a_highlight_names_no_gain(finished_bc, tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
@@ -610,7 +619,7 @@ def test_a_report_stands_on_damaged_descriptions_of_a_run(damage, finished_bc, t
     import json
     import shutil
 
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     results = tmp_path / "results"
     shutil.copytree(finished_bc, results)
@@ -655,7 +664,7 @@ def test_a_damaged_expert_training_checkpoint_is_one_line(name, write, fragment,
     """Issue 53: `irlbench expert --work W` resumes from W's checkpoint; a damaged one is refused in one line and
     nothing of it runs."""
     from irlbench.envs import get_task
-    from irlbench.experts import work_dir_for
+    from irlbench.experts.training import work_dir_for
 
     monkeypatch.chdir(tmp_path)
     work = work_dir_for(get_task("Pendulum-v1"), 0, tmp_path / "work")

@@ -6,8 +6,8 @@ import time
 
 import pytest
 
-from irlbench.bench import ExclusiveSplit, method_bench
 from irlbench.cli import main
+from irlbench.suite.bench import ExclusiveSplit, method_bench
 
 
 def test_nested_phases_are_exclusive_and_add_up_to_the_whole():
@@ -36,9 +36,8 @@ def test_a_method_beside_sac_splits_its_time_into_phases_that_sum_to_it():
 
 
 def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypatch, capsys):
-    import irlbench.bench as bench
-    import irlbench.runs as runs
-    import irlbench.sweep as sweep
+    import irlbench.suite.bench as bench
+    import irlbench.suite.sweep as sweep
 
     tables = tmp_path / "tables"
     tables.mkdir()
@@ -49,7 +48,7 @@ def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypa
     speeds = yaml.safe_load((sweep.TABLES_DIR / "measured_speed.yaml").read_text())
     (tables / "measured_speed.yaml").write_text(yaml.safe_dump({"env_steps_per_s": speeds["env_steps_per_s"]}))
     monkeypatch.setattr(sweep, "TABLES_DIR", tables)
-    monkeypatch.setattr(runs, "REPO_ROOT", tmp_path)
+    monkeypatch.setattr("irlbench.common.files.REPO_ROOT", tmp_path)
     commits = iter(["abc123", "abc123-dirty"])  # HEAD as the bench starts, then as its own rows left the tree
     monkeypatch.setattr(bench, "git_commit", lambda: next(commits, "abc123-dirty"))
     before = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
@@ -86,10 +85,10 @@ def test_bench_methods_bad_input(argv, fragment, capsys):
 
 
 def test_bench_sweep_times_one_worker_then_two_and_accounts_for_the_pool(tmp_path, monkeypatch):
-    from irlbench import bench
+    from irlbench.suite import bench
 
     monkeypatch.setattr(bench, "git_commit", lambda: "test")
-    monkeypatch.setattr("irlbench.runs.REPO_ROOT", tmp_path)
+    monkeypatch.setattr("irlbench.common.files.REPO_ROOT", tmp_path)
     out = bench.write_sweep_bench(runs=2, steps=100, workers=2)
     row = __import__("pandas").read_csv(out).iloc[-1]
     assert row["throughput_ratio"] == pytest.approx(row["wall_s_1_worker"] / row["wall_s_2_workers"])
@@ -113,7 +112,7 @@ def test_bench_sweep_bad_input(argv, fragment, capsys):
 def test_update_flops_counts_a_product_forward_and_backward_by_hand():
     import torch
 
-    from irlbench.bench import update_flops
+    from irlbench.suite.bench import update_flops
 
     class OneLayer:
         w = torch.randn(8, 3, requires_grad=True)
@@ -128,7 +127,7 @@ def test_update_flops_counts_a_product_forward_and_backward_by_hand():
 def test_bench_flops_sets_a_method_beside_sac_at_its_settings(monkeypatch):
     import os
 
-    from irlbench import bench
+    from irlbench.suite import bench
 
     monkeypatch.setenv("IRLBENCH_NATIVE", "1")
     row = bench.method_flops("gail", "Pendulum-v1", {"sac": {"learning_starts": 50, "hidden_sizes": [16, 16]},

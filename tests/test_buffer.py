@@ -1,6 +1,6 @@
 import torch
 
-from irlbench.buffers import ReplayBuffer
+from irlbench.sac.buffers import ReplayBuffer
 
 
 def fill(buf, n, start=0):

@@ -30,10 +30,8 @@ def test_expert_is_instant_when_cached(capsys):
 
 
 def test_a_plain_expert_call_returns_the_committed_expert_whatever_its_seed(capsys):
-    from irlbench.data import demo_meta
+    from irlbench.data.files import demo_meta, load_npz
     from irlbench.envs import get_task
-
-    from irlbench.data import load_npz
 
     task = get_task("Hopper-v4")
     meta = demo_meta(task)
@@ -68,8 +66,8 @@ def test_run_writes_the_run_folder(results, capsys):
 def test_the_dry_run_names_run_folders_from_an_earlier_expert(tmp_path, monkeypatch, capsys):
     """Run folders written before the task's expert was replaced: the dry run says which, and that a partial one
     will not go on."""
-    import irlbench.sweep as sweep
-    from irlbench.data import demo_meta
+    import irlbench.suite.sweep as sweep
+    from irlbench.data.files import demo_meta
     from irlbench.envs import get_task
 
     (tmp_path / "tiny.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2]\nsteps: {bc: 100}\n")
@@ -90,7 +88,7 @@ def test_the_dry_run_names_run_folders_from_an_earlier_expert(tmp_path, monkeypa
 
 
 def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / "tiny.yaml").write_text(
         "algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1]\nsteps: {bc: 100}\n"
@@ -156,7 +154,7 @@ def test_console_script_entry_point_and_debug_traceback():
 
 
 def test_pin_and_bench_verbs(tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     assert main(["pin"]) == 0
     assert "pinned (floor 0.8" in capsys.readouterr().out
@@ -197,7 +195,7 @@ def test_sweep_table_and_plot_take_a_suite_file_by_its_path(results, tmp_path):
 def test_a_sweep_spreads_over_the_usable_cores_by_default(monkeypatch, capsys):
     import os
 
-    from irlbench.cli import sweep_workers
+    from irlbench.suite.commands import sweep_workers
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2}, raising=False)
     assert sweep_workers(None) == 3 and sweep_workers(5) == 5

@@ -71,9 +71,9 @@ def _variant(made, tmp_path, edit_config=None, edit_meta=None):
     ("expert", None, lambda m: m["demos"].update(expert_return_mean=-400.0), r"is on an expert of return -400.0"),
 ])
 def test_runs_made_under_other_rules_are_refused_in_one_line(made, tmp_path, name, edit_config, edit_meta, message):
-    from irlbench.compare import compare
-    from irlbench.errors import UserError
-    from irlbench.sweep import load_suite
+    from irlbench.common.errors import UserError
+    from irlbench.report.compare import compare
+    from irlbench.suite.sweep import load_suite
 
     root, suite = made
     mine = _variant(made, tmp_path, edit_config, edit_meta)

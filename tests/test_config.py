@@ -4,13 +4,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from irlbench.config import build_dataclass, deep_merge, load_yaml, parse_set_overrides
-from irlbench.errors import UserError
-from irlbench.sac import SACConfig
-from irlbench import registry
-from irlbench.config import to_plain
+from irlbench.common.config import build_dataclass, deep_merge, load_yaml, parse_set_overrides, to_plain
+from irlbench.common.errors import UserError
+from irlbench.core import registry
+from irlbench.core.resolve import algorithm_yaml, resolve_config
 from irlbench.envs import get_task, task_names
-from irlbench.resolve import algorithm_yaml, resolve_config
+from irlbench.sac.agent import SACConfig
 
 
 def test_layers_default_task_block_and_overrides():
@@ -122,7 +121,7 @@ def test_code_defaults_are_the_one_source_and_the_yaml_holds_only_deviations(alg
 
 def test_the_cost_estimate_counts_the_budget_a_run_resolves_to():
     """bc's YAML budget (10000 updates) and a suite's run.total_steps, not the task's default budget."""
-    from irlbench import sweep
+    from irlbench.suite import sweep
 
     offline = sweep.estimate([sweep.RunSpec("bc", "Pendulum-v1", 0, None, {})])
     assert offline["offline_runs"] == 1
@@ -136,8 +135,8 @@ def test_the_cost_estimate_leaves_out_what_the_results_folder_has_done(tmp_path)
     counters, else its last evaluation row), a damaged one counts in full."""
     import json
 
-    from irlbench import sweep
-    from irlbench.runs import run_dir
+    from irlbench.run.folder import run_dir
+    from irlbench.suite import sweep
 
     runs = [sweep.RunSpec("gail", "Pendulum-v1", seed, 1000, {}) for seed in range(4)]
 
@@ -165,15 +164,15 @@ def test_the_cost_estimate_leaves_out_what_the_results_folder_has_done(tmp_path)
 
 def test_the_cost_estimate_says_when_its_speeds_were_measured_on_another_machine(tmp_path, monkeypatch):
     import irlbench.sac.runtime as runtime
-    from irlbench import sweep
+    from irlbench.suite import sweep
 
     assert runtime.cpu_model("processor\t: 0\nmodel name\t: AMD EPYC 9B14\nflags : avx2\n") == "AMD EPYC 9B14"
     (tmp_path / sweep.SPEED_FILE).write_text("env_steps_per_s: {Pendulum-v1: 1000.0}\nmachine: Intel Xeon 8481C\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
     runs = [sweep.RunSpec("gail", "Pendulum-v1", 0, 3600, {})]
-    monkeypatch.setattr(runtime, "cpu_model", lambda: "Intel Xeon 8481C")
+    monkeypatch.setattr(sweep, "cpu_model", lambda: "Intel Xeon 8481C")
     same = sweep.describe_cost(sweep.estimate(runs), 1)
     assert "~1 min of one core at this machine's measured speed" in same and "not this machine" not in same
-    monkeypatch.setattr(runtime, "cpu_model", lambda: "AMD EPYC 9B14")
+    monkeypatch.setattr(sweep, "cpu_model", lambda: "AMD EPYC 9B14")
     other = sweep.describe_cost(sweep.estimate(runs), 1)
     assert "at the speeds measured on Intel Xeon 8481C (not this machine, AMD EPYC 9B14; `irlbench bench" in other

@@ -3,9 +3,9 @@ import pickle
 import numpy as np
 import pytest
 
-from irlbench.data import load_demos, load_npz
+from irlbench.common.errors import UserError
+from irlbench.data.files import load_demos, load_npz
 from irlbench.envs import get_task
-from irlbench.errors import UserError
 from tests.conftest import make_demos
 
 

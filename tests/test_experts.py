@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 import torch
 
-from irlbench.data import load_npz
+from irlbench.data.files import load_npz
+from irlbench.data.policy_file import load_policy, policy_act_fn
 from irlbench.envs import get_task, make_env
-from irlbench.experts import _ppo_policy_export, ensure_expert, train_expert
-from irlbench.policy_file import load_policy, policy_act_fn
+from irlbench.experts.pipeline import ensure_expert, train_expert
+from irlbench.experts.ppo_expert import _ppo_policy_export
 
 
 def tiny(task_name, **expert):
@@ -49,8 +50,8 @@ def test_a_finished_sac_expert_goes_on_from_its_checkpoint_when_asked_for_more_s
 
 
 def test_a_confirmed_best_is_the_mean_of_its_confirmation_episodes_and_the_saved_policy_scores_it(tmp_path):
-    from irlbench.evaluate import evaluate
-    from irlbench.experts import CONFIRM_SEED_BASE
+    from irlbench.data.evaluate import evaluate
+    from irlbench.experts.sac_expert import CONFIRM_SEED_BASE
 
     task = tiny("Pendulum-v1", algo="sac", steps=450, eval_every=150, eval_episodes=1, confirm_episodes=3,
                 sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
@@ -84,16 +85,16 @@ def test_a_training_resumes_under_the_selection_rule_it_started_with(tmp_path, c
                                     {"demo_storage": "zip"}, {"demo_storage": "replay", "state_dtype": "float32"},
                                     {"demo_storage": "replay", "algo": "exact"}])
 def test_a_bad_expert_selection_or_storage_setting_is_refused_by_name(fields):
+    from irlbench.common.errors import UserError
     from irlbench.envs import ExpertSpec
-    from irlbench.errors import UserError
 
     with pytest.raises(UserError, match=f"expert.{next(iter(fields))}"):
         ExpertSpec(**fields)
 
 
 def test_a_second_training_in_a_folder_in_use_is_refused_before_it_writes(tmp_path):
-    from irlbench.errors import UserError
-    from irlbench.runs import locked
+    from irlbench.common.errors import UserError
+    from irlbench.common.files import locked
 
     task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
                 sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
@@ -107,7 +108,7 @@ def test_a_second_training_in_a_folder_in_use_is_refused_before_it_writes(tmp_pa
 
 
 def test_cached_demos_of_a_shorter_training_are_not_returned_for_a_longer_recipe(tmp_path, monkeypatch):
-    import irlbench.experts as experts
+    import irlbench.experts.pipeline as experts
 
     task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1, n_demos=1,
                 sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
@@ -126,8 +127,9 @@ def test_cached_demos_of_a_shorter_training_are_not_returned_for_a_longer_recipe
 
 
 def test_expert_sac_settings_are_the_requests_and_a_checkpoint_goes_on_only_under_its_own(tmp_path):
-    from irlbench.errors import UserError
-    from irlbench.experts import expert_sac_config, with_expert_recipe
+    from irlbench.common.errors import UserError
+    from irlbench.experts.sac_expert import expert_sac_config
+    from irlbench.experts.training import with_expert_recipe
 
     task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1,
                 sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
@@ -146,8 +148,8 @@ def test_expert_sac_settings_are_the_requests_and_a_checkpoint_goes_on_only_unde
 
 
 def test_cached_demos_of_other_sac_settings_are_not_returned_for_a_recipe(tmp_path, monkeypatch):
-    import irlbench.experts as experts
-    from irlbench.experts import with_expert_recipe
+    import irlbench.experts.pipeline as experts
+    from irlbench.experts.training import with_expert_recipe
 
     task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1, n_demos=1,
                 sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})
@@ -181,7 +183,7 @@ def test_ppo_export_matches_sb3_deterministic_actions(tmp_path):
 
 @pytest.mark.parametrize("state_dtype", ["float64", "float32"])
 def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch, state_dtype):
-    import irlbench.experts as experts
+    import irlbench.experts.pipeline as experts
 
     task = tiny("InvertedPendulum-v4", n_demos=2, state_dtype=state_dtype)
     out = tmp_path / "out"
@@ -207,15 +209,14 @@ def test_demos_roundtrip_with_mujoco_state_and_cache(tmp_path, monkeypatch, stat
 
 def _replay_stored_demos(tmp_path, monkeypatch, task_name="InvertedPendulum-v4", n_demos=2):
     """Replay-stored demos rolled out from the task's committed expert policy (no training)."""
-    import irlbench.envs
-    import irlbench.experts as experts
+    import irlbench.experts.pipeline as experts
 
     committed = get_task(task_name).expert_dir
     task = tiny(task_name, n_demos=n_demos, demo_storage="replay")
     monkeypatch.setenv("IRLBENCH_CACHE", str(tmp_path / "cache"))  # each test replays afresh
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: load_policy(committed))
     monkeypatch.setattr(experts, "work_dir_for", lambda t, seed=0, root=None: committed)
-    monkeypatch.setattr(irlbench.envs, "get_task", lambda name, overrides=None: task)  # the replay's task: this one
+    monkeypatch.setattr("irlbench.data.rollout.get_task", lambda name, overrides=None: task)  # the replay's task
     out = tmp_path / "out"
     return ensure_expert(task, seed=3, out=out, progress=False), out / "demos.npz"
 
@@ -234,7 +235,7 @@ def test_replay_stored_demos_hold_no_observations_and_load_bit_for_bit(tmp_path,
 
 
 def test_a_verified_replay_is_cached_and_a_broken_cache_is_replayed_again(tmp_path, monkeypatch, capsys):
-    import irlbench.experts as experts
+    import irlbench.experts.pipeline as experts
 
     demos, path = _replay_stored_demos(tmp_path, monkeypatch)  # its read-back replayed and cached it
     assert "by replay in" in capsys.readouterr().err
@@ -250,7 +251,7 @@ def test_a_verified_replay_is_cached_and_a_broken_cache_is_replayed_again(tmp_pa
 
 
 def _replay_stored_committed_tasks():
-    from irlbench.data import demo_meta
+    from irlbench.data.files import demo_meta
     from irlbench.envs import task_names
 
     return [n for n in task_names() if (demo_meta(get_task(n)) or {}).get("storage") == "replay"]
@@ -280,7 +281,7 @@ def _rewrite(path, target, **changes):
 @pytest.mark.parametrize("edit", ["reward", "last_observation", "action", "no_last_observations", "action_width",
                                   "one_action_short"])
 def test_a_replay_stored_file_that_does_not_replay_to_itself_is_refused(tmp_path, monkeypatch, edit):
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
 
     _, path = _replay_stored_demos(tmp_path, monkeypatch)
     with np.load(path, allow_pickle=False) as z:
@@ -301,14 +302,13 @@ def test_a_replay_stored_file_that_does_not_replay_to_itself_is_refused(tmp_path
 
 
 def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkeypatch):
-    import irlbench.envs
-    import irlbench.experts as experts
+    import irlbench.experts.ppo_expert as experts
 
     ppo = {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "normalize_obs": True, "net_arch": [8, 8]}
     source = tiny("Pendulum-v1", algo="ppo", steps=128, eval_every=128, eval_episodes=1, ppo=ppo)
     target = dataclasses.replace(tiny("Pendulum-v1", algo="ppo", steps=64, eval_every=64, eval_episodes=1, ppo=ppo,
                                       warm_start="PendulumSource"), name="PendulumTarget", gym_id="Pendulum-v1")
-    monkeypatch.setattr(irlbench.envs, "get_task", lambda name: {"PendulumSource": source}[name])
+    monkeypatch.setattr(experts, "get_task", lambda name: {"PendulumSource": source}[name])
     monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0, root=None: tmp_path / task.name)
     (tmp_path / "PendulumTarget").mkdir()
     train_expert(source, 0, False, tmp_path / "Pendulum-v1")
@@ -323,7 +323,7 @@ def test_ppo_warm_start_begins_from_the_source_tasks_checkpoint(tmp_path, monkey
 
 # -- the demos' action records (executed, mean, sampled, raw mean) and the task's selection rule ------------
 def _squashed_policy(task):
-    from irlbench.networks import GaussianPolicy
+    from irlbench.sac.networks import GaussianPolicy
 
     env = make_env(task)
     torch.manual_seed(0)
@@ -333,8 +333,9 @@ def _squashed_policy(task):
 
 @pytest.mark.parametrize("deterministic", [True, False])
 def test_demos_hold_the_mean_a_sample_and_the_raw_mean_beside_the_executed_action(tmp_path, deterministic):
-    from irlbench.experts import _finish_demos, rollout_demos
-    from irlbench.policy_file import policy_step_fn
+    from irlbench.data.policy_file import policy_step_fn
+    from irlbench.data.rollout import rollout_demos
+    from irlbench.experts.pipeline import _finish_demos
 
     task = get_task("Pendulum-v1")
     policy = _squashed_policy(task)
@@ -357,9 +358,9 @@ def test_demos_hold_the_mean_a_sample_and_the_raw_mean_beside_the_executed_actio
 
 
 def test_run_demo_actions_hands_the_chosen_actions_at_the_same_states():
-    from irlbench.experts import rollout_demos
-    from irlbench.policy_file import policy_step_fn
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
+    from irlbench.data.policy_file import policy_step_fn
+    from irlbench.data.rollout import rollout_demos
 
     task = get_task("Pendulum-v1")
     demos = rollout_demos(policy_step_fn(_squashed_policy(task), 0), task, 1, 0, True)
@@ -377,7 +378,7 @@ def test_run_demo_actions_hands_the_chosen_actions_at_the_same_states():
 
 
 def _episodes(lengths, returns, terminated):
-    from irlbench.data import ExpertDemos
+    from irlbench.data.demos import ExpertDemos
 
     t = sum(lengths)
     rewards = np.concatenate([np.full(n, r / n, np.float32) for n, r in zip(lengths, returns)])
@@ -390,8 +391,8 @@ def _episodes(lengths, returns, terminated):
 
 
 def test_demo_selection_hands_only_full_length_episodes_above_the_return_floor_and_says_which():
-    from irlbench.data import select_episodes
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
+    from irlbench.data.demos import select_episodes
 
     demos = _episodes([5, 3, 5, 5], [10.0, 2.0, 4.0, 9.0], [False, True, False, False])
     assert select_episodes(demos, {}) is demos
@@ -410,7 +411,7 @@ def test_demo_selection_hands_only_full_length_episodes_above_the_return_floor_a
 
 
 def test_runs_are_normalised_by_the_pool_their_demos_are_handed_from_whatever_their_number():
-    from irlbench.data import normaliser_return, select_episodes
+    from irlbench.data.demos import normaliser_return, select_episodes
 
     demos = _episodes([5, 3, 5, 5], [10.0, 2.0, 4.0, 9.0], [False, True, False, False])
     demos.meta["expert_return_mean"] = 6.25  # the file's mean, the short episode included
@@ -423,7 +424,8 @@ def test_runs_are_normalised_by_the_pool_their_demos_are_handed_from_whatever_th
 
 
 def test_the_committed_hopper_runs_are_normalised_by_its_full_length_demos():
-    from irlbench.data import load_demos, normaliser_return, select_episodes
+    from irlbench.data.demos import normaliser_return, select_episodes
+    from irlbench.data.files import load_demos
 
     task = get_task("Hopper-v4")
     demos = load_demos(task.expert_dir / "demos.npz")
@@ -434,17 +436,18 @@ def test_the_committed_hopper_runs_are_normalised_by_its_full_length_demos():
 
 
 def test_a_task_spec_with_an_unknown_selection_key_is_refused():
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
 
     with pytest.raises(UserError, match="demo_selection has unknown key"):
         get_task("Pendulum-v1", {"demo_selection": {"best": 3}})
 
 
 def test_a_run_records_the_demo_episodes_and_actions_it_was_handed(tmp_path):
-    from irlbench.experts import _finish_demos, rollout_demos
-    from irlbench.policy_file import policy_step_fn
-    from irlbench.trainer import Trainer
-    from irlbench.resolve import resolve_config
+    from irlbench.core.resolve import resolve_config
+    from irlbench.data.policy_file import policy_step_fn
+    from irlbench.data.rollout import rollout_demos
+    from irlbench.experts.pipeline import _finish_demos
+    from irlbench.run.trainer import Trainer
 
     task = get_task("Pendulum-v1")
     policy = _squashed_policy(task)
@@ -470,8 +473,8 @@ def test_a_run_records_the_demo_episodes_and_actions_it_was_handed(tmp_path):
 
 
 def test_the_committed_expert_is_replaced_only_when_asked(monkeypatch):
-    import irlbench.experts as experts
-    from irlbench.errors import UserError
+    import irlbench.experts.pipeline as experts
+    from irlbench.common.errors import UserError
 
     monkeypatch.setattr(experts, "train_expert", lambda *a, **k: pytest.fail("refused before any training"))
     task = get_task("InvertedPendulum-v4")
@@ -486,7 +489,7 @@ def test_the_committed_expert_is_replaced_only_when_asked(monkeypatch):
 
 def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fresh_machine(tmp_path, monkeypatch):
     import irlbench.envs
-    import irlbench.experts as experts
+    import irlbench.experts.sac_expert as experts
 
     monkeypatch.setattr(irlbench.envs, "EXPERTS_DIR", tmp_path / "experts")  # the committed experts' folder
     task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
@@ -509,7 +512,7 @@ def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fre
     assert summary["sac"]["hidden_sizes"] == [16, 16]
     # a warm start of other SAC settings is refused, not silently mixed in
     other = dataclasses.replace(longer, expert=dataclasses.replace(longer.expert, sac={**longer.expert.sac, "lr": 1e-4}))
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
 
     with pytest.raises(UserError, match="other SAC settings"):
         train_expert(other, 0, False, tmp_path / "machine3")
@@ -523,7 +526,7 @@ def test_an_unfinished_sac_expert_goes_on_from_its_committed_warm_start_on_a_fre
 def test_a_training_warm_started_twice_records_both_warm_starts(tmp_path, monkeypatch):
     """A training moved to a fresh machine twice lost its buffer twice: its summary names both warm starts."""
     import irlbench.envs
-    import irlbench.experts as experts
+    import irlbench.experts.sac_expert as experts
 
     monkeypatch.setattr(irlbench.envs, "EXPERTS_DIR", tmp_path / "experts")
     task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
@@ -543,7 +546,7 @@ def test_a_warm_start_over_the_size_budget_leaves_out_the_adam_moments_and_says_
     """Humanoid's whole warm start is 8.1 MB: above the budget the actor's and critics' optimiser state is left
     out (weights, temperature and its optimiser kept), and the training goes on with new Adam moments, recorded."""
     import irlbench.envs
-    import irlbench.experts as experts
+    import irlbench.experts.sac_expert as experts
 
     monkeypatch.setattr(irlbench.envs, "EXPERTS_DIR", tmp_path / "experts")
     task = tiny("Pendulum-v1", algo="sac", steps=150, eval_every=150, eval_episodes=1,
@@ -572,7 +575,7 @@ def test_a_warm_start_over_the_size_budget_leaves_out_the_adam_moments_and_says_
 
 def test_a_checkpoint_of_the_single_warm_start_record_reads_as_a_list():
     """Checkpoints and summaries written before the list (one `warm_started` record) keep their record."""
-    from irlbench.experts import _stored_warm_starts
+    from irlbench.experts.sac_expert import _stored_warm_starts
 
     record = {"from_steps": 790000, "file": "sac_warm_start.pt", "note": "resumed without the replay buffer"}
     assert _stored_warm_starts({"warm_started": json.dumps(record)}) == [record]
@@ -595,8 +598,8 @@ def test_an_expert_training_without_a_bar_logs_each_evaluation_with_rate_and_eta
 def test_an_expert_training_goes_on_under_another_precision_and_records_when(tmp_path):
     """sac.precision changes how the update is computed, not what: a bf16 training may go on in fp32 (a CPU
     that emulates bf16), recorded with the step it changed at; any other setting is still refused."""
-    from irlbench.errors import UserError
-    from irlbench.experts import with_expert_recipe
+    from irlbench.common.errors import UserError
+    from irlbench.experts.training import with_expert_recipe
 
     task = tiny("Pendulum-v1", algo="sac", steps=300, eval_every=150, eval_episodes=1,
                 sac={"learning_starts": 100, "batch_size": 32, "hidden_sizes": [16, 16]})

@@ -6,10 +6,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from irlbench.common.errors import UserError
 from irlbench.envs.gridworld import GridWorld
-from irlbench.errors import UserError
-from irlbench.evaluate import TRANSFER_SLIP, far_start, grid_recovery_report, transfer_scores
-from irlbench.tabular import demonstrator_policy, expected_return, soft_value_iteration, step_reward, value_iteration
+from irlbench.envs.tabular import (
+    demonstrator_policy,
+    expected_return,
+    soft_value_iteration,
+    step_reward,
+    value_iteration,
+)
+from irlbench.run.recovery import TRANSFER_SLIP, far_start, grid_recovery_report, transfer_scores
 
 
 def shaped(mdp, reward, scale=3.0, offset=0.0, seed=0):
@@ -108,7 +114,7 @@ def test_the_recovery_table_from_a_sweep_of_tabular_learners(tmp_path, monkeypat
     writes the recovery table (EPIC first) and figure, with every run's final recovery line as its cells."""
     import json
 
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
     from irlbench.cli import main
 
     (tmp_path / "g.yaml").write_text("algos: [maxent_irl, ml_irl_tabular, bc]\ntasks: [GridWorld-v0, GridWorldNoisy-v0]\n"

@@ -5,12 +5,13 @@ import itertools
 import numpy as np
 import pytest
 
+from irlbench.algorithms.tabular.core import trro_bound
+from irlbench.core.resolve import resolve_config
 from irlbench.envs.gridworld import ACTION_VECTORS, GridWorld, action_index
-from irlbench.evaluate import epic_distance, reward_recovery
-from irlbench.tabular import (log_likelihood, occupancy, soft_value_iteration, state_visitation, trro_bound,
-                              value_iteration)
-from irlbench.trainer import Trainer, run_experiment
-from irlbench.resolve import resolve_config
+from irlbench.envs.tabular import log_likelihood, occupancy, soft_value_iteration, state_visitation, value_iteration
+from irlbench.run.build import build_algorithm
+from irlbench.run.recovery import epic_distance, reward_recovery
+from irlbench.run.trainer import run_experiment
 
 
 def small_grid(slip=0.2):
@@ -117,7 +118,7 @@ def test_recovered_reward_correlates_with_truth(algo, floor, results):
 def test_likelihood_ascent_raises_the_expert_log_likelihood_every_iteration(tmp_path, algo):
     # measured: -4.19 -> -3.96 over 10 iterations, each step up; a descent (sign flipped) lowers it at once
     cfg = resolve_config(algo, "GridWorld-v0", 0, {})
-    learner = Trainer(cfg, tmp_path, progress=False)._build()
+    learner = build_algorithm(cfg).algorithm
     values = [learner.train_iteration(1).metrics["log_likelihood"] for _ in range(10)]
     assert all(b > a for a, b in zip(values, values[1:]))
     assert values[-1] > values[0] + 0.1
@@ -127,7 +128,7 @@ def test_likelihood_ascent_raises_the_expert_log_likelihood_every_iteration(tmp_
 def test_trro_with_the_bound_improves_the_likelihood_monotonically(tmp_path, scale, iters):
     # scale 1.0 is the theorem's C (guaranteed, tiny steps); 1e-4 shows the rise at a visible rate
     cfg = resolve_config("trro", "GridWorld-v0", 0, {"step": "bound", "bound_scale": scale})
-    algo = Trainer(cfg, tmp_path, progress=False)._build()
+    algo = build_algorithm(cfg).algorithm
     values = [algo.train_iteration(1).metrics["log_likelihood"] for _ in range(iters)]
     assert all(b >= a for a, b in zip(values, values[1:]))
     assert values[-1] > values[0]
@@ -139,7 +140,7 @@ def test_a_state_action_reward_is_read_under_the_experts_actions_not_at_the_stay
     action, as before, it was the noise."""
     import torch
 
-    from irlbench.evaluate import learned_state_reward, reward_recovery
+    from irlbench.run.recovery import learned_state_reward, reward_recovery
 
     grid = GridWorld(size=7, slip=0.0, gamma=0.9, observation="onehot")
     true = torch.as_tensor(grid.mdp.R, dtype=torch.float32)
@@ -165,7 +166,7 @@ def test_a_state_action_reward_is_read_under_the_experts_actions_not_at_the_stay
 
 
 def test_epic_on_transitions_ignores_potential_shaping_and_matches_the_state_form():
-    from irlbench.evaluate import epic_distance, epic_distance_transitions
+    from irlbench.run.recovery import epic_distance, epic_distance_transitions
 
     grid = GridWorld(size=7, slip=0.2, gamma=0.9, observation="onehot")
     m = grid.mdp

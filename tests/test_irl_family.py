@@ -7,14 +7,15 @@ import numpy as np
 import pytest
 import torch
 
+from irlbench.algorithms.irl.core import collect_trajectories
 from irlbench.algorithms.irl.f_irl import firl_reward_loss
 from irlbench.algorithms.irl.ml_irl import ml_irl_loss
 from irlbench.algorithms.irl.piro import adapt_mu, proximal_distance
 from irlbench.algorithms.irl.rank_game import shaping_targets
-from irlbench.errors import UserError
-from irlbench.algorithms.irl.core import collect_trajectories
-from irlbench.trainer import Trainer, run_experiment
-from irlbench.resolve import resolve_config
+from irlbench.common.errors import UserError
+from irlbench.core.resolve import resolve_config
+from irlbench.run.build import build_algorithm
+from irlbench.run.trainer import run_experiment
 
 TINY = {"policy_steps": 100, "agent_trajs": 1, "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
         "run": {"eval_every": 100, "eval_episodes": 1}}
@@ -22,7 +23,7 @@ TINY = {"policy_steps": 100, "agent_trajs": 1, "sac": {"learning_starts": 50, "b
 
 def build(algo, tmp_path, **over):
     cfg = resolve_config(algo, "Pendulum-v1", 0, {**TINY, **over})
-    return Trainer(cfg, tmp_path / algo, progress=False)._build()
+    return build_algorithm(cfg).algorithm
 
 
 def test_ml_irl_loss_hand_computed():
@@ -121,7 +122,7 @@ def test_rank_mixup_interpolates_time_aligned(tmp_path):
 
 def test_collection_pads_after_termination_unless_ignoring_done(tmp_path):
     from irlbench.envs import get_task, make_env
-    from irlbench.sac import SAC, SACConfig
+    from irlbench.sac.agent import SAC, SACConfig
 
     task = get_task("InvertedPendulum-v4")
     env = make_env(task)
@@ -161,7 +162,7 @@ def test_learned_reward_is_exposed(tmp_path):
     obs, act = torch.randn(4, 3), torch.randn(4, 1)
     assert algo.reward(obs, act, obs).shape == (4,)
     with pytest.raises(NotImplementedError):
-        Trainer(resolve_config("bc", "Pendulum-v1", 0), tmp_path / "bc", progress=False)._build().reward(obs, act, obs)
+        build_algorithm(resolve_config("bc", "Pendulum-v1", 0)).algorithm.reward(obs, act, obs)
 
 
 def test_iteration_reports_its_phases(tmp_path):
@@ -175,7 +176,7 @@ def test_iteration_reports_its_phases(tmp_path):
 def test_phase_times_accumulate_and_reset():
     import time
 
-    from irlbench.timing import PhaseTimes
+    from irlbench.common.timing import PhaseTimes
 
     t = PhaseTimes()
     f = t.timed("work", lambda x: time.sleep(0.01) or x + 1)
@@ -224,12 +225,11 @@ def test_fixed_horizon_samples_count_only_the_steps_that_stepped_the_simulator()
 def test_f_irl_and_rank_game_hand_the_reward_step_fixed_horizon_samples_and_train_sac_on_terminations(tmp_path):
     # the references' SAC stores done at the true termination and resets (f-IRL common/sac.py, rank-game
     # policy_agent/sac.py): only the reward step's samples are fixed-horizon ones
+    from irlbench.core.resolve import resolve_config
     from irlbench.envs.fixed_horizon import FixedHorizon
-    from irlbench.trainer import Trainer
-    from irlbench.resolve import resolve_config
 
     def build(algo, **over):
-        return Trainer(resolve_config(algo, "Hopper-v4", 0, over), tmp_path / algo, progress=False)._build()
+        return build_algorithm(resolve_config(algo, "Hopper-v4", 0, over)).algorithm
 
     for algo in ("f_irl", "rank_pal", "rank_ral"):
         a = build(algo)
@@ -247,8 +247,8 @@ def test_expert_trajectories_count_an_early_terminal_state_to_the_horizon_in_fix
 
     import numpy as np
 
-    from irlbench.envs import get_task
     from irlbench.algorithms.irl.core import expert_trajectories
+    from irlbench.envs import get_task
     from tests.conftest import make_demos
 
     demos = make_demos(n_eps=2, T=5)

@@ -2,7 +2,8 @@
 
 import pytest
 
-from irlbench.trainer import run_experiment
+from irlbench.run.build import build_algorithm
+from irlbench.run.trainer import run_experiment
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -21,10 +22,9 @@ def test_bc_reaches_expert_fraction(task, steps, floor, seed, results):
 def test_bc_updates_lower_the_expert_negative_log_likelihood(tmp_path):
     # the training direction, in seconds: measured nll 0.80 -> 0.41 over 320 updates on the Pendulum demos
     # (with the likelihood's sign flipped: 25 -> 8e8)
-    from irlbench.trainer import Trainer
-    from irlbench.resolve import resolve_config
+    from irlbench.core.resolve import resolve_config
 
-    learner = Trainer(resolve_config("bc", "Pendulum-v1", 0), tmp_path, progress=False)._build()
+    learner = build_algorithm(resolve_config("bc", "Pendulum-v1", 0)).algorithm
     first = learner.train_iteration(20).metrics["nll"]
     for _ in range(3):
         last = learner.train_iteration(100).metrics["nll"]

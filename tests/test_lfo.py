@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 import torch
 
-from irlbench.data import load_demos
-from irlbench.errors import UserError
-from irlbench.registry import ALGORITHMS, lfo_names
-from irlbench.trainer import Trainer, run_experiment
-from irlbench.resolve import resolve_config
+from irlbench.common.errors import UserError
+from irlbench.core.registry import ALGORITHMS, lfo_names
+from irlbench.core.resolve import resolve_config
+from irlbench.data.files import load_demos
 from irlbench.envs import get_task
+from irlbench.run.build import build_algorithm
+from irlbench.run.trainer import run_experiment
 
 TINY_SAC = {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]}
 TINY = {
@@ -72,7 +73,7 @@ def test_lfo_runs_on_demos_without_actions(algo, obs_only_demos, results):
 def test_gail_lfo_discriminator_reads_state_pairs(obs_only_demos, tmp_path):
     cfg = resolve_config("gail", "Pendulum-v1", 0, {"lfo": True, "sac": TINY_SAC,
                                                     "run": {"demos": str(obs_only_demos)}})
-    algo = Trainer(cfg, tmp_path / "run", progress=False)._build()
+    algo = build_algorithm(cfg).algorithm
     first = next(m for m in algo.disc if isinstance(m, torch.nn.Linear))
     assert first.in_features == 2 * 3  # (s, s') on Pendulum's 3-dim observations
     assert "act" not in algo.expert

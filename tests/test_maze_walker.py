@@ -6,11 +6,11 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from irlbench.common.errors import UserError
+from irlbench.data.policy_file import load_policy, policy_act_fn, save_policy
 from irlbench.envs import ExpertSpec, get_task, make_env
-from irlbench.envs.maze_walker import (MAZE_ANT, MazePlanner, MazeWalkerExpert, rotate_into_heading, yaw_of)
-from irlbench.errors import UserError
-from irlbench.policy_file import load_policy, policy_act_fn, save_policy
-from irlbench.networks import GaussianPolicy
+from irlbench.envs.maze_walker import MAZE_ANT, MazePlanner, MazeWalkerExpert, rotate_into_heading, yaw_of
+from irlbench.sac.networks import GaussianPolicy
 
 angles = st.floats(-np.pi, np.pi, allow_nan=False)
 
@@ -113,12 +113,12 @@ def test_the_walker_warm_starts_from_ant_ppo_and_without_it_is_a_clear_error(tmp
     import dataclasses
 
     import irlbench.envs
-    import irlbench.experts as experts
+    import irlbench.experts.ppo_expert as experts
 
     real = irlbench.envs.get_task
     ant = real("Ant-v4")
     sac_ant = dataclasses.replace(ant, expert=dataclasses.replace(ant.expert, algo="sac"))
-    monkeypatch.setattr(irlbench.envs, "get_task", lambda name, overrides=None: sac_ant if name == "Ant-v4" else real(name))
+    monkeypatch.setattr(experts, "get_task", lambda name, overrides=None: sac_ant if name == "Ant-v4" else real(name))
     monkeypatch.setattr(experts, "work_dir_for", lambda task, seed=0, root=None: tmp_path / task.name / f"{task.expert.algo}-seed{seed}")
     with pytest.raises(UserError, match=r"ppo-seed0; train it first: `irlbench expert --env Ant-v4 --algo ppo --out"):
         experts._warm_start_dir(get_task("AntHeading-v0"), 0)
@@ -129,8 +129,8 @@ def test_the_walker_warm_starts_from_ant_ppo_and_without_it_is_a_clear_error(tmp
 
 @pytest.mark.parametrize("name", ["AntMaze_MediumDense-v4", "AntMaze_LargeDense-v4"])
 def test_committed_maze_demos_replay_from_the_committed_walker(name):
-    from irlbench.data import load_npz
-    from irlbench.experts import rollout_demos
+    from irlbench.data.files import load_npz
+    from irlbench.data.rollout import rollout_demos
 
     task = get_task(name)
     demos = load_npz(task.expert_dir / "demos.npz")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from irlbench.errors import UserError
+from irlbench.common.errors import UserError
 
 
 class Payload:
@@ -39,7 +39,7 @@ def refused(call, fragment=""):
 
 
 def test_demo_file_with_a_pickled_object_array(tmp_path, marker):
-    from irlbench.data import load_npz
+    from irlbench.data.files import load_npz
     from tests.conftest import make_demos
 
     demos = make_demos()
@@ -52,7 +52,7 @@ def test_demo_file_with_a_pickled_object_array(tmp_path, marker):
 
 
 def test_demo_file_that_is_a_raw_pickle(tmp_path, marker):
-    from irlbench.data import load_npz
+    from irlbench.data.files import load_npz
 
     path = tmp_path / "demos.npz"
     path.write_bytes(pickle.dumps({"observations": Payload(marker)}))
@@ -60,7 +60,7 @@ def test_demo_file_that_is_a_raw_pickle(tmp_path, marker):
 
 
 def test_expert_policy_weights(tmp_path, marker):
-    from irlbench.policy_file import load_policy
+    from irlbench.data.policy_file import load_policy
 
     (tmp_path / "policy.json").write_text(json.dumps({"obs_dim": 3, "act_dim": 1, "hidden_sizes": [8]}))
     torch.save({"trunk.0.weight": Payload(marker)}, tmp_path / "policy.pt")
@@ -68,7 +68,7 @@ def test_expert_policy_weights(tmp_path, marker):
 
 
 def test_run_checkpoint_on_resume(tmp_path, marker):
-    from irlbench.trainer import run_experiment
+    from irlbench.run.trainer import run_experiment
 
     over = {"updates_per_iteration": 5, "run": {"eval_every": 5, "eval_episodes": 1}}
     folder, _ = run_experiment("bc", "Pendulum-v1", 0, over, 10, "s", tmp_path / "r", progress=False)
@@ -79,8 +79,8 @@ def test_run_checkpoint_on_resume(tmp_path, marker):
 
 
 def test_checkpoint_read_by_transfer(tmp_path, marker):
-    from irlbench.transfer import load_run
-    from irlbench.trainer import run_experiment
+    from irlbench.run.build import load_run
+    from irlbench.run.trainer import run_experiment
 
     over = {"updates_per_iteration": 5, "run": {"eval_every": 5, "eval_episodes": 1}}
     folder, _ = run_experiment("bc", "Pendulum-v1", 0, over, 10, "s", tmp_path / "r", progress=False)
@@ -102,7 +102,7 @@ def _sb3_zip_with_payload(path, marker):
 def test_planted_sb3_checkpoint_in_the_expert_work_folder(tmp_path, marker, monkeypatch):
     import dataclasses
 
-    import irlbench.experts as experts
+    import irlbench.experts.pipeline as experts
     from irlbench.envs import ExpertSpec, get_task
 
     work = tmp_path / "work"
@@ -117,7 +117,7 @@ def test_planted_sb3_checkpoint_in_the_expert_work_folder(tmp_path, marker, monk
 def test_pickle_in_the_ppo_state_file(tmp_path, marker):
     import dataclasses
 
-    import irlbench.experts as experts
+    import irlbench.experts.pipeline as experts
     from irlbench.envs import ExpertSpec, get_task
 
     work = tmp_path / "work"
@@ -142,8 +142,8 @@ def test_recovered_reward_map(tmp_path, marker, capsys):
 
 @pytest.mark.parametrize("kind", ["run config", "suite", "task-style YAML"])
 def test_yaml_files_are_safe_loaded(tmp_path, marker, kind):
-    from irlbench.config import load_yaml
-    from irlbench.runs import read_run_config
+    from irlbench.common.config import load_yaml
+    from irlbench.run.folder import read_run_config
 
     text = f"algo: !!python/object/apply:builtins.open ['{marker}', 'w']\n"
     path = tmp_path / "file.yaml"
@@ -160,7 +160,7 @@ def test_the_ppo_state_round_trips_without_pickle(tmp_path):
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from irlbench.envs import get_task, make_env
-    from irlbench.experts import _load_vecnormalize_state, _ppo_state
+    from irlbench.experts.ppo_expert import _load_vecnormalize_state, _ppo_state
 
     def build():
         venv = VecNormalize(DummyVecEnv([lambda: make_env(get_task("Pendulum-v1"))]))

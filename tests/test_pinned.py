@@ -2,13 +2,13 @@
 
 Each pin sits at a budget where its method has learned (normalised >= pins.FLOOR on every pinned seed), so
 the test checks two things: the method still learns (the floor) and it learns the same way (the pinned
-value within pins.TOLERANCE). `irlbench pin --update` wrote the file; see irlbench/pins.py for the budgets.
+value within pins.TOLERANCE). `irlbench pin --update` wrote the file; see irlbench/suite/pins.py for the budgets.
 """
 
 import pytest
 
-from irlbench import pins
-from irlbench.registry import ALGORITHMS
+from irlbench.core.registry import ALGORITHMS
+from irlbench.suite import pins
 
 PINNED = pins.load()
 SPECS = pins.pinned_runs()
@@ -72,7 +72,7 @@ def _fake_runs(scores):
 
 
 def test_update_writes_only_learned_pins_and_keeps_the_others(tmp_path, monkeypatch):
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
 
     monkeypatch.setattr(pins, "PINS_FILE", tmp_path / "scores.json")
     monkeypatch.setattr(pins, "run_all", _fake_runs({a: 0.9 for a in ALGORITHMS}))
@@ -91,8 +91,8 @@ def test_update_writes_only_learned_pins_and_keeps_the_others(tmp_path, monkeypa
 def test_every_demo_run_is_a_pinned_run():
     """`make demo` runs exactly pinned configurations (same algorithm, task, seed, budget, resolved settings),
     so each cell of its table is a score the pins hold at >= FLOOR on both seeds."""
-    from irlbench.sweep import expand, load_suite
-    from irlbench.resolve import resolve_config
+    from irlbench.core.resolve import resolve_config
+    from irlbench.suite.sweep import expand, load_suite
 
     pinned = {(s["algo"], s["task"], s["seed"]): s for s in SPECS}
     for run in expand(load_suite("demo")):

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from irlbench import registry
-from irlbench.errors import UserError
+from irlbench.common.errors import UserError
+from irlbench.core import registry
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "clipped_gail"
 FAST = ["--set", "run.eval_every=150", "--set", "run.eval_episodes=1", "--set", "sac.learning_starts=100",
@@ -64,7 +64,7 @@ def test_an_installed_packages_entry_point_registers_it(tmp_path):
 
 def test_register_from_python_and_its_errors(monkeypatch, tmp_path):
     from irlbench.algorithms.adversarial.gail import GAIL
-    from irlbench.resolve import resolve_config
+    from irlbench.core.resolve import resolve_config
 
     monkeypatch.setattr(registry, "ALGORITHMS", dict(registry.ALGORITHMS))
     spec = tmp_path / "mine.yaml"

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from irlbench.cli import main
-from irlbench.runs import EVAL_FIELDS, append_row, run_dir, write_json
+from irlbench.common.files import write_json
+from irlbench.run.folder import EVAL_FIELDS, append_row, run_dir
 
 SUITE = """description: "report test suite"
 algos: [bc, gail, maxent_irl]
@@ -65,8 +66,8 @@ def suite_results(tmp_path):
 
 
 def build(suite_results, tmp_path) -> tuple[Path, str]:
-    from irlbench.report import build_report
-    from irlbench.sweep import load_suite
+    from irlbench.report.html import build_report
+    from irlbench.suite.sweep import load_suite
 
     suite_file, root = suite_results
     out = build_report(load_suite(str(suite_file)), root, tmp_path / "out" / "rep.html", reps=100)
@@ -162,7 +163,7 @@ def test_the_page_renders_in_headless_chromium_and_loads_nothing_external(suite_
 def test_curves_average_seeds_only_on_points_every_seed_has():
     import pandas as pd
 
-    from irlbench.plots import band_curves, on_common_points
+    from irlbench.report.plots import band_curves, on_common_points
 
     # seeds evaluated at the same env steps are averaged point by point
     same = pd.DataFrame({"seed": [0, 0, 1, 1], "env_steps": [0, 100, 0, 100], "return_mean": [0.0, 10.0, 2.0, 30.0]})
@@ -184,7 +185,7 @@ def test_an_offline_method_is_drawn_at_its_final_return_on_the_env_step_axis(tmp
     import pandas as pd
     from matplotlib.lines import Line2D
 
-    from irlbench.plots import band_curves_figure
+    from irlbench.report.plots import band_curves_figure
 
     rows = [{"algo": "bc", "task": "T", "seed": s, "env_steps": 0, "updates": u, "wall_s": u / 100.0,
              "return_mean": r} for s, finals in ((0, (5.0, 40.0)), (1, (7.0, 60.0))) for u, r in zip((100, 200), finals)]
@@ -205,7 +206,7 @@ def test_suite_curves_leave_out_a_run_still_going(tmp_path, monkeypatch):
     """A seed just started would cut its method's mean curve at the shortest seed's end (its first point)."""
     import pandas as pd
 
-    import irlbench.plots as plots
+    import irlbench.report.plots as plots
 
     rows = [{"algo": "gail", "task": "T", "seed": 0, "env_steps": e, "return_mean": e / 10.0, "status": "complete"}
             for e in (0, 500, 1000)]
@@ -217,7 +218,7 @@ def test_suite_curves_leave_out_a_run_still_going(tmp_path, monkeypatch):
         return []
 
     monkeypatch.setattr(plots, "plot_curves", record)
-    monkeypatch.setattr("irlbench.tables.expert_returns", lambda tasks, df: {})
+    monkeypatch.setattr("irlbench.report.plots.expert_returns", lambda tasks, df: {})
     plots.plot_suite_curves(pd.DataFrame(rows), "s", {}, tmp_path / "curves")
     assert sorted(drawn["df"]["seed"].unique()) == [0] and drawn["df"]["env_steps"].max() == 1000
     assert plots.on_common_points(pd.DataFrame(rows), "env_steps")["env_steps"].max() == 0  # what it would cut to

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from irlbench.runs import read_rows
-from irlbench.trainer import run_experiment
+from irlbench.run.folder import read_rows
+from irlbench.run.trainer import run_experiment
 
 ONLINE = {"policy_steps": 100, "agent_trajs": 1, "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
           "run": {"eval_every": 200, "eval_episodes": 2, "checkpoint_every": 100}}
@@ -25,9 +25,17 @@ def log_iterations(folder, name="metrics.jsonl"):
     return [json.loads(line)["iteration"] for line in path.read_text().splitlines()] if path.exists() else []
 
 
+def log_lines(folder, name):
+    """Every line of a run's JSONL log, parsed (timing fields left out: they differ from run to run)."""
+    path = folder / name
+    rows = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    return [{k: v for k, v in r.items() if not k.endswith("_s")} for r in rows]
+
+
 def assert_same_logs(folder, reference_folder):
     for name in ("metrics.jsonl", "recovery.jsonl"):
         assert log_iterations(folder, name) == log_iterations(reference_folder, name), name
+        assert log_lines(folder, name) == log_lines(reference_folder, name), f"{name}: a line differs after resume"
     assert not list(folder.glob(".*.tmp"))  # no temp file of an atomic write survives
 
 
@@ -35,7 +43,7 @@ def assert_same_logs(folder, reference_folder):
 def test_online_run_interrupted_mid_episode_resumes_identically(algo, task, results, monkeypatch):
     over = dict(ONLINE) if algo == "ml_irl" else {"sac": ONLINE["sac"], "run": {**ONLINE["run"], "chunk": 100}}
     ref_folder, reference = run_experiment(algo, task, 0, over, 600, "ref", results, progress=False)
-    from irlbench import registry
+    from irlbench.core import registry
 
     cls = registry.load_algorithm_class(algo)
     original = cls.train_iteration
@@ -70,7 +78,7 @@ def test_sigkill_at_several_points_then_resume(results):
     folder = results / "kill" / "ml_irl" / "Pendulum-v1" / "seed0"
     for target_rows, extra in ((1, 0.5), (2, 0.3), (3, 0.1)):  # kill points: after the k-th row, plus a delay
         proc = subprocess.Popen(_cli(results, "kill"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.time() + 120
+        deadline = time.time() + 300  # a loaded 2-core machine: the process's start alone can take a minute
         while proc.poll() is None and time.time() < deadline and len(read_rows(folder / "evals.csv")) < target_rows:
             time.sleep(0.05)
         time.sleep(extra)
@@ -95,7 +103,7 @@ def test_moment_matching_and_tabular_resume_identically(algo, task, results, mon
         over = {"iterations_per_call": 5, "run": {"eval_every": 20, "eval_episodes": 2, "checkpoint_every": 10}}
         steps, crash_at = 40, 4
     ref_folder, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
-    from irlbench import registry
+    from irlbench.core import registry
 
     cls = registry.load_algorithm_class(algo)
     original, calls = cls.train_iteration, {"n": 0}

@@ -4,7 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from irlbench.data import flatten_dict_observations
+from irlbench.data.files import flatten_dict_observations
 from irlbench.envs import get_task, is_mujoco, make_env
 
 

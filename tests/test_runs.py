@@ -5,8 +5,9 @@ import sys
 
 import pytest
 
-from irlbench.errors import UserError
-from irlbench.runs import append_row, atomic_write, locked, read_rows, write_text
+from irlbench.common.errors import UserError
+from irlbench.common.files import atomic_write, locked, write_text
+from irlbench.run.folder import append_row, read_rows
 
 
 def test_atomic_write_keeps_the_old_file_when_the_writer_crashes(tmp_path):
@@ -34,7 +35,7 @@ def test_rows_survive_a_torn_last_line(tmp_path):
 
 LOCKER = """
 import sys, time
-from irlbench.runs import locked
+from irlbench.common.files import locked
 with locked(__import__('pathlib').Path(sys.argv[1])):
     print('locked', flush=True)
     time.sleep(30)
@@ -56,7 +57,7 @@ def test_two_processes_cannot_run_one_folder(tmp_path):
 
 
 def test_parallel_sweep_workers_lose_no_row(tmp_path, monkeypatch):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / "par.yaml").write_text(
         "algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2, 3]\nsteps: {bc: 100}\n"
@@ -73,7 +74,7 @@ def test_parallel_sweep_workers_lose_no_row(tmp_path, monkeypatch):
 
 
 def test_options_added_later_leave_older_run_configs_resumable():
-    from irlbench.trainer import same_config
+    from irlbench.run.trainer import same_config
 
     stored = {"run": {"eval_every": 5}, "task_spec": {"expert": {"algo": "ppo"}}}
     assert same_config(stored, {"run": {"eval_every": 5, "keep_best": False},
@@ -91,8 +92,8 @@ def test_a_full_disk_is_said_as_such_and_the_previous_file_stays(tmp_path, monke
     import errno
     import shutil
 
-    from irlbench.errors import UserError
-    from irlbench.runs import atomic_write
+    from irlbench.common.errors import UserError
+    from irlbench.common.files import atomic_write
 
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"the previous checkpoint")
@@ -114,7 +115,7 @@ def test_a_full_disk_is_said_as_such_and_the_previous_file_stays(tmp_path, monke
 
 
 def test_another_write_error_is_not_called_a_full_disk(tmp_path):
-    from irlbench.runs import atomic_write
+    from irlbench.common.files import atomic_write
 
     def write(f):
         raise RuntimeError("boom")

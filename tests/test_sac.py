@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from irlbench.networks import EnsembleQ, GaussianPolicy
-from irlbench.sac import SAC, SACConfig
+from irlbench.sac.agent import SAC, SACConfig
+from irlbench.sac.networks import EnsembleQ, GaussianPolicy
 
 
 def small_sac(**kw):
@@ -142,7 +142,7 @@ def test_full_state_roundtrip():
 def test_warmup_actions_random_or_from_the_policy(random_warmup):
     import gymnasium as gym
 
-    from irlbench.sac import EnvStepper
+    from irlbench.sac.agent import EnvStepper
 
     env = gym.make("Pendulum-v1")
     agent = SAC(3, 1, np.array([-2.0]), np.array([2.0]),
@@ -233,7 +233,7 @@ def test_optimised_update_equals_a_plain_reference_update():
 
 
 def test_ensemble_layer_norm_equals_one_layer_norm_per_critic():
-    from irlbench.networks import EnsembleLayerNorm
+    from irlbench.sac.networks import EnsembleLayerNorm
 
     torch.manual_seed(0)
     ln = EnsembleLayerNorm(2, 5)
@@ -251,7 +251,7 @@ def test_ensemble_layer_norm_equals_one_layer_norm_per_critic():
 
 def test_layer_norm_critic_is_acmes_layer_norm_mlp():
     """Linear -> LayerNorm -> tanh, then Linear -> ELU -> Linear (CSIL's reference critic)."""
-    from irlbench.networks import EnsembleLinear, EnsembleQ
+    from irlbench.sac.networks import EnsembleLinear, EnsembleQ
 
     torch.manual_seed(0)
     q = EnsembleQ(3, 2, (8, 8), n=2, activation="elu", layer_norm=True)
@@ -278,7 +278,7 @@ def _filled_sac(seed=0, act_dim=2, **cfg):
 
 
 def test_bench_update_timer_runs_real_updates_in_each_precision():
-    from irlbench.bench import update_ms
+    from irlbench.suite.bench import update_ms
 
     agents = {"fp32": _filled_sac(), "bf16": _filled_sac(precision="bf16"), "autograd": _filled_sac(manual_gradients=False)}
     before = {k: [p.detach().clone() for p in a.critic.parameters()] for k, a in agents.items()}
@@ -466,7 +466,7 @@ def test_checkpoints_of_the_torch_adam_era_load():
 
 
 def test_bad_precision_is_a_clear_error():
-    from irlbench.errors import UserError
+    from irlbench.common.errors import UserError
 
     with pytest.raises(UserError, match="sac.precision 'fp16' is not one of"):
         SACConfig(precision="fp16")
@@ -477,7 +477,7 @@ def test_bad_precision_is_a_clear_error():
 def test_stepper_reports_the_gradient_steps_it_made():
     import gymnasium as gym
 
-    from irlbench.sac import EnvStepper
+    from irlbench.sac.agent import EnvStepper
 
     env = gym.make("Pendulum-v1")
     agent = SAC(3, 1, env.action_space.low, env.action_space.high,

@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
+from irlbench.data.evaluate import evaluate
 from irlbench.envs import get_task, make_env
-from irlbench.evaluate import evaluate
-from irlbench.sac import SAC, EnvStepper
-
+from irlbench.sac.agent import SAC, EnvStepper
 
 # SAC learning Pendulum-v1 with its true reward on two seeds: the sac pins (tests/test_pinned.py).
 
@@ -19,7 +18,7 @@ def test_bf16_sac_learns_like_fp32():
     -193.9 -192.4 -193.0 -192.2; bf16 -196.8 -195.4 -587.8 -194.3 -195.6 -193.6 -192.9 -192.3; at 9000 seed 2
     reads -190.6 in bf16 (-191.5 fp32), the other seeds -190.6..-194.3. The earlier Python-op bf16 path (every
     hidden layer in bf16) lagged on the same seed 2 (-322.8 at 7000, -318.3 at 8000). Hence 9000 steps."""
-    from irlbench.sac import SACConfig as Cfg
+    from irlbench.sac.agent import SACConfig as Cfg
 
     task = get_task("Pendulum-v1")
     scores = {"fp32": [], "bf16": []}

@@ -14,7 +14,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from irlbench.cli import main
-from irlbench.runs import locked
+from irlbench.common.files import locked
 
 SUITE = """\
 algos: [bc, dagger]
@@ -30,7 +30,7 @@ overrides:
 
 
 def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, monkeypatch, capsys):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
     from irlbench.algorithms.bc import BC
 
     (tmp_path / "tables").mkdir()
@@ -73,7 +73,7 @@ def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, mon
 
 DRIVER = textwrap.dedent("""
     import subprocess, sys, time
-    from irlbench import reaper
+    from irlbench.suite import reaper
     reaper.start()
     child = subprocess.Popen([sys.executable, "-c",
         "import subprocess, sys, time; subprocess.Popen(['sleep', '300']); time.sleep(300)"])
@@ -84,7 +84,7 @@ DRIVER = textwrap.dedent("""
 
 
 def test_the_reaper_takes_a_killed_drivers_processes_down(tmp_path):
-    from irlbench.reaper import descendants
+    from irlbench.suite.reaper import descendants
 
     driver = subprocess.Popen([sys.executable, "-c", DRIVER], stdout=subprocess.PIPE, text=True)
     child = int(driver.stdout.readline())
@@ -106,7 +106,7 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
     suite = tmp_path / "tables"
     suite.mkdir()
     script = textwrap.dedent(f"""
-        import irlbench.sweep as sweep
+        import irlbench.suite.sweep as sweep
         from pathlib import Path
         sweep.TABLES_DIR = Path({str(suite)!r})
         (sweep.TABLES_DIR / "slow.yaml").write_text("algos: [sac]\\ntasks: [Pendulum-v1]\\nseeds: [0]\\nsteps: {{sac: 100000}}\\n")
@@ -114,7 +114,7 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
         sweep.run_suite(s, Path({str(tmp_path / 'results')!r}), workers=1, backend="ray")
     """)
     driver = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    from irlbench.reaper import descendants
+    from irlbench.suite.reaper import descendants
 
     deadline, tree = time.time() + 300, {}  # Ray's start takes >120 s on a loaded 2-core machine
     while time.time() < deadline:  # wait until the Ray worker runs the SAC run
@@ -149,14 +149,14 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
 
 
 def _toy_runs():
-    from irlbench.sweep import RunSpec
+    from irlbench.suite.sweep import RunSpec
 
     return [RunSpec(a, t, s, 100, {}) for t in ("Pendulum-v1", "Hopper-v4") for a in ("bc", "gail") for s in (0, 1)]
 
 
 @given(st.lists(st.integers(0, 7), unique=True, max_size=8))
 def test_only_patterns_of_whole_runs_select_exactly_those_runs_in_that_order(picks):
-    from irlbench.sweep import select_runs
+    from irlbench.suite.sweep import select_runs
 
     runs = _toy_runs()
     patterns = [f"{runs[i].algo}:{runs[i].task}:{runs[i].seed}" for i in picks]
@@ -164,8 +164,8 @@ def test_only_patterns_of_whole_runs_select_exactly_those_runs_in_that_order(pic
 
 
 def test_only_patterns_with_wildcards_queue_each_run_once_and_refuse_what_the_suite_lacks():
-    from irlbench.errors import UserError
-    from irlbench.sweep import select_runs
+    from irlbench.common.errors import UserError
+    from irlbench.suite.sweep import select_runs
 
     runs = _toy_runs()
     chosen = select_runs(runs, ["gail:Hopper-v4:1", "gail", "*:*:0"])

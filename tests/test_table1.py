@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from irlbench.tables import MISSING, build_table, iqm_aggregate, load_paper, to_latex
+from irlbench.report.tables import MISSING, build_table, iqm_aggregate, to_latex
+from irlbench.suite.sweep import load_paper
 
 
 def rows(algo, task, finals, env_steps=10000, wall=100.0):
@@ -71,8 +72,8 @@ def test_a_running_or_interrupted_run_is_no_final_score(synthetic):
 
 
 def test_a_gain_is_over_the_methods_that_see_only_the_demos(synthetic):
-    from irlbench.sweep import load_suite
-    from irlbench.tables import suite_table
+    from irlbench.report.tables import suite_table
+    from irlbench.suite.sweep import load_suite
 
     suite = load_suite("table1", "cpu")
     df = synthetic.assign(status="complete")
@@ -91,10 +92,10 @@ def test_a_gain_is_over_the_methods_that_see_only_the_demos(synthetic):
 def test_a_run_on_another_expert_than_the_committed_one_is_marked_and_not_counted(tmp_path, synthetic):
     import json
 
-    from irlbench.data import demo_meta
+    from irlbench.data.files import demo_meta
     from irlbench.envs import get_task
-    from irlbench.runs import run_dir
-    from irlbench.tables import OTHER_EXPERT, expert_returns, load_results
+    from irlbench.report.tables import OTHER_EXPERT, expert_returns, load_results
+    from irlbench.run.folder import run_dir
 
     committed = demo_meta(get_task("Pendulum-v1"))["expert_return_mean"]
     for seed, expert in enumerate([committed, committed - 50.0]):
@@ -114,14 +115,14 @@ def test_a_run_on_another_expert_than_the_committed_one_is_marked_and_not_counte
 
 
 def test_a_ci_from_fewer_than_three_values_says_so():
-    from irlbench.tables import ci_text
+    from irlbench.report.tables import ci_text
 
     assert ci_text(0.5, 0.5, 2) == "no CI (2 values)" and ci_text(0.5, 0.5, 1) == "no CI (1 value)"
     assert ci_text(0.25, 0.75, 3) == "[0.250, 0.750]"
 
 
 def test_the_aggregate_counts_every_run_and_says_which_it_cut(synthetic):
-    from irlbench.tables import score_matrix
+    from irlbench.report.tables import score_matrix
 
     df = pd.concat([synthetic, pd.DataFrame(rows("gail", "Hopper-v4", [3500, 3300, 3100]))])  # 3 Hopper, 2 Ant
     cut: dict = {}
@@ -132,7 +133,7 @@ def test_the_aggregate_counts_every_run_and_says_which_it_cut(synthetic):
 
 
 def test_a_task_whose_runs_were_on_several_experts_names_them_all(synthetic):
-    from irlbench.tables import mixed_expert_cells
+    from irlbench.report.tables import mixed_expert_cells
 
     df = synthetic.assign(expert_return=3416.5)
     assert mixed_expert_cells(df, ["Hopper-v4", "Ant-v4"]) == {}
@@ -152,7 +153,7 @@ def test_a_cell_with_fewer_seeds_than_the_suite_asks_says_how_many_it_has(synthe
 
 
 def test_paper_rows_interleaved(synthetic, tmp_path):
-    from irlbench.sweep import TABLES_DIR
+    from irlbench.suite.sweep import TABLES_DIR
 
     paper = load_paper(TABLES_DIR / "paper_table1.csv")
     table = build_table(synthetic, ["gail", "piro"], ["Hopper-v4"], {}, "piro", paper, {"gail": "GAIL", "piro": "PIRO"})
@@ -173,7 +174,7 @@ def test_iqm_aggregate_with_bootstrap_ci(synthetic):
 
 
 def test_the_normalised_table_gives_each_cells_mean_and_seed_range(synthetic):
-    from irlbench.tables import normalised_table
+    from irlbench.report.tables import normalised_table
 
     table = normalised_table(synthetic, ["gail", "piro", "bc", "dac"], ["Hopper-v4", "Ant-v4"])
     assert list(table.columns) == ["gail", "piro", "bc"]  # dac has no run: left out
@@ -184,7 +185,7 @@ def test_the_normalised_table_gives_each_cells_mean_and_seed_range(synthetic):
 def test_a_partial_suite_says_why_it_has_no_iqm(tmp_path):
     from types import SimpleNamespace
 
-    from irlbench.tables import write_suite_table
+    from irlbench.report.tables import write_suite_table
 
     df = pd.DataFrame(rows("gail", "Hopper-v4", [3500]))  # one task of two
     suite = SimpleNamespace(algo_names=lambda: ["gail"], tasks=["Hopper-v4", "Walker2d-v4"], seeds=[0], paper=None,
@@ -195,8 +196,8 @@ def test_a_partial_suite_says_why_it_has_no_iqm(tmp_path):
 
 
 def test_suite_scales_and_every_algorithm_appears():
-    from irlbench.registry import algorithm_names
-    from irlbench.sweep import estimate, expand, load_suite
+    from irlbench.core.registry import algorithm_names
+    from irlbench.suite.sweep import estimate, expand, load_suite
 
     smoke = load_suite("table1", "smoke")
     assert smoke.name == "table1-smoke" and set(smoke.tasks) == {"Pendulum-v1", "InvertedPendulum-v4"}
@@ -210,7 +211,7 @@ def test_suite_scales_and_every_algorithm_appears():
 
 
 def test_a_scale_may_run_a_variant_of_some_of_the_suites_algorithms():
-    from irlbench.sweep import expand, load_suite
+    from irlbench.suite.sweep import expand, load_suite
 
     fidelity = load_suite("fidelity")
     assert fidelity.algo_names() == ["airl", "dac", "f_irl", "rank_pal"]
@@ -222,7 +223,7 @@ def test_a_scale_may_run_a_variant_of_some_of_the_suites_algorithms():
 
 
 def tiny_suite(tmp_path, monkeypatch, name="two"):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
 
     (tmp_path / f"{name}.yaml").write_text(
         "algos: [bc, gail]\ntasks: [Pendulum-v1]\nseeds: [0]\nsteps: {bc: 100, gail: 200}\n"
@@ -234,9 +235,9 @@ def tiny_suite(tmp_path, monkeypatch, name="two"):
 
 
 def test_interrupted_sweep_resumes_and_skips_finished(tmp_path, monkeypatch):
-    import irlbench.sweep as sweep
+    import irlbench.suite.sweep as sweep
     from irlbench.algorithms.adversarial.gail import GAIL
-    from irlbench.runs import read_rows
+    from irlbench.run.folder import read_rows
 
     suite = tiny_suite(tmp_path, monkeypatch)
     ref_root, root = tmp_path / "ref", tmp_path / "res"
@@ -265,8 +266,8 @@ def test_interrupted_sweep_resumes_and_skips_finished(tmp_path, monkeypatch):
 
 
 def test_ray_backend_with_a_local_instance(tmp_path, monkeypatch):
-    import irlbench.sweep as sweep
-    from irlbench.runs import read_rows
+    import irlbench.suite.sweep as sweep
+    from irlbench.run.folder import read_rows
 
     suite = tiny_suite(tmp_path, monkeypatch)
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
@@ -278,8 +279,8 @@ def test_ray_backend_with_a_local_instance(tmp_path, monkeypatch):
 
 def test_table1_runs_the_baselines_as_the_paper_did():
     """The table1 suite hands 1 demo and the PIRO authors' baseline settings; other suites keep defaults."""
-    from irlbench.sweep import expand, load_suite
-    from irlbench.resolve import resolve_config
+    from irlbench.core.resolve import resolve_config
+    from irlbench.suite.sweep import expand, load_suite
 
     runs = {(r.algo, r.task): r for r in expand(load_suite("table1")) if r.seed == 0}
     cfg = lambda algo, task="Hopper-v4": resolve_config(algo, task, 0, runs[(algo, task)].overrides)
@@ -322,8 +323,7 @@ def test_table1_runs_the_baselines_as_the_paper_did():
 
 
 def test_paper_columns_and_a_gain_over_baselines_only(synthetic):
-    from irlbench.sweep import TABLES_DIR, load_suite
-    from irlbench.tables import load_paper
+    from irlbench.suite.sweep import TABLES_DIR, load_paper, load_suite
 
     suite = load_suite("table1")
     for algo in ("mm", "filter", "hype", "csil", "p2il", "piro_released"):
@@ -341,9 +341,9 @@ def test_paper_columns_and_a_gain_over_baselines_only(synthetic):
 def test_reoptimisation_trains_a_fresh_sac_on_each_learned_reward_and_the_table_shows_both(tmp_path, monkeypatch):
     """Issue 24: `sweep --reoptimise` runs SAC on the frozen final reward of each finished reward-learning run
     (GAIL here; BC learns none), same task, seed and budget; the table's cells read imitation / re-optimised."""
-    import irlbench.sweep as sweep
-    from irlbench.runs import read_run_config
-    from irlbench.tables import load_results, reoptimisation_table, reoptimised_results, write_suite_table
+    import irlbench.suite.sweep as sweep
+    from irlbench.report.tables import load_results, reoptimisation_table, reoptimised_results, write_suite_table
+    from irlbench.run.folder import read_run_config
 
     suite = tiny_suite(tmp_path, monkeypatch)
     root = tmp_path / "res"
@@ -376,7 +376,7 @@ def _run_folder(root, algo, task, seed, expert, random_return, returns, record=T
 
     folder = root / "suite" / algo / task / f"seed{seed}"
     folder.mkdir(parents=True)
-    from irlbench.runs import EVAL_FIELDS
+    from irlbench.run.folder import EVAL_FIELDS
 
     lines = [",".join(EVAL_FIELDS)] + [f"{algo},{task},{seed},{i},{i * 1000},{i},1.0,{r},0.0,1000,"
                                        f"{(r - random_return) / (expert - random_return)},10,True"
@@ -388,7 +388,7 @@ def _run_folder(root, algo, task, seed, expert, random_return, returns, record=T
 
 
 def test_the_expert_column_names_the_expert_the_runs_were_normalised_by(tmp_path, capsys):
-    from irlbench.tables import expert_returns, load_results
+    from irlbench.report.tables import expert_returns, load_results
 
     committed = expert_returns(["Hopper-v4"])["Hopper-v4"]
     earlier, later = round(committed - 137.3, 1), round(committed + 201.7, 1)  # experts other than today's
@@ -406,7 +406,7 @@ def test_the_expert_column_names_the_expert_the_runs_were_normalised_by(tmp_path
 
 
 def test_a_run_that_never_moved_has_no_solvable_expert(tmp_path):
-    from irlbench.tables import load_results
+    from irlbench.report.tables import load_results
 
     _run_folder(tmp_path, "bc", "Hopper-v4", 0, 3279.23, 23.3, [40.0, 40.0], record=False)
     assert np.isnan(load_results(tmp_path, "suite")["expert_return"]).all()
@@ -416,11 +416,12 @@ def test_a_run_that_never_moved_has_no_solvable_expert(tmp_path):
 @given(random_return=st.floats(-500, 500), gap=st.floats(10, 20_000),
        returns=st.lists(st.floats(-1000, 20_000), min_size=2, max_size=8))
 def test_the_normaliser_solved_from_two_evaluations_is_the_one_used(tmp_path_factory, random_return, gap, returns):
-    from irlbench.tables import _recorded_expert_return
+    from irlbench.report.tables import _recorded_expert_return
+    from irlbench.run.folder import RunFolder
 
     expert = random_return + gap
     rows = pd.DataFrame({"return_mean": returns, "normalised": [(r - random_return) / gap for r in returns]})
-    solved = _recorded_expert_return(tmp_path_factory.mktemp("no_meta"), rows)
+    solved = _recorded_expert_return(RunFolder(tmp_path_factory.mktemp("no_meta")), rows)
     if np.ptp(rows["normalised"]) < 0.05:
         assert np.isnan(solved)
     else:
@@ -428,7 +429,7 @@ def test_the_normaliser_solved_from_two_evaluations_is_the_one_used(tmp_path_fac
 
 
 def test_a_nan_final_return_marks_the_run_diverged_and_shows_no_earlier_number(synthetic):
-    from irlbench.tables import final_rows
+    from irlbench.report.tables import final_rows
 
     df = synthetic.assign(status="complete", random_return=100.0)
     last = (df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1) & (df["iteration"] == 1)

@@ -7,10 +7,10 @@ import math
 
 import pytest
 
-from irlbench.runs import read_status, run_dir
-from irlbench.sweep import expand, load_suite
-from irlbench.trainer import run_experiment
-from irlbench.config import deep_merge
+from irlbench.common.config import deep_merge
+from irlbench.run.folder import read_status, run_dir
+from irlbench.run.trainer import run_experiment
+from irlbench.suite.sweep import expand, load_suite
 
 # one per family: behaviour cloning, adversarial, soft-Q imitation, sample-based IRL, moment matching, rank game
 FAMILIES = {"bc": 1000, "gail": 3000, "iq_learn": 3000, "ml_irl": 3000, "mm": 3000, "rank_pal": 3000}

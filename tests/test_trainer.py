@@ -2,10 +2,11 @@
 
 import pytest
 
-from irlbench.errors import UserError
-from irlbench.runs import locked, read_rows
-from irlbench.trainer import Trainer, run_experiment
-from irlbench.resolve import resolve_config
+from irlbench.common.errors import UserError
+from irlbench.common.files import locked
+from irlbench.core.resolve import resolve_config
+from irlbench.run.folder import read_rows
+from irlbench.run.trainer import Trainer, run_experiment
 
 FAST = {"updates_per_iteration": 50, "run": {"eval_every": 100, "eval_episodes": 2}}
 
@@ -104,9 +105,9 @@ def test_lockstep_evaluation_runs_the_same_episodes_as_one_at_a_time():
 def _check_lockstep_evaluation(name: str) -> None:
     import numpy as np
 
+    from irlbench.data.evaluate import evaluate, lockstep_envs
     from irlbench.envs import get_task, make_env
-    from irlbench.evaluate import evaluate, lockstep_envs
-    from irlbench.sac import SAC, SACConfig
+    from irlbench.sac.agent import SAC, SACConfig
 
     task = get_task(name)
     env = make_env(task)

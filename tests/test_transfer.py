@@ -6,10 +6,10 @@ import pytest
 import torch
 
 from irlbench.cli import main
-from irlbench.errors import UserError
-from irlbench.trainer import Trainer, run_experiment
-from irlbench.resolve import resolve_config
-from irlbench.transfer import load_learned_reward
+from irlbench.common.errors import UserError
+from irlbench.core.resolve import resolve_config
+from irlbench.run.build import build_algorithm, load_learned_reward
+from irlbench.run.trainer import run_experiment
 
 TINY_SAC = {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]}
 TINY_RUN = {"eval_every": 100, "eval_episodes": 1}
@@ -38,7 +38,7 @@ def test_transfer_command_on_the_cheap_pair(gail_run, results, capsys):
 
 def test_transferred_policy_trains_on_the_frozen_learned_reward(gail_run, tmp_path):
     cfg = resolve_config("sac", "PendulumHeavy-v1", 0, {"reward_from": str(gail_run), "sac": TINY_SAC})
-    algo = Trainer(cfg, tmp_path / "run", progress=False)._build()
+    algo = build_algorithm(cfg).algorithm
     algo.train_iteration(100)
     batch = algo.sac.buffer.sample(16, torch.Generator().manual_seed(0))
     source = load_learned_reward(gail_run, 3, 1)

@@ -45,10 +45,10 @@ from dataclasses import dataclass
 
 import torch
 
-from irlbench.absorbing import is_absorbing
-from irlbench.errors import UserError
 from irlbench.algorithms.adversarial.core import AdversarialConfig, AdversarialImitation
-from irlbench.networks import mlp
+from irlbench.common.errors import UserError
+from irlbench.envs.absorbing import is_absorbing
+from irlbench.sac.networks import mlp
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,6 @@ InvertedPendulum-v4: {grad_penalty: 4.0, sac: {alpha: 1.0, learn_alpha: false}}
 # module docstring). Measured at 9356948 (10 demos, 10 episodes every 2000 steps), seeds 0-4: 0.95 / 0.93 / 0.93
 # / 0.95 / 0.94 at the task's 20k; from 20k to 40k the lowest evaluation is 0.86 / 0.81 / 0.91 / 0.93 / 0.94.
 # Temperature 1 with a gradient penalty of 4 (InvertedPendulum's block) holds 0.92-0.95 from 26k on but misses
-# the budget (seed 2: 0.66 at 20k). AIRL's pin runs this schedule (irlbench/pins.py). Issue 20's note has the
+# the budget (seed 2: 0.66 at 20k). AIRL's pin runs this schedule (irlbench/suite/pins.py). Issue 20's note has the
 # curves.
 Pendulum-v1: {disc_every: 1, disc_steps: 1, agent_window: 1000}

@@ -20,12 +20,11 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from irlbench.absorbing import absorbing_transitions, with_indicator
-from irlbench.algorithm import Context
-from irlbench.envs.absorbing import AbsorbingIndicator
-from irlbench.networks import RunningNorm, mlp
-from irlbench.online import OnlineSAC
-from irlbench.seeding import torch_generator
+from irlbench.common.seeding import torch_generator
+from irlbench.core.algorithm import Context
+from irlbench.core.online import OnlineSAC
+from irlbench.envs.absorbing import AbsorbingIndicator, absorbing_transitions, with_indicator
+from irlbench.sac.networks import RunningNorm, mlp
 
 
 @dataclass(frozen=True)
@@ -73,7 +72,8 @@ class AdversarialImitation(OnlineSAC):
     Config = AdversarialConfig
     uses_raw_actions = False  # AIRL: expert batches carry the actions' tanh preimages where the demos hold them
     has_policy_reward = True
-    checkpointed: ClassVar[tuple[str, ...]] = ("disc_opt", "gen", "sac_updates")  # and the discriminator's networks, disc_module_names
+    # last_disc: the last discriminator update's metrics, logged every iteration until the next update
+    checkpointed: ClassVar[tuple[str, ...]] = ("disc_opt", "gen", "sac_updates", "last_disc")  # and the discriminator's networks, disc_module_names
 
     def __init__(self, cfg: AdversarialConfig, ctx: Context):
         self.obs_dim = ctx.obs_dim + (1 if cfg.absorbing else 0)

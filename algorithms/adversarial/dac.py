@@ -20,13 +20,14 @@ PIRO's baselines/ has no DAC harness. irlbench: the task's budget (1M on MuJoCo)
 """
 
 from dataclasses import dataclass
+from typing import Literal
 
 from irlbench.algorithms.adversarial.core import AdversarialConfig, AdversarialImitation
 
 
 @dataclass(frozen=True)
 class DACConfig(AdversarialConfig):
-    reward_type: str = "logit"         # DAC's default reward r = D logit
+    reward_type: Literal["gail", "log_d", "logit"] = "logit"         # DAC's default reward r = D logit
     disc_lr: float = 1e-3
     disc_batch_size: int = 100
     disc_every: int = 1                # one discriminator update per env step
@@ -39,3 +40,4 @@ class DACConfig(AdversarialConfig):
 class DAC(AdversarialImitation):
     name = "dac"
     Config = DACConfig
+    supports_lfo = True  # lfo=true: the discriminator sees (s, s') pairs

@@ -40,3 +40,4 @@ class GAILConfig(AdversarialConfig):
 class GAIL(AdversarialImitation):
     name = "gail"
     Config = GAILConfig
+    supports_lfo = True  # lfo=true: the discriminator sees (s, s') pairs

@@ -20,13 +20,13 @@ import numpy as np
 import torch
 from torch import nn
 
-from irlbench.algorithm import Context, IterationInfo
+from irlbench.common.seeding import rollout_seed
+from irlbench.common.timing import PhaseTimes
+from irlbench.core.algorithm import Context, IterationInfo
+from irlbench.core.online import OnlineSAC
 from irlbench.envs.fixed_horizon import FixedHorizon
-from irlbench.networks import mlp
-from irlbench.online import OnlineSAC
-from irlbench.sac import SAC
-from irlbench.seeding import rollout_seed
-from irlbench.timing import PhaseTimes
+from irlbench.sac.agent import SAC
+from irlbench.sac.networks import mlp
 
 
 @dataclass(frozen=True)
@@ -152,6 +152,7 @@ class SampleBasedIRL(OnlineSAC):
     """The outer loop of the family. Subclasses implement `update_reward(agent, expert) -> metrics`."""
 
     has_policy_reward = True
+    supports_lfo = True  # lfo=true: a state-only reward r(s)
     checkpointed: ClassVar[tuple[str, ...]] = ("reward_net", "reward_opt", "steps_in_iteration", "outer_iterations")
 
     def __init__(self, cfg: IRLConfig, ctx: Context, env=None):

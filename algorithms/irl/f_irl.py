@@ -34,8 +34,8 @@ import torch
 from torch.nn import functional as F
 
 from irlbench.algorithms.irl.core import IRLConfig, SampleBasedIRL, Trajectories
-from irlbench.networks import mlp
-from irlbench.seeding import torch_generator
+from irlbench.common.seeding import torch_generator
+from irlbench.sac.networks import mlp
 
 H_FUNCTIONS = {"fkl": torch.exp, "rkl": lambda l: l, "js": F.softplus}
 

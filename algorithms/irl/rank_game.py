@@ -39,9 +39,10 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
-from irlbench.errors import UserError
 from irlbench.algorithms.irl.core import IRLConfig, SampleBasedIRL, Trajectories
-from irlbench.seeding import numpy_generator, preference_episode_seed, torch_generator
+from irlbench.common.errors import UserError
+from irlbench.common.seeding import numpy_generator, preference_episode_seed, torch_generator
+from irlbench.data.policy_file import load_policy, policy_act_fn
 
 
 @dataclass(frozen=True)
@@ -137,8 +138,6 @@ class RankGame(SampleBasedIRL):
     def _offline_rankings(self) -> list[tuple[torch.Tensor, float, list[torch.Tensor]]]:
         """Ranked offline trajectories: the task's expert policy with decreasing action noise,
         ordered by their true return, grounded below the expert (target of level i: k(i / P))."""
-        from irlbench.policy_file import load_policy, policy_act_fn
-
         cfg, ctx = self.cfg, self.ctx
         policy = load_policy(ctx.task.expert_dir)
         act = policy_act_fn(policy, ctx.seed)

@@ -26,8 +26,8 @@ import torch
 
 from irlbench.algorithms.adversarial.core import gradient_penalty
 from irlbench.algorithms.irl.core import IRLConfig, SampleBasedIRL, Trajectories
-from irlbench.networks import mlp
-from irlbench.seeding import torch_generator
+from irlbench.common.seeding import torch_generator
+from irlbench.sac.networks import mlp
 
 
 class OAdam(torch.optim.Optimizer):
@@ -89,6 +89,7 @@ def hybrid_ratio(schedule, t: int) -> float:
 
 class MomentMatching(SampleBasedIRL):
     Config = MomentConfig
+    supports_lfo = False  # the critic f(s, a) and the references need expert actions
     checkpointed: ClassVar[tuple[str, ...]] = ("f", "f_updates", "f_gen")  # f's optimiser is re-made at every f-step (and after a resume)
 
     def __init__(self, cfg: MomentConfig, ctx, env=None):

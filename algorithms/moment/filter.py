@@ -8,10 +8,10 @@ fresh env without resets (as fast_irl's filt.py); garage collects them in the re
 from dataclasses import dataclass
 from typing import ClassVar
 
-from irlbench.envs.expert_reset import ExpertStateReset
-from irlbench.errors import UserError
 from irlbench.algorithms.moment.core import MomentConfig, MomentMatching
-from irlbench.seeding import numpy_generator
+from irlbench.common.errors import UserError
+from irlbench.common.seeding import numpy_generator
+from irlbench.envs.expert_reset import ExpertStateReset
 
 
 @dataclass(frozen=True)
@@ -22,6 +22,7 @@ class FilterConfig(MomentConfig):
 class FILTER(MomentMatching):
     name = "filter"
     Config = FilterConfig
+    needs_sim_state = True  # training episodes reset to expert states
     checkpointed: ClassVar[tuple[str, ...]] = ("resets",)
 
     def __init__(self, cfg: FilterConfig, ctx):

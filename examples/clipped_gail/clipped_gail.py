@@ -22,8 +22,8 @@ import torch
 
 from irlbench.algorithms.adversarial.core import reward_from_logits
 from irlbench.algorithms.adversarial.gail import GAIL, GAILConfig
-from irlbench.config import positive
-from irlbench.registry import ALGORITHMS, register
+from irlbench.common.config import positive
+from irlbench.core.registry import ALGORITHMS, register
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ def register_all() -> None:
     """Register the method (idempotent: an entry point and IRLBENCH_PLUGINS may both name it)."""
     if "clipped_gail" not in ALGORITHMS:
         register("clipped_gail", ClippedGAIL, "GAIL with its policy reward -log(1-D) clipped (an external example)",
-                 yaml_path=Path(__file__).with_name("clipped_gail.yaml"), lfo=True)
+                 yaml_path=Path(__file__).with_name("clipped_gail.yaml"))
 
 
 register_all()

@@ -13,10 +13,16 @@ import fcntl
 import functools
 import hashlib
 import os
+import platform
 import shutil
 import sys
 import warnings
 from pathlib import Path
+
+import torch
+from torch.utils import cpp_extension
+
+from irlbench.common.files import cache_dir
 
 SOURCE = Path(__file__).with_name("native.cpp")
 
@@ -33,15 +39,12 @@ def _cpu_flags() -> str:
                 return line
     except OSError:
         pass
-    import platform
 
     return platform.processor() or platform.machine()
 
 
 def build_name() -> str:
     """The kernels' build name: this CPU's flags, the torch version and the source's hash."""
-    import torch
-
     # the source's hash too: checkouts of different versions share one cache and keep a build each
     source = hashlib.sha1(SOURCE.read_bytes()).hexdigest()
     tag = hashlib.sha1(f"{_cpu_flags()}|{torch.__version__}|{source}".encode()).hexdigest()[:10]
@@ -50,8 +53,6 @@ def build_name() -> str:
 
 def build_directory(name: str) -> Path:
     """Where a build lives: $IRLBENCH_CACHE or ~/.cache/irlbench, native/<name>."""
-    from irlbench.runs import cache_dir
-
     return cache_dir("native", name)
 
 
@@ -68,7 +69,6 @@ def kernels():
     """The compiled module, or None (disabled, or the build failed: one warning says why)."""
     if not enabled():
         return None
-    from torch.utils import cpp_extension
 
     _put_ninja_on_path()
     name = build_name()

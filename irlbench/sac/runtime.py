@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import ctypes
 import os
+import platform
 import sys
 from contextlib import contextmanager
+
+import torch
 
 # glibc mallopt parameters (malloc.h)
 _M_TRIM_THRESHOLD, _M_TOP_PAD, _M_MMAP_THRESHOLD = -1, -2, -3
@@ -53,8 +56,6 @@ def cpu_has_native_bf16(cpuinfo: str | None = None) -> bool | None:
 def cpu_model(cpuinfo: str | None = None) -> str:
     """The CPU's model name (/proc/cpuinfo), else the platform's machine type: what measured speeds are
     stamped with, so an estimate can tell it is read on another machine."""
-    import platform
-
     if cpuinfo is None:
         try:
             cpuinfo = open("/proc/cpuinfo").read()
@@ -82,7 +83,6 @@ def configure_process(threads: int | None = None) -> None:
     with IRLBENCH_THREADS) and the allocator tuning above."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MKL_NUM_THREADS", "1")
-    import torch
 
     torch.set_num_threads(threads or int(os.environ.get("IRLBENCH_THREADS", "1")))
     tune_allocator()
@@ -98,8 +98,6 @@ def denormals_flushed():
     256 (5.1 vs 3.0 ms at batch 100), a fresh agent alike in both. Only the update is flushed: MuJoCo's
     physics (and so every recorded trajectory) runs in the default mode.
     """
-    import torch
-
     flushed = torch.set_flush_denormal(True)
     try:
         yield

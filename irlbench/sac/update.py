@@ -37,10 +37,10 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from irlbench.envs.absorbing import is_absorbing
 from irlbench.sac.flat import FlatParameters
-from irlbench.absorbing import is_absorbing
 from irlbench.sac.native import kernels as native_kernels
-from irlbench.networks import LOG_STD_MAX, EnsembleQ, GaussianPolicy, _LOG_2PI
+from irlbench.sac.networks import _LOG_2PI, LOG_STD_MAX, EnsembleQ, GaussianPolicy
 
 # activation applied in place, and its backward in place on the incoming grad, written in terms of the
 # activation's *output* (in place: one pass over memory less, and no fresh (n, B, H) buffer per layer)

@@ -1,0 +1,2 @@
+"""The algorithm contract: the Algorithm base and its Context, the online-SAC base, the registry of methods and
+the one config resolver."""

@@ -1,0 +1,199 @@
+"""The contract between an algorithm and the shared trainer loop.
+
+An algorithm is a class with a `name`, a frozen `Config` dataclass (its YAML fields, each with
+a one-line comment) and the few methods below. The trainer owns budgets, evaluation,
+checkpoints, result rows and progress; the algorithm owns only its losses and updates.
+
+Checkpoints are declarative: a class names in `checkpointed` the attributes that make up its training
+state (networks, optimisers, generators, counters, the SAC agent, ...; subclasses add names, the base
+classes' stay), and `state_dict` / `load_state_dict` save and restore them by their kind.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+
+from irlbench.common.config import positive
+from irlbench.common.errors import UserError
+from irlbench.data.demos import ExpertDemos
+from irlbench.envs import TaskSpec, make_env
+from irlbench.sac.agent import SACConfig
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Budgets and evaluation; defaults come from the task spec, an algorithm's `run:` block may change them."""
+
+    total_steps: int               # budget: env steps (online methods) or gradient updates (offline methods)
+    eval_every: int                # evaluation interval, in the same unit
+    eval_episodes: int             # evaluation episodes on the true reward
+    n_expert_trajs: int            # expert trajectories given to the algorithm (the first N in the file)
+    deterministic_eval: bool = True  # mean actions in evaluation (the reported number)
+    checkpoint_every: int | None = None  # checkpoint interval (None: at every evaluation)
+    demos: str | None = None       # demo source: path to .npz or `minari:<id>` (None: the task's committed demos)
+    keep_best: bool = False        # also keep the state at the best evaluation (best.pt), e.g. for a transfer
+    divergence_bound: float | None = None   # a metric above this in magnitude ... (None: 1e10)
+    divergence_patience: int | None = None  # ... for this many iterations in a row = diverged (None: 3)
+    tensorboard: bool = False      # also write eval/train scalars as TensorBoard events (<run>/tensorboard/)
+    demo_actions: str | None = None  # which demo actions a run is handed: executed (None), mean or sampled
+                                     # (the expert's at the same states; needs demos that store them)
+    chunk: int = 1000              # online SAC methods: env steps per trainer callback (how often progress,
+                                   # metrics and the budget are checked; not what is learned)
+
+    def __post_init__(self):
+
+        positive("run", total_steps=self.total_steps, eval_every=self.eval_every,
+                 eval_episodes=self.eval_episodes, n_expert_trajs=self.n_expert_trajs, chunk=self.chunk,
+                 checkpoint_every=self.checkpoint_every, divergence_bound=self.divergence_bound,
+                 divergence_patience=self.divergence_patience)
+
+
+@dataclass
+class Context:
+    """What the trainer hands an algorithm: task, demos, envs, shared SAC settings, seed."""
+
+    task: TaskSpec
+    demos: ExpertDemos | None      # None only for methods that need none (needs_demos False)
+    sac: SACConfig
+    run: RunConfig
+    seed: int
+    env: Any                       # training env (online methods)
+    eval_env: Any
+    # how a method with `reward_from` gets a finished run's frozen reward: (folder, obs_dim, act_dim, best) ->
+    # the reward (irlbench.run.build.load_learned_reward, handed by the builder; None: none can be loaded)
+    load_reward: Callable[[str, int, int, bool], Any] | None = None
+    obs_dim: int = field(init=False)
+    act_dim: int = field(init=False)
+    action_low: np.ndarray = field(init=False)
+    action_high: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        self.obs_dim = self.eval_env.observation_space.shape[0]
+        self.act_dim = self.eval_env.action_space.shape[0]
+        self.action_low = self.eval_env.action_space.low
+        self.action_high = self.eval_env.action_space.high
+
+    @property
+    def expert_demos(self) -> ExpertDemos:
+        """The demos of a method that needs them (the trainer hands demos to every method with needs_demos)."""
+        if self.demos is None:
+            raise UserError(f"no demos for task {self.task.name}: this method needs them (`irlbench expert --env "
+                            f"{self.task.name}` or --set run.demos=...)")
+        return self.demos
+
+    def new_env(self):
+        """A fresh env of the task, made as the trainer makes the training env (e.g. for sample collection)."""
+        return make_env(self.task)
+
+    def expert_tensors(self) -> dict[str, torch.Tensor]:
+        """The demos' transitions as float32 tensors."""
+        return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.expert_demos.transitions().items()}
+
+
+@dataclass
+class IterationInfo:
+    steps: int                     # progress in the budget's unit
+    env_steps: int = 0
+    updates: int = 0
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+def checkpoint_value(value: Any) -> Any:
+    """What a checkpoint stores for one attribute: a state dict, a generator's state, a plain value."""
+    if hasattr(value, "state_dict_full"):          # the SAC agent: weights, optimisers, buffer, RNG
+        return value.state_dict_full()
+    if hasattr(value, "state_dict"):               # modules, optimisers, env steppers, buffers
+        return value.state_dict()
+    if isinstance(value, torch.Generator):
+        return value.get_state()
+    if isinstance(value, np.random.Generator):
+        return json.dumps(value.bit_generator.state)
+    if isinstance(value, np.ndarray):
+        return torch.as_tensor(value)
+    if isinstance(value, list):
+        return list(value)
+    if isinstance(value, dict) and all(isinstance(k, str) and isinstance(v, (bool, int, float, str))
+                                       for k, v in value.items()):
+        return dict(value)  # plain metrics, e.g. the last discriminator update's (logged until the next one)
+    if value is None or isinstance(value, (bool, int, float, str, torch.Tensor)):
+        return value
+    raise TypeError(f"cannot checkpoint a {type(value).__name__}: name only state dicts, generators and plain values")
+
+
+def restore_value(current: Any, saved: Any) -> Any:
+    """Restore one attribute from what checkpoint_value stored; returns the attribute's new value."""
+    if hasattr(current, "load_state_dict_full"):
+        current.load_state_dict_full(saved)
+    elif hasattr(current, "load_state_dict"):
+        current.load_state_dict(saved)
+    elif isinstance(current, torch.Generator):
+        current.set_state(saved)
+    elif isinstance(current, np.random.Generator):
+        current.bit_generator.state = json.loads(saved)
+    elif isinstance(current, np.ndarray):
+        return saved.numpy().copy()
+    elif isinstance(current, list):
+        return list(saved)
+    elif isinstance(current, dict):
+        return dict(saved)
+    elif isinstance(current, (bool, int, float)):
+        return type(current)(saved)
+    else:
+        return saved
+    return current
+
+
+class Algorithm:
+    name: ClassVar[str]
+    Config: ClassVar[type]
+    offline: ClassVar[bool] = False  # True: budget in gradient updates and no env interaction
+    needs_demos: ClassVar[bool] = True  # False: runs without demos (then no normalised score)
+    batch_act: ClassVar[bool] = False  # True: act() takes a (n, obs_dim) batch too (lock-step evaluation)
+    # what a method can do, declared once here on its class; the registry reads them (`irlbench list`, the checks of
+    # a config and of a suite), so a plugin declares them the same way
+    supports_lfo: ClassVar[bool] = False  # can learn from observation (`--set lfo=true`: demos without actions)
+    tabular: ClassVar[bool] = False  # runs only on tasks with an exact tabular MDP (the grid world)
+    needs_sim_state: ClassVar[bool] = False  # needs MuJoCo states (qpos, qvel) in the demos
+    checkpointed: ClassVar[tuple[str, ...]] = ()  # attributes saved in checkpoints (added to the bases' names)
+
+    def __init__(self, cfg, ctx: Context):
+        self.cfg, self.ctx = cfg, ctx
+
+    def train_iteration(self, max_steps: int) -> IterationInfo:
+        """Advance by at most max_steps budget units; return what was done."""
+        raise NotImplementedError
+
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        """The policy's action for one observation (the evaluator calls it with deterministic=True)."""
+        raise NotImplementedError
+
+    def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """The learned reward, for reward-recovery and transfer evaluation."""
+        raise NotImplementedError(f"{self.name} learns no reward")
+
+    @classmethod
+    def checkpointed_attributes(cls) -> list[str]:
+        """Every class's `checkpointed` names along the hierarchy, bases first."""
+        names: list[str] = []
+        for klass in reversed(cls.__mro__):
+            names += [n for n in vars(klass).get("checkpointed", ()) if n not in names]
+        return names
+
+    def state_dict(self) -> dict:
+        """The training state: each checkpointed attribute by its kind (see checkpoint_value)."""
+        return {name: checkpoint_value(getattr(self, name)) for name in self.checkpointed_attributes()}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what state_dict saved; a checkpoint without one of the names is refused in one line."""
+        missing = [n for n in self.checkpointed_attributes() if n not in state]
+        if missing:
+            raise UserError(f"this {self.name} checkpoint lacks {', '.join(missing)}: it was written by another "
+                            f"irlbench version; resume it with that version, or remove the run folder to start over")
+        for name in self.checkpointed_attributes():
+            setattr(self, name, restore_value(getattr(self, name), state[name]))

@@ -1,0 +1,272 @@
+"""Reward curves: one panel per task, mean and a shaded band over seeds, one line per algorithm."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from irlbench.envs.tabular import value_iteration
+from irlbench.report.figures import save_figure
+from irlbench.report.tables import UNFINISHED, expert_returns
+
+
+def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | None = None,
+                title: str = "") -> list[Path]:
+    """Reward curves (normalised return vs budget, mean and band over seeds) per task, PNG and PDF."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    tasks = sorted(df["task"].unique())
+    algos = sorted(df["algo"].unique())
+    colours = algo_colours(algos)
+    outside = len(algos) > 6  # a legend of many methods would cover the curves
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks) + 2.2 * outside, 3.4), squeeze=False)
+    longest = df.loc[df["env_steps"] > 0, "env_steps"].max()  # the x range of a panel with offline lines only
+    for ax, task in zip(axes[0], tasks):
+        sub = df[df["task"] == task]
+        if not (sub["env_steps"] > 0).any() and np.isfinite(longest):
+            ax.set_xlim(0, longest)
+        for algo, group in sorted(sub.groupby("algo")):
+            if is_offline_curve(group):
+                offline_reference(ax, algo, group, colours[algo])
+                continue
+            curve = on_common_points(group, "env_steps").groupby("env_steps")["return_mean"].agg(["mean", "std"]).reset_index()
+            std = curve["std"].fillna(0.0)
+            ax.plot(curve["env_steps"], curve["mean"], label=algo, color=colours[algo])
+            ax.fill_between(curve["env_steps"], curve["mean"] - std, curve["mean"] + std, alpha=0.2, color=colours[algo])
+        if expert_returns and task in expert_returns and np.isfinite(expert_returns[task]):
+            ax.axhline(expert_returns[task], color="k", linestyle="--", linewidth=1, label="expert")
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))  # env-step labels of 6 digits overlap
+        ax.set_title(task)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("return (true reward, deterministic)")
+        if not outside:
+            ax.legend(fontsize=7)
+    if outside:  # one legend for every panel, beside the last
+        handles = {label: h for ax in axes[0] for h, label in zip(*ax.get_legend_handles_labels())}
+        axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return save_figure(fig, out)
+
+
+def algo_colours(algos: list[str]) -> dict[str, tuple]:
+    """One colour per method, the same in every panel (tab10, tab20 beyond ten methods)."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10" if len(algos) <= 10 else "tab20"]
+    return {algo: cmap(i % cmap.N) for i, algo in enumerate(algos)}
+
+
+def is_offline_curve(group: pd.DataFrame) -> bool:
+    """A purely offline method's rows (it never steps the env): its x would be updates, not env steps."""
+    return bool(group["env_steps"].max() <= 0)
+
+
+def offline_reference(ax, algo: str, group: pd.DataFrame, colour) -> None:
+    """An offline method on an env-step axis: its final return (mean over seeds, band of one std) as a
+    horizontal line, as papers draw BC; its curve against updates is in the run's own evals.csv."""
+    finals = group.sort_values("updates").groupby("seed")["return_mean"].last()
+    mean, std = float(finals.mean()), float(finals.std()) if len(finals) > 1 else 0.0
+    updates = int(group["updates"].max())
+    ax.axhline(mean, color=colour, linestyle=":", linewidth=1.5,
+               label=f"{algo} (offline: final after {updates:,} updates)")
+    ax.axhspan(mean - std, mean + std, color=colour, alpha=0.08)
+
+
+def plot_grid_rewards(rewards: dict[str, np.ndarray], grid, out: Path, starts: list[int] | None = None) -> list[Path]:
+    """Ground truth and each method's recovered state reward as heatmaps (PNG and PDF)."""
+    return save_figure(grid_rewards_figure(rewards, grid, starts), out)
+
+
+def grid_rewards_figure(rewards: dict[str, np.ndarray], grid, starts: list[int] | None = None):
+    """Ground truth and each method's recovered state reward as heatmaps, with the greedy paths
+    of the policy optimal for that reward from a few start cells (like the PIRO paper's Figure 5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = grid.size
+    starts = starts if starts is not None else [grid.index(0, 0), grid.index(0, n - 1), grid.index(n - 1, 0), grid.index(n // 2, 1)]
+    panels = {"ground truth": grid.mdp.R, **rewards}
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.3), squeeze=False)
+    for ax, (name, reward) in zip(axes[0], panels.items()):
+        shown = np.array(reward, dtype=float).copy()
+        ax.imshow(shown.reshape(n, n), cmap="viridis")
+        _, pi = value_iteration(grid.mdp, reward)
+        for s0 in starts:
+            path, s = [s0], s0
+            for _ in range(4 * n):
+                if grid.mdp.terminal[s]:
+                    break
+                s = int(grid.mdp.P[s, int(pi[s].argmax())].argmax())
+                path.append(s)
+            rc = np.array([grid.cell(s) for s in path])
+            ax.plot(rc[:, 1], rc[:, 0], color="white", linewidth=1.5)
+            ax.plot(rc[0, 1], rc[0, 0], "o", color="white", markersize=4)
+        ax.plot(grid.goal[1], grid.goal[0], "*", color="red", markersize=10)
+        ax.set_title(name, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.tight_layout()
+    return fig
+
+
+def seed_band(values: np.ndarray, level: float = 0.95) -> tuple[float, float, float]:
+    """Mean and the Student-t confidence interval of the mean over seeds ((mean, mean) for one seed: no band is
+    drawn from a single run)."""
+    from scipy import stats
+
+    values = np.asarray(values, dtype=float)
+    mean = float(values.mean())
+    if len(values) < 2:
+        return mean, mean, mean
+    half = float(stats.t.ppf(0.5 + level / 2, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values)))
+    return mean, mean - half, mean + half
+
+
+def _last_known(x: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """The most recent evaluation at or before each grid point (NaN before the first): what a run had shown by then."""
+    idx = np.searchsorted(x, grid, side="right") - 1
+    return np.where(idx >= 0, y[np.clip(idx, 0, None)], np.nan)
+
+
+def on_common_points(group: pd.DataFrame, x_col: str, points: int = 60) -> pd.DataFrame:
+    """One algorithm on one task: rows (x_col, seed, return_mean) whose x points every seed shares. Seeds
+    evaluated at the same points are returned as they are. Otherwise (wall time; env steps of a sample-based
+    IRL method, whose reward-step rollouts vary in length) each seed's curve is read, as its most recent
+    evaluation, on a common grid up to the shortest seed's end, so a mean over seeds never mixes seeds
+    evaluated at different points, nor seeds that have stopped with ones still going."""
+    seeds = [g.sort_values(x_col) for _, g in group.groupby("seed")]
+    shared = set.intersection(*(set(g[x_col]) for g in seeds))
+    if x_col != "wall_s" and all(set(g[x_col]) == shared for g in seeds):
+        return group[[x_col, "seed", "return_mean"]]
+    grid = np.linspace(0.0, min(float(g[x_col].max()) for g in seeds), points)
+    rows = [pd.DataFrame({x_col: grid, "seed": seed, "return_mean": _last_known(g[x_col].to_numpy(),
+                                                                                  g["return_mean"].to_numpy(), grid)})
+            for seed, g in zip(sorted(group["seed"].unique()), seeds)]
+    return pd.concat(rows).dropna(subset=["return_mean"])
+
+
+def band_curves(group: pd.DataFrame, x_col: str, points: int = 60) -> pd.DataFrame:
+    """One algorithm on one task: x, mean, CI low and high of the return over seeds, on points every seed
+    shares (`on_common_points`)."""
+    aligned = on_common_points(group, x_col, points)
+    rows = [(x, *seed_band(g["return_mean"].to_numpy())) for x, g in aligned.groupby(x_col)]
+    return pd.DataFrame(rows, columns=[x_col, "mean", "low", "high"])
+
+
+def _limit_to_means(ax, means: list[np.ndarray]) -> None:
+    """The y-axis spans the curves' means and the expert line: with few seeds a t band is wide (t = 12.7 for
+    two) and would flatten the means; bands beyond the axis are cut off there."""
+    values = np.concatenate([m[np.isfinite(m)] for m in means]) if means else np.array([])
+    if values.size:
+        low, high = float(values.min()), float(values.max())
+        margin = 0.15 * (high - low) or 1.0
+        ax.set_ylim(low - margin, high + margin)
+
+
+def band_curves_figure(df: pd.DataFrame, task: str, expert_return: float | None = None):
+    """One task's reward curves, mean and 95% CI over seeds: against env steps on the left (a purely offline
+    method as a line at its final return), against wall time on the right."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    for ax, x in zip(axes, ("steps", "wall_s")):
+        means = []
+        sub = df[df["task"] == task]
+        colours = algo_colours(sorted(sub["algo"].unique()))
+        for algo, group in sorted(sub.groupby("algo")):
+            if x != "wall_s" and is_offline_curve(group):
+                offline_reference(ax, algo, group, colours[algo])
+                means.append(np.array([group.sort_values("updates").groupby("seed")["return_mean"].last().mean()]))
+                continue
+            x_col = "wall_s" if x == "wall_s" else "env_steps"
+            curve = band_curves(group, x_col)
+            ax.plot(curve[x_col], curve["mean"], label=algo, color=colours[algo])
+            ax.fill_between(curve[x_col], curve["low"], curve["high"], alpha=0.2, color=colours[algo])
+            means.append(curve["mean"].to_numpy())
+        if expert_return is not None and np.isfinite(expert_return):
+            ax.axhline(expert_return, color="k", linestyle="--", linewidth=1, label="expert")
+            means.append(np.array([expert_return]))
+        _limit_to_means(ax, means)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
+        ax.set_title(f"{task}: against {'wall time' if x == 'wall_s' else 'env steps'}")
+        ax.set_xlabel("wall time (s)" if x == "wall_s" else "env steps")
+        ax.set_ylabel("return (true reward)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps: int = 2000, seed: int = 0) -> dict:
+    """rliable's figures from (runs, tasks) normalised-score matrices: IQM / median / mean / optimality gap with
+    stratified-bootstrap 95% CIs, performance profiles, and the probability that `highlight` improves on each
+    other method. Returns name -> figure (the probability figure only with a highlight and another method)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    import matplotlib.pyplot as plt
+    from rliable import library as rly
+    from rliable import metrics, plot_utils
+
+    algos = list(scores)
+    rng = np.random.RandomState(seed)
+    # arch (rliable's bootstrap) warns that RandomState is deprecated in its API; the draws are the same
+    warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
+    aggregate = lambda x: np.array([metrics.aggregate_iqm(x), metrics.aggregate_median(x),
+                                    metrics.aggregate_mean(x), metrics.aggregate_optimality_gap(x)])
+    point, interval = rly.get_interval_estimates(scores, aggregate, reps=reps, random_state=rng)
+    fig, _ = plot_utils.plot_interval_estimates(point, interval, metric_names=["IQM", "Median", "Mean", "Optimality gap"],
+                                                algorithms=algos, xlabel="expert-normalised score",
+                                                subfigure_width=3.2, row_height=0.45, max_ticks=3,
+                                                xlabel_y_coordinate=-0.1 - 1.0 / len(algos))
+    figures = {"aggregate": fig}
+    top = max(1.2, float(max(s.max() for s in scores.values())))
+    taus = np.linspace(min(0.0, float(min(s.min() for s in scores.values()))), top, 41)
+    profiles, profile_cis = rly.create_performance_profile(scores, taus, reps=reps)
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=profile_cis, ax=ax,
+                                         xlabel=r"expert-normalised score ($\tau$)")
+    ax.legend(ax.get_lines()[:len(algos)], algos, fontsize=7, loc="lower left")  # one entry per method's line
+    figures["profiles"] = fig
+    others = [a for a in algos if a != highlight]
+    if highlight in scores and others:
+        pairs = {f"{highlight},{other}": (scores[highlight], scores[other]) for other in others}
+        prob, prob_ci = rly.get_interval_estimates(pairs, metrics.probability_of_improvement, reps=reps, random_state=rng)
+        fig, ax = plt.subplots(figsize=(4.5, 0.6 + 0.5 * len(others)))
+        plot_utils.plot_probability_of_improvement(prob, prob_ci, ax=ax)
+        figures["improvement"] = fig
+    return figures
+
+
+def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: Path) -> list[Path]:
+    """`irlbench plot curves`: one figure per task group of the suite (tasks in no group under "other", or
+    "all" without groups), only the tasks with results; returns the files written. Runs still going are left
+    out: a mean over seeds stops at the shortest seed's end, so one just started would cut its method's curve."""
+    if "status" in df.columns:
+        df = df[~df["status"].isin(UNFINISHED)]
+    present = set(df["task"])
+    groups = {g: [t for t in tasks if t in present] for g, tasks in groups.items()}
+    groups = {g: tasks for g, tasks in groups.items() if tasks}
+    grouped = {t for tasks in groups.values() for t in tasks}
+    if present - grouped:
+        groups["other" if groups else "all"] = sorted(present - grouped)
+    written: list[Path] = []
+    for group, tasks in groups.items():
+        out = base if len(groups) == 1 else base.with_name(f"{base.name}_{group}")
+        written += plot_curves(df[df["task"].isin(tasks)], out, expert_returns(tasks, df), title=f"{suite_name}: {group}")
+    return written

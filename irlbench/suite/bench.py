@@ -532,9 +532,10 @@ def write_flops_bench(methods: list[str] | None, task_name: str = "Hopper-v4") -
 
 
 def sac_based_methods() -> list[str]:
-    """Every online, non-tabular registered method but plain SAC (the reference)."""
-    return [n for n in sorted(ALGORITHMS) if n != "sac" and not ALGORITHMS[n].tabular
-            and not load_algorithm_class(n).offline]
+    """Every online, non-tabular registered method that learns from demos (so not SAC on the true reward, the
+    reference they are timed against)."""
+    return [n for n in sorted(ALGORITHMS) if not ALGORITHMS[n].tabular
+            and load_algorithm_class(n).needs_demos and not load_algorithm_class(n).offline]
 
 
 def methods_bench(methods: list[str] | None = None, task_name: str = "Hopper-v4", window: int | None = None,

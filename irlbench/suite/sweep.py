@@ -393,7 +393,7 @@ def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str |
         rate, source = run_rate(r.algo, r.task, speed, methods)
         if rate is not None:  # a zero or junk speed is unknown
             hours += steps / rate / 3600
-            if source == "sac" and r.algo != "sac":
+            if source == "sac" and load_algorithm_class(r.algo).needs_demos:  # SAC on the true reward is what was timed
                 at_sac_speed.add(r.algo)
         else:
             unknown.add(r.task)
@@ -488,10 +488,10 @@ REOPT_SUFFIX = "-reopt"  # results/<suite>-reopt/<method>/sac/<task>/seed<k>
 
 def learns_reward(algo: str) -> bool:
     """Whether a method's runs leave a reward to re-optimise: it defines `reward` (learned or implied: IQ-Learn's
-    Q - gamma V', CSIL's coherent reward, MM's cost, a discriminator's), and is not SAC itself nor tabular (the
-    grid table re-optimises tabular rewards exactly)."""
-    return (algo != "sac" and not get_algorithm_entry(algo).tabular
-            and load_algorithm_class(algo).reward is not Algorithm.reward)
+    Q - gamma V', CSIL's coherent reward, MM's cost, a discriminator's) from demos (SAC on the true reward has
+    nothing learned to re-optimise), and is not tabular (the grid table re-optimises tabular rewards exactly)."""
+    cls = load_algorithm_class(algo)
+    return cls.needs_demos and not get_algorithm_entry(algo).tabular and cls.reward is not Algorithm.reward
 
 
 def reoptimisation_runs(suite: SuiteSpec, results_root: Path) -> tuple[list[RunSpec], list[str]]:

@@ -1,0 +1,62 @@
+"""The sweep's cost estimate (irlbench/suite/sweep.py): the budget runs resolve to, what a results folder has
+done, and where its speeds were measured."""
+
+
+def test_the_cost_estimate_counts_the_budget_a_run_resolves_to():
+    """bc's YAML budget (10000 updates) and a suite's run.total_steps, not the task's default budget."""
+    from irlbench.suite import sweep
+
+    offline = sweep.estimate([sweep.RunSpec("bc", "Pendulum-v1", 0, None, {})])
+    assert offline["offline_runs"] == 1
+    assert "1 offline, whose gradient updates the hours leave out" in sweep.describe_cost(offline, 1)
+    est = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, None, {"run": {"total_steps": 1234}})])
+    assert est["env_steps"] == 1234
+
+
+def test_the_cost_estimate_leaves_out_what_the_results_folder_has_done(tmp_path):
+    """A resumed sweep's estimate: complete runs cost nothing, a partial one its rest (from its status
+    counters, else its last evaluation row), a damaged one counts in full."""
+    import json
+
+    from irlbench.run.folder import run_dir
+    from irlbench.suite import sweep
+
+    runs = [sweep.RunSpec("gail", "Pendulum-v1", seed, 1000, {}) for seed in range(4)]
+
+    def folder(seed: int):
+        path = run_dir(tmp_path, "s", "gail", "Pendulum-v1", seed)
+        path.mkdir(parents=True)
+        return path
+
+    (folder(0) / "status.json").write_text(json.dumps({"status": "complete", "progress": 1000}))
+    (folder(1) / "status.json").write_text(json.dumps({"status": "interrupted", "progress": 400}))
+    killed = folder(2)  # SIGKILLed while running: no counters, its evaluations say how far it got
+    (killed / "status.json").write_text(json.dumps({"status": "running"}))
+    (killed / "evals.csv").write_text("algo,task,seed,iteration,env_steps\ngail,Pendulum-v1,2,1,0\ngail,Pendulum-v1,2,3,250\n")
+    fresh = sweep.estimate(runs)
+    assert fresh["env_steps"] == 4000 and fresh["complete_runs"] == 0
+    assert [sweep.run_progress(r, "s", tmp_path) for r in runs] == [("complete", 0), ("partial", 400),
+                                                                    ("partial", 250), ("new", 0)]
+    left = sweep.estimate(runs, tmp_path, "s")
+    assert left["env_steps"] == 600 + 750 + 1000
+    assert left["hours"] < fresh["hours"]
+    assert "4 runs (1 complete, 2 to resume), 2,350 env steps left" in sweep.describe_cost(left, 1)
+    (folder(3) / "status.json").write_text("{not json")
+    assert sweep.run_progress(runs[3], "s", tmp_path) == ("new", 0)
+
+
+def test_the_cost_estimate_says_when_its_speeds_were_measured_on_another_machine(tmp_path, monkeypatch):
+    import irlbench.sac.runtime as runtime
+    from irlbench.suite import sweep
+
+    assert runtime.cpu_model("processor\t: 0\nmodel name\t: AMD EPYC 9B14\nflags : avx2\n") == "AMD EPYC 9B14"
+    (tmp_path / sweep.SPEED_FILE).write_text("env_steps_per_s: {Pendulum-v1: 1000.0}\nmachine: Intel Xeon 8481C\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    runs = [sweep.RunSpec("gail", "Pendulum-v1", 0, 3600, {})]
+    monkeypatch.setattr(sweep, "cpu_model", lambda: "Intel Xeon 8481C")
+    same = sweep.describe_cost(sweep.estimate(runs), 1)
+    assert "~1 min of one core at this machine's measured speed" in same and "not this machine" not in same
+    monkeypatch.setattr(sweep, "cpu_model", lambda: "AMD EPYC 9B14")
+    other = sweep.describe_cost(sweep.estimate(runs), 1)
+    assert "at the speeds measured on Intel Xeon 8481C (not this machine, AMD EPYC 9B14; `irlbench bench" in other
+

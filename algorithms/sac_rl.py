@@ -22,6 +22,7 @@ class SACRL(OnlineSAC):
     name = "sac"
     Config = SACRLConfig
     needs_demos = False                # demos, where the task has them, only set the normalisation
+    supports_discrete = True           # the backend's discrete SAC on a Discrete action space
 
     def __init__(self, cfg: SACRLConfig, ctx: Context):
         super().__init__(cfg, ctx)

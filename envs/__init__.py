@@ -28,6 +28,7 @@ DEMO_STORAGES = ("arrays", "replay")  # how a task's demo file holds its episode
 
 # the keys of a task's demo_selection rule (irlbench.data.demos.select_episodes applies them)
 SELECTION_KEYS = ("full_length", "min_return")
+ACTION_SPACES = ("box", "discrete")
 
 
 @dataclass(frozen=True)
@@ -101,11 +102,15 @@ class TaskSpec:
     expert: ExpertSpec = field(default_factory=ExpertSpec)
     obs_labels: tuple[str, ...] = ()  # names of the first observation dimensions (trajectory figures)
     paper_expert_return: float | None = None  # PIRO Table 1's expert, beside ours wherever ours is shown
+    actions: str = "box"              # the env's action space: "box" (continuous) or "discrete" (checked against the
+                                      # env by tests/test_tasks.py); methods declare which they take (supports_discrete)
 
     def __post_init__(self):
         positive(f"task {self.name}", horizon=self.horizon, total_steps=self.total_steps,
                  eval_every=self.eval_every, eval_episodes=self.eval_episodes,
                  n_expert_trajs=self.n_expert_trajs)
+        if self.actions not in ACTION_SPACES:
+            raise UserError(f"task {self.name}: actions must be one of {', '.join(ACTION_SPACES)}, got {self.actions!r}")
         unknown = sorted(set(self.demo_selection) - set(SELECTION_KEYS))
         if unknown:
             raise UserError(f"task {self.name}: demo_selection has unknown key(s) {', '.join(unknown)}; "
@@ -118,6 +123,11 @@ class TaskSpec:
     @property
     def expert_dir(self) -> Path:
         return EXPERTS_DIR / self.name
+
+    @property
+    def discrete(self) -> bool:
+        """Whether the env's actions are a Discrete space (a categorical policy's task)."""
+        return self.actions == "discrete"
 
     @property
     def tabular(self) -> bool:

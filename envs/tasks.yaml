@@ -310,6 +310,24 @@ PendulumHeavy-v1:
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 500}
   expert: {algo: sac, steps: 15000, eval_every: 2500, n_demos: 25, sac: {hidden_sizes: [256, 256], batch_size: 256, learning_starts: 1000, lr: 1.0e-3}}
 
+CartPole-v1:
+  summary: "Cart-pole balance with two discrete pushes, 500 steps, terminates on falling (cheap discrete task)"
+  actions: discrete
+  horizon: 500
+  total_steps: 20000
+  eval_every: 2000
+  eval_episodes: 10
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 1000}
+
+Acrobot-v1:
+  summary: "Two-link swing-up with three discrete torques, 500 steps, terminates at the goal height (discrete)"
+  actions: discrete
+  horizon: 500
+  total_steps: 50000
+  eval_every: 5000
+  eval_episodes: 10
+  sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 1000}
+
 LunarLanderContinuous-v3:
   summary: "Box2D lander, continuous thrust, 1000 steps, no wind (PIRO's reward-transfer source)"
   gym_id: LunarLander-v3

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from irlbench.sac.discrete import DiscreteSAC, DiscreteSACConfig
+from irlbench.sac.agent import SACConfig
+from irlbench.sac.discrete import DiscreteSAC
 
 
 def constant(net: torch.nn.Sequential, out: list[float]) -> None:
@@ -19,7 +20,7 @@ def constant(net: torch.nn.Sequential, out: list[float]) -> None:
 
 def agent(alpha: float = 0.5, gamma: float = 0.9, n_actions: int = 3, **kw) -> DiscreteSAC:
     torch.manual_seed(0)
-    return DiscreteSAC(2, n_actions, DiscreteSACConfig(hidden_sizes=(8,), alpha=alpha, gamma=gamma, **kw))
+    return DiscreteSAC(2, n_actions, SACConfig(hidden_sizes=(8,), alpha=alpha, gamma=gamma, buffer_size=100, **kw))
 
 
 def batch(n: int = 4, act: int = 1, terminated: float = 0.0) -> dict[str, torch.Tensor]:
@@ -31,8 +32,8 @@ def test_the_td_target_takes_the_exact_soft_value_over_the_actions():
     sac = agent()
     logits, q1, q2 = [0.0, math.log(2.0), math.log(3.0)], [1.0, 2.0, 3.0], [1.5, 1.0, 4.0]
     constant(sac.actor, logits)
-    constant(sac.q1_target, q1)
-    constant(sac.q2_target, q2)
+    constant(sac.critic_targets[0], q1)
+    constant(sac.critic_targets[1], q2)
     pi = np.array([1.0, 2.0, 3.0]) / 6.0
     v = float((pi * (np.minimum(q1, q2) - 0.5 * np.log(pi))).sum())
     b = batch()
@@ -42,19 +43,19 @@ def test_the_td_target_takes_the_exact_soft_value_over_the_actions():
 
 
 def test_the_critic_loss_reads_the_taken_action_and_is_zero_at_the_target():
-    sac = agent(gamma=0.0)
-    constant(sac.q1, [0.0, 1.0, 5.0])
-    constant(sac.q2, [0.0, 1.0, 7.0])
-    assert sac.critic_loss(batch(act=1), torch.ones(4)).item() == pytest.approx(0.0, abs=1e-7)  # Q(s, 1) = 1 = r
-    # action 2: both critics off by 4 and 6, loss 0.5 (4^2 + 6^2)
-    assert sac.critic_loss(batch(act=2), torch.ones(4)).item() == pytest.approx(0.5 * (16 + 36), rel=1e-6)
+    sac = agent()  # terminated batches: the target is the reward alone
+    constant(sac.critics[0], [0.0, 1.0, 5.0])
+    constant(sac.critics[1], [0.0, 1.0, 7.0])
+    assert sac.critic_loss(batch(act=1, terminated=1.0), torch.ones(4)).item() == pytest.approx(0.0, abs=1e-7)  # Q(s, 1) = 1 = r
+    # action 2: the critics off by 4 and 6, the loss the sum of their mean squares (as the continuous SAC's)
+    assert sac.critic_loss(batch(act=2, terminated=1.0), torch.ones(4)).item() == pytest.approx(16 + 36, rel=1e-6)
 
 
 def test_the_actor_loss_is_the_exact_expectation_and_its_step_moves_mass_to_the_better_action():
     sac = agent(alpha=0.2, n_actions=2)
     constant(sac.actor, [0.0, 0.0])
-    constant(sac.q1, [0.0, 1.0])
-    constant(sac.q2, [0.0, 2.0])
+    constant(sac.critics[0], [0.0, 1.0])
+    constant(sac.critics[1], [0.0, 2.0])
     obs = torch.randn(5, 2)
     loss, entropy = sac.actor_loss(obs)
     # pi = (1/2, 1/2): sum pi (alpha log pi - min Q) = 0.2 log(1/2) - 1/2
@@ -68,9 +69,9 @@ def test_the_actor_loss_is_the_exact_expectation_and_its_step_moves_mass_to_the_
 
 
 def test_the_temperature_falls_when_the_policy_is_more_random_than_its_target_and_rises_when_less():
-    assert agent(n_actions=4, target_entropy_ratio=0.5).target_entropy == pytest.approx(0.5 * math.log(4))
+    assert agent(n_actions=4).target_entropy == pytest.approx(0.98 * math.log(4))  # unset: 0.98 log |A|
     for entropy, direction in ((math.log(4), -1), (0.1, 1)):
-        sac = agent(alpha=1.0, n_actions=4, target_entropy_ratio=0.5)  # fresh: Adam's momentum would carry over
+        sac = agent(alpha=1.0, n_actions=4, target_entropy=0.5 * math.log(4))  # fresh: Adam's momentum would carry over
         before = float(sac.log_alpha.detach())
         sac.alpha_opt.zero_grad()
         sac.alpha_loss(torch.full((8,), entropy)).backward()
@@ -80,7 +81,7 @@ def test_the_temperature_falls_when_the_policy_is_more_random_than_its_target_an
 
 def test_it_learns_a_contextual_bandit_and_acts_on_batches():
     torch.manual_seed(0)
-    sac = DiscreteSAC(2, 3, DiscreteSACConfig(hidden_sizes=(32,), gamma=0.0, lr=3e-3, alpha=0.1))
+    sac = DiscreteSAC(2, 3, SACConfig(hidden_sizes=(32,), lr=3e-3, alpha=0.1, buffer_size=10))
     gen = torch.Generator().manual_seed(1)
     for _ in range(400):
         context = torch.randint(0, 2, (64,), generator=gen)
@@ -90,10 +91,10 @@ def test_it_learns_a_contextual_bandit_and_acts_on_batches():
         sac.update({"obs": obs, "next_obs": obs, "act": act[:, None].float(), "env_reward": reward,
                     "terminated": torch.ones(64)})
     assert sac.act(np.eye(2), deterministic=True).tolist() == [0, 2]
-    assert sac.act(np.array([0.0, 1.0])).shape == (1,)
+    assert sac.act(np.array([0.0, 1.0])).shape == ()      # one observation: one index, as env.step takes it
     assert set(sac.act(np.zeros((50, 2))).tolist()) <= {0, 1, 2}
 
 
 def test_fewer_than_two_actions_is_refused():
     with pytest.raises(ValueError, match="at least 2 actions"):
-        DiscreteSAC(2, 1, DiscreteSACConfig())
+        DiscreteSAC(2, 1, SACConfig(buffer_size=10))

@@ -68,8 +68,8 @@ def test_code_defaults_are_the_one_source_and_the_yaml_holds_only_deviations(alg
     base = to_plain(build_dataclass(cls.Config, dict(entry.preset), algo))
     for task in task_names():
         block = {k: v for k, v in layers.get(task, {}).items() if k not in ("sac", "run")}
-        if entry.tabular != (get_task(task).expert.algo == "exact"):
-            continue
+        if entry.tabular != (get_task(task).expert.algo == "exact") or (get_task(task).discrete and not entry.discrete):
+            continue  # tasks the method refuses
         resolved = to_plain(resolve_config(algo, task, 0).algorithm)
         assert {k: v for k, v in resolved.items() if k not in block} == {k: v for k, v in base.items() if k not in block}
         restated = [k for k in block if to_plain(build_dataclass(cls.Config, {**entry.preset, k: block[k]}, algo))[k]

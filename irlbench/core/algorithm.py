@@ -24,6 +24,7 @@ from irlbench.common.errors import UserError
 from irlbench.data.demos import ExpertDemos
 from irlbench.envs import TaskSpec, make_env
 from irlbench.sac.agent import SACConfig
+from irlbench.sac.discrete import n_discrete_actions
 
 
 @dataclass(frozen=True)
@@ -69,15 +70,20 @@ class Context:
     # the reward (irlbench.run.build.load_learned_reward, handed by the builder; None: none can be loaded)
     load_reward: Callable[[str, int, int, bool], Any] | None = None
     obs_dim: int = field(init=False)
-    act_dim: int = field(init=False)
+    act_dim: int = field(init=False)              # a Discrete space: 1 (the action's index, as buffers store it)
+    n_actions: int | None = field(init=False)     # a Discrete space's size; None for a box
     action_low: np.ndarray = field(init=False)
     action_high: np.ndarray = field(init=False)
 
     def __post_init__(self):
+        space = self.eval_env.action_space
         self.obs_dim = self.eval_env.observation_space.shape[0]
-        self.act_dim = self.eval_env.action_space.shape[0]
-        self.action_low = self.eval_env.action_space.low
-        self.action_high = self.eval_env.action_space.high
+        self.n_actions = n_discrete_actions(space)
+        if self.n_actions is None:
+            self.act_dim, self.action_low, self.action_high = space.shape[0], space.low, space.high
+        else:
+            self.act_dim = 1
+            self.action_low, self.action_high = np.zeros(1, np.float32), np.full(1, self.n_actions - 1, np.float32)
 
     @property
     def expert_demos(self) -> ExpertDemos:
@@ -160,6 +166,8 @@ class Algorithm:
     supports_lfo: ClassVar[bool] = False  # can learn from observation (`--set lfo=true`: demos without actions)
     tabular: ClassVar[bool] = False  # runs only on tasks with an exact tabular MDP (the grid world)
     needs_sim_state: ClassVar[bool] = False  # needs MuJoCo states (qpos, qvel) in the demos
+    supports_discrete: ClassVar[bool] = False  # runs on a Discrete action space (else refused there in one line,
+    discrete_refusal: ClassVar[str] = "its discrete form is not built yet"  # giving this reason)
     checkpointed: ClassVar[tuple[str, ...]] = ()  # attributes saved in checkpoints (added to the bases' names)
 
     def __init__(self, cfg, ctx: Context):

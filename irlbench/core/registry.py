@@ -25,8 +25,9 @@ if TYPE_CHECKING:  # the classes are imported lazily, when a method runs
 
 @dataclass(frozen=True)
 class AlgorithmEntry:
-    """A registered name. What the method can do (learn from observation, tabular, needs simulator states) is
-    declared on its class (Algorithm.supports_lfo, .tabular, .needs_sim_state) and read from there."""
+    """A registered name. What the method can do (learn from observation, tabular, needs simulator states, discrete
+    actions) is declared on its class (Algorithm.supports_lfo, .tabular, .needs_sim_state, .supports_discrete) and
+    read from there."""
 
     name: str
     target: str  # "module:Class"
@@ -57,6 +58,11 @@ class AlgorithmEntry:
     def needs_sim_state(self) -> bool:
         """Does it need simulator states in the demos (its class's needs_sim_state)?"""
         return bool(self.load_class().needs_sim_state)
+
+    @property
+    def discrete(self) -> bool:
+        """Does it run on a Discrete action space (its class's supports_discrete)?"""
+        return bool(self.load_class().supports_discrete)
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -132,6 +138,7 @@ def methods_markdown() -> str:
     for name in sorted(ALGORITHMS):
         e = ALGORITHMS[name]
         tags = [t for t, on in (("LfO", e.lfo), ("tabular: grid world", e.tabular), ("needs qpos/qvel demos", e.needs_sim_state),
+                                ("discrete actions too", e.discrete),
                                 (f"variant of {e.yaml_of}", e.yaml_of)) if on]
         what = e.summary.replace("|", "\\|") + (f" ({', '.join(tags)})" if tags else "")
         rows.append(f"| `{name}` | {what} | `{source_file(e)}` |")

@@ -80,6 +80,10 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
         tabular_tasks = [n for n in task_names() if get_task(n).tabular]
         raise UserError(f"{algo} is a tabular method: it runs only on tasks with an exact tabular MDP "
                         f"({', '.join(tabular_tasks)}), not on {task.name}")
+    if task.discrete and not entry.discrete and not entry.tabular:
+        takers = [n for n in registry.algorithm_names() if registry.ALGORITHMS[n].discrete]
+        raise UserError(f"{algo} does not run on a Discrete action space like {task.name}'s: {cls.discrete_refusal}; "
+                        f"methods that do: {', '.join(takers)}")
     layers = algorithm_yaml(algo, algo_yaml)
     merged = deep_merge(layers.get("default", {}), layers.get(task.name, {}), overrides or {})
     sac_values = deep_merge(task.sac, _block(merged, "sac"))

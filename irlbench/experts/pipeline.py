@@ -34,6 +34,7 @@ from irlbench.sac.networks import GaussianPolicy
 
 def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Path | None = None) -> GaussianPolicy:
     """Train (or resume training) the task's expert; returns the best policy found."""
+    _refuse_discrete(task)
     work = work or work_dir_for(task, seed)
     torch.set_num_threads(1)
     done_path = work / TRAINING_FILE
@@ -49,14 +50,19 @@ def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Pat
         return load_policy(work / "best")
 
 
+def _refuse_discrete(task: TaskSpec) -> None:
+    """The SAC and PPO experts' policies are Gaussian: a Discrete task has no expert recipe yet (refused before
+    anything is written, rather than failing inside a training)."""
+    if task.discrete and task.expert.algo not in ("exact", "tracks"):
+        raise UserError(f"{task.name} has discrete actions: the expert pipeline's SAC and PPO experts are Gaussian "
+                        f"policies, so it has no expert for it yet; methods that need no demos run there "
+                        f"(`irlbench run --algo sac --env {task.name}`)")
+
+
 def _extends(done: dict, task: TaskSpec) -> bool:
     """Whether this request asks a finished SAC training in the same folder for more steps (it resumes from the
     checkpoint beside it; a PPO training's budget also sets its schedules, so it is never extended)."""
     return done.get("algo") == task.expert.algo == "sac" and int(done.get("steps", 0)) < task.expert.steps
-
-
-
-
 
 
 def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, deterministic: bool | None = None,
@@ -66,6 +72,7 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     `rollout_only`: no training and no cache: roll the demos out again from the kept expert policy.
     `match_recipe`: cached demos count only if their expert was trained by the task's expert algo for its
     steps (`irlbench expert --algo/--steps` asked for a recipe; a run takes whatever expert is kept)."""
+    _refuse_discrete(task)
     out = Path(out) if out else task.expert_dir
     n_demos = n_demos or task.expert.n_demos
     deterministic = task.expert.deterministic_demos if deterministic is None else deterministic
@@ -109,8 +116,6 @@ def ensure_expert(task: TaskSpec, seed: int = 0, n_demos: int | None = None, det
     if out.resolve() == task.expert_dir.resolve():
         (out / WARM_START_FILE).unlink(missing_ok=True)  # the finished expert replaces its warm start
     return demos
-
-
 
 
 def _same_sac_recipe(trained: dict, task: TaskSpec) -> bool:

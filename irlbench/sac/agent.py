@@ -26,6 +26,7 @@ from irlbench.envs import env_state, restore_env_state
 from irlbench.envs.absorbing import absorbing_state, is_absorbing
 from irlbench.sac import update as sac_update
 from irlbench.sac.buffers import ReplayBuffer
+from irlbench.sac.discrete import DiscreteSAC
 from irlbench.sac.flat import FlatAdam, FlatParameters
 from irlbench.sac.networks import EnsembleQ, GaussianPolicy
 from irlbench.sac.runtime import denormals_flushed, warn_if_bf16_is_emulated
@@ -316,7 +317,15 @@ class EnvStepper:
 
 def online_agent(ctx, obs_dim: int | None = None, env=None, absorbing: bool = False,
                  actor_factory: ActorFactory | None = None) -> tuple[SAC, EnvStepper]:
-    """The SAC agent and env stepper every online method starts from (seeded from the context)."""
+    """The SAC agent and env stepper every online method starts from (seeded from the context): the discrete SAC
+    on a Discrete action space, else the continuous one."""
+    agent: Any
+    if ctx.n_actions is not None:
+        if absorbing or actor_factory is not None:
+            raise UserError("a Discrete action space takes the categorical policy of the discrete SAC: no absorbing "
+                            "states or other actor here")
+        agent = DiscreteSAC(obs_dim or ctx.obs_dim, ctx.n_actions, ctx.sac, seed=ctx.seed)
+        return agent, EnvStepper(env if env is not None else ctx.env, agent, ctx.seed)
     agent = SAC(obs_dim or ctx.obs_dim, ctx.act_dim, ctx.action_low, ctx.action_high, ctx.sac, seed=ctx.seed,
                 absorbing=absorbing, actor_factory=actor_factory)
     return agent, EnvStepper(env if env is not None else ctx.env, agent, ctx.seed, absorbing=absorbing)

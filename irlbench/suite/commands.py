@@ -91,25 +91,28 @@ def cmd_list(args: argparse.Namespace) -> int:
     if args.markdown:
         print(methods_markdown(), end="")
         return 0
-    print("Algorithms (LfO: can learn from observation, `--set lfo=true`):")
+    print("Algorithms (LfO: can learn from observation, `--set lfo=true`; discrete: runs Discrete-action tasks too;\n"
+          "tabular: runs the exact tabular tasks only):")
     for name in sorted(ALGORITHMS):
-        tag = " [LfO]" if ALGORITHMS[name].lfo else ""
-        print(f"  {name:<14} {ALGORITHMS[name].summary}{tag}")
-    print("Tasks:")
+        e = ALGORITHMS[name]
+        tags = [t for t, on in (("LfO", e.lfo), ("discrete", e.discrete), ("tabular", e.tabular)) if on]
+        print(f"  {name:<14} {e.summary}" + "".join(f" [{t}]" for t in tags))
+    print("Tasks (actions: box or discrete):")
     width = max(len(n) for n in task_names())
     for name in task_names():
         task = get_task(name)
-        print(f"  {name:<{width}} {task.summary}")
+        print(f"  {name:<{width}} {task.summary} [{task.actions}]")
         print(f"  {'':<{width}} demos: {_demo_status(task)}")
     return 0
 
 
 def _demo_status(task: TaskSpec) -> str:
-
     try:
         meta = demo_meta(task)
     except UserError as exc:
         return str(exc)
+    if meta is None and task.discrete and not task.tabular:
+        return "none (no expert recipe for discrete actions yet: methods that need no demos run here)"
     if meta is None:
         return f"none (run `irlbench expert --env {task.name}`)"
     train = meta.get("expert_training", {})

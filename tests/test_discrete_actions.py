@@ -1,0 +1,91 @@
+"""Discrete action spaces end to end: the task specs say which tasks have them, the online base trains the discrete
+SAC there, and every method either runs such a task or refuses it in one line before a run folder is written."""
+
+import numpy as np
+import pytest
+
+from irlbench.common.errors import UserError
+from irlbench.core import registry
+from irlbench.core.resolve import resolve_config
+from irlbench.envs import get_task, make_env, task_names
+from irlbench.run.build import build_algorithm
+from irlbench.run.folder import read_rows
+from irlbench.run.trainer import run_experiment
+from irlbench.sac.discrete import DiscreteSAC, n_discrete_actions
+
+CHEAP = ["Pendulum-v1", "InvertedPendulum-v4", "CartPole-v1", "Acrobot-v1", "GridWorld-v0", "LunarLanderContinuous-v3"]
+DISCRETE = [n for n in task_names() if get_task(n).discrete]
+
+
+@pytest.mark.parametrize("task", CHEAP)
+def test_a_task_declares_the_action_space_its_env_has(task):
+    spec = get_task(task)
+    assert spec.discrete == (n_discrete_actions(make_env(spec).action_space) is not None)
+
+
+def test_the_discrete_tasks_include_cartpole_and_acrobot():
+    assert {"CartPole-v1", "Acrobot-v1"} <= set(DISCRETE)
+
+
+def test_an_unknown_action_space_kind_in_a_task_spec_is_one_line():
+    from irlbench.envs import TaskSpec
+
+    with pytest.raises(UserError, match=r"^task T: actions must be one of box, discrete, got 'multi'$"):
+        TaskSpec(name="T", actions="multi")
+
+
+@pytest.mark.parametrize("algo", [n for n in registry.algorithm_names() if not registry.ALGORITHMS[n].tabular])
+def test_every_method_runs_a_discrete_task_or_refuses_it_in_one_line(algo):
+    entry = registry.ALGORITHMS[algo]
+    if entry.discrete:
+        assert resolve_config(algo, "CartPole-v1", 0).task.discrete
+        return
+    with pytest.raises(UserError) as info:
+        resolve_config(algo, "CartPole-v1", 0)
+    message = str(info.value)
+    assert "\n" not in message and f"{algo} does not run on a Discrete action space like CartPole-v1's" in message
+    assert "methods that do: sac" in message
+
+
+def test_the_online_base_builds_the_discrete_sac_on_a_discrete_task_and_acts_with_indices():
+    built = build_algorithm(resolve_config("sac", "CartPole-v1", 0))
+    agent = built.algorithm.sac
+    assert isinstance(agent, DiscreteSAC) and agent.n_actions == 2
+    assert built.algorithm.ctx.act_dim == 1 and built.algorithm.ctx.n_actions == 2
+    one = built.algorithm.act(np.zeros(4, np.float32), True)
+    assert one.shape == () and int(one) in (0, 1)
+    assert built.algorithm.act(np.zeros((3, 4), np.float32), False).shape == (3,)
+
+
+def test_sac_learns_to_balance_cartpole_and_its_run_resumes_identically(results, monkeypatch):
+    """3000 env steps (1000 random): the return rises well past the random policy's ~9 (125 here); a run stopped
+    after its second iteration resumes to the same rows."""
+    over = {"run": {"eval_every": 1000, "eval_episodes": 5, "chunk": 500, "checkpoint_every": 500}}
+    _, rows = run_experiment("sac", "CartPole-v1", 0, over, 3000, "ref", results, progress=False)
+    returns = [float(r["return_mean"]) for r in rows]
+    assert returns[0] < 20 and returns[-1] > 60, returns
+    cls = registry.load_algorithm_class("sac")
+    original, calls = cls.train_iteration, {"n": 0}
+
+    def crashing(self, max_steps):
+        calls["n"] += 1
+        if calls["n"] == 5:  # past the checkpoint at 2000 env steps
+            raise KeyboardInterrupt
+        return original(self, max_steps)
+
+    monkeypatch.setattr(cls, "train_iteration", crashing)
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment("sac", "CartPole-v1", 0, over, 3000, "crash", results, progress=False)
+    monkeypatch.setattr(cls, "train_iteration", original)
+    folder, resumed = run_experiment("sac", "CartPole-v1", 0, over, 3000, "crash", results, progress=False)
+    strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    assert [{k: v for k, v in r.items() if k != "wall_s"} for r in resumed] == strip
+    assert len(read_rows(folder / "evals.csv")) == len(rows)
+
+
+def test_the_expert_pipeline_refuses_a_discrete_task_in_one_line_before_writing(tmp_path):
+    from irlbench.experts.pipeline import ensure_expert
+
+    with pytest.raises(UserError, match=r"^CartPole-v1 has discrete actions: the expert pipeline's SAC and PPO"):
+        ensure_expert(get_task("CartPole-v1"), out=tmp_path / "expert")
+    assert not (tmp_path / "expert").exists()

@@ -318,6 +318,16 @@ CartPole-v1:
   eval_every: 2000
   eval_episodes: 10
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 1000}
+  expert:
+    # the discrete SAC on the true reward (the runs' settings), the best of its evaluations kept only if 10 more
+    # episodes confirm it. Committed: seed 1 (seeds 0 / 1 / 2 gave demos of 461.0 / 496.0 / 469.5), 25 demos
+    # 496.0 +- 12.0 (3 end before 500, shortest 446), ~1 min of training here
+    algo: sac
+    steps: 30000
+    eval_every: 2000
+    confirm_episodes: 10
+    n_demos: 25
+    target_return: 500
 
 Acrobot-v1:
   summary: "Two-link swing-up with three discrete torques, 500 steps, terminates at the goal height (discrete)"
@@ -327,6 +337,9 @@ Acrobot-v1:
   eval_every: 5000
   eval_episodes: 10
   sac: {hidden_sizes: [64, 64], lr: 1.0e-3, batch_size: 64, learning_starts: 1000}
+  # No expert yet: the discrete SAC on the true reward never reaches the goal here (-500 at every evaluation to
+  # 50k env steps with the target entropy 0.98 log 3, to 30k with 0.3 and 0.7; the random policy's first
+  # evaluation -437): the -1-per-step reward gives it nothing to learn from until an episode ends early.
 
 LunarLanderContinuous-v3:
   summary: "Box2D lander, continuous thrust, 1000 steps, no wind (PIRO's reward-transfer source)"

@@ -94,6 +94,7 @@ def test_missing_truncated_pickled_and_foreign_files(tmp_path, synthetic_demos):
 
 def test_committed_demos_load_validate_and_match_their_task():
     from irlbench.envs import make_env, task_names
+    from irlbench.sac.discrete import action_dim, n_discrete_actions
 
     found = 0
     for name in task_names():
@@ -104,7 +105,8 @@ def test_committed_demos_load_validate_and_match_their_task():
         found += 1
         demos = load_npz(path)
         env = make_env(task)
-        demos.check_task(name, env.observation_space.shape[0], env.action_space.shape[0])
+        demos.check_task(name, env.observation_space.shape[0], action_dim(env.action_space),
+                         n_actions=n_discrete_actions(env.action_space))
         m = demos.meta
         assert m["task"] == name and m["n_episodes"] == demos.n_episodes
         assert m["expert_return_mean"] == pytest.approx(float(demos.episode_returns().mean()), rel=1e-4)

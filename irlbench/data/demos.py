@@ -187,9 +187,10 @@ class ExpertDemos:
                 raise UserError(f"{source}: {name} must be finite with one row per observation ({t + n})")
 
     def check_task(self, task_name: str, obs_dim: int, act_dim: int, source: str = "demos",
-                   env_id: str | None = None, env_kwargs: dict | None = None) -> None:
+                   env_id: str | None = None, env_kwargs: dict | None = None, n_actions: int | None = None) -> None:
         """The demos must come from this task (a Minari dataset: from its environment, version included) and
-        fit its spaces; engine mismatches are loud."""
+        fit its spaces (a Discrete task's, `n_actions`: one column of whole indices 0..n-1); engine mismatches
+        are loud."""
         demo_task = self.meta.get("task")
         if demo_task is not None and demo_task != task_name:
             raise UserError(f"{source}: demos were recorded on task {demo_task!r}, not {task_name!r}")
@@ -212,6 +213,12 @@ class ExpertDemos:
             raise UserError(f"{source}: observations have dim {self.observations.shape[1]}, task {task_name} has {obs_dim}")
         if self.actions is not None and self.actions.shape[1] != act_dim:
             raise UserError(f"{source}: actions have dim {self.actions.shape[1]}, task {task_name} has {act_dim}")
+        if n_actions is not None and self.actions is not None and len(self.actions):
+            index = self.actions[:, 0]
+            if not (np.array_equal(index, np.round(index)) and index.min() >= 0 and index.max() < n_actions):
+                raise UserError(f"{source}: actions must be indices 0..{n_actions - 1} of task {task_name}'s "
+                                f"{n_actions} discrete actions; found values {index.min():g}..{index.max():g}"
+                                + ("" if np.array_equal(index, np.round(index)) else ", not all whole"))
         recorded = self.meta.get("versions", {}).get("mujoco")
         if recorded:
             import mujoco

@@ -11,19 +11,22 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from irlbench.common.errors import UserError, one_line
 from irlbench.common.files import atomic_write, write_json
 from irlbench.envs import get_task, make_env
 from irlbench.envs.maze_walker import MazeWalkerExpert
+from irlbench.sac.discrete import CategoricalPolicy
 from irlbench.sac.networks import GaussianPolicy
 
 POLICY_FILE, POLICY_META_FILE = "policy.pt", "policy.json"
 
 
 def save_policy(policy, folder: Path) -> None:
-    """A GaussianPolicy's weights and architecture; a MazeWalkerExpert's walker, marked with its maze task."""
+    """A GaussianPolicy's or CategoricalPolicy's weights and architecture; a MazeWalkerExpert's walker, marked with
+    its maze task."""
     folder.mkdir(parents=True, exist_ok=True)
     if isinstance(policy, MazeWalkerExpert):
         policy, arch = policy.walker, {**policy.walker.arch, "maze_walker_task": policy.task_name}
@@ -34,15 +37,18 @@ def save_policy(policy, folder: Path) -> None:
 
 
 def load_policy(folder: Path):
-    """The expert policy kept in `folder`: a GaussianPolicy, or for maze_walker experts the planner steering
-    one (MazeWalkerExpert, called the same way)."""
+    """The expert policy kept in `folder`: a GaussianPolicy, a CategoricalPolicy (a Discrete task's expert; its
+    architecture says kind: categorical), or for maze_walker experts the planner steering a GaussianPolicy
+    (MazeWalkerExpert, called the same way)."""
     folder = Path(folder)
     if not (folder / POLICY_FILE).exists():
         raise UserError(f"no expert policy in {folder}; train one with `irlbench expert --env <task>`")
     try:
         arch = json.loads((folder / POLICY_META_FILE).read_text())
         maze_task = arch.pop("maze_walker_task", None)
-        policy = GaussianPolicy(**{**arch, "hidden_sizes": tuple(arch["hidden_sizes"])})
+        kind = arch.pop("kind", "gaussian")
+        network = {"gaussian": GaussianPolicy, "categorical": CategoricalPolicy}[kind]
+        policy = network(**{**arch, "hidden_sizes": tuple(arch["hidden_sizes"])})
     except Exception as exc:
         raise UserError(f"{folder / POLICY_META_FILE}: not an expert policy's architecture ({one_line(exc)[:120]})") from None
     try:  # weights_only: a file holding pickled objects is refused, never unpickled
@@ -68,6 +74,8 @@ def policy_step_fn(policy, seed: int = 0):
         walker_step = policy_step_fn(policy.walker, seed)
         return lambda obs, deterministic: walker_step(policy.walker_obs(obs), deterministic)
     generator = torch.Generator().manual_seed(seed)
+    if isinstance(policy, CategoricalPolicy):
+        return _categorical_step_fn(policy, generator)
     squash = policy.arch["squash"]
 
     def to_env(u: torch.Tensor) -> torch.Tensor:
@@ -86,6 +94,20 @@ def policy_step_fn(policy, seed: int = 0):
     return step
 
 
+def _categorical_step_fn(policy: CategoricalPolicy, generator: torch.Generator):
+    """step(obs, deterministic) -> (action index, record) for a categorical expert: the record's mean action is the
+    most probable one, its sampled action one drawn from pi (each a one-column index); there is no raw mean."""
+
+    @torch.inference_mode()
+    def step(obs, deterministic: bool):
+        x = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)
+        best, drawn = policy.choose(x, True)[0], policy.choose(x, False, generator)[0]
+        record = {"mean_actions": np.array([best], np.float32), "sampled_actions": np.array([drawn], np.float32)}
+        return np.int64(best if deterministic else drawn), record
+
+    return step
+
+
 def policy_act_fn(policy, seed: int = 0):
     """act(obs, deterministic) -> action for a kept expert policy (see load_policy)."""
     step = policy_step_fn(policy, seed)
@@ -96,4 +118,6 @@ def raw_mean_space(policy) -> str:
     """What a policy's `raw_means` record holds (said in the demos' metadata)."""
     if isinstance(policy, MazeWalkerExpert):
         policy = policy.walker
+    if isinstance(policy, CategoricalPolicy):
+        return "none"
     return "tanh_preimage" if policy.arch["squash"] else "unclipped_env_units"

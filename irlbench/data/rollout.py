@@ -13,6 +13,7 @@ from irlbench.common.errors import UserError
 from irlbench.common.files import atomic_write, cache_dir
 from irlbench.data.demos import ExpertDemos
 from irlbench.envs import TaskSpec, get_task, make_env, sim_state
+from irlbench.sac.discrete import action_dim
 
 
 # -- demonstrations --------------------------------------------------------------------------
@@ -55,7 +56,8 @@ def rollout_demos(act, task: TaskSpec, n: int, seed: int, deterministic: bool) -
         qpos_l.extend(qp)
         qvel_l.extend(qv)
         lengths.append(steps)
-    return ExpertDemos(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32), np.asarray(rew_l, np.float32),
+    actions = np.asarray(act_l, np.float32).reshape(len(act_l), -1)  # a Discrete task's indices: one column
+    return ExpertDemos(np.asarray(obs_l, np.float32), actions, np.asarray(rew_l, np.float32),
                        np.asarray(term_l, bool), np.asarray(trunc_l, bool), np.asarray(lengths, np.int64),
                        np.asarray(qpos_l) if has_state else None, np.asarray(qvel_l) if has_state else None,
                        mean_actions=_record(records, "mean_actions"), sampled_actions=_record(records, "sampled_actions"),
@@ -114,7 +116,7 @@ def _check_replay_actions(demos: ExpertDemos, task: TaskSpec, source: str) -> No
     """The stored actions fit the task's action space and the episodes' lengths, so that a bad file is named
     here and not by the simulator halfway through the replay."""
     env = make_env(task)
-    act_dim = env.action_space.shape[0]
+    act_dim = action_dim(env.action_space)
     env.close()
     actions, expected = np.asarray(demos.actions), int(np.sum(demos.episode_lengths))
     if actions.ndim != 2 or actions.shape[1] != act_dim or len(actions) != expected:

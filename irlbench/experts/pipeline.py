@@ -51,12 +51,11 @@ def train_expert(task: TaskSpec, seed: int = 0, progress: bool = True, work: Pat
 
 
 def _refuse_discrete(task: TaskSpec) -> None:
-    """The SAC and PPO experts' policies are Gaussian: a Discrete task has no expert recipe yet (refused before
-    anything is written, rather than failing inside a training)."""
-    if task.discrete and task.expert.algo not in ("exact", "tracks"):
-        raise UserError(f"{task.name} has discrete actions: the expert pipeline's SAC and PPO experts are Gaussian "
-                        f"policies, so it has no expert for it yet; methods that need no demos run there "
-                        f"(`irlbench run --algo sac --env {task.name}`)")
+    """A Discrete task's expert is the discrete SAC: the PPO expert's policy is Gaussian (refused before anything
+    is written, rather than failing inside a training)."""
+    if task.discrete and task.expert.algo not in ("sac", "exact", "tracks"):
+        raise UserError(f"{task.name} has discrete actions: its expert trains with the discrete SAC (expert algo "
+                        f"sac, `irlbench expert --env {task.name} --algo sac`), not {task.expert.algo}")
 
 
 def _extends(done: dict, task: TaskSpec) -> bool:

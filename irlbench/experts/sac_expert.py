@@ -19,7 +19,7 @@ from irlbench.data.evaluate import EVAL_SEED_BASE, evaluate, lockstep_envs
 from irlbench.data.policy_file import POLICY_FILE, save_policy
 from irlbench.envs import TaskSpec, make_env
 from irlbench.experts.training import _progress, _report, expert_sac_config, load_training_state, work_dir_for
-from irlbench.sac.agent import SAC, EnvStepper, SACConfig
+from irlbench.sac.agent import SAC, EnvStepper, SACConfig, agent_for_env
 
 WARM_START_FILE = "sac_warm_start.pt"  # an unfinished SAC expert's weights, no replay buffer (~3 MB; committable)
 
@@ -172,8 +172,7 @@ def _train_sac(task: TaskSpec, seed: int, work: Path, progress: bool) -> dict:
     spec = task.expert
     cfg = expert_sac_config(task)
     env, eval_env = make_env(task), make_env(task)
-    agent = SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
-                env.action_space.high, cfg, seed=seed)
+    agent = agent_for_env(env, cfg, seed)  # the discrete SAC on a Discrete task
     stepper = EnvStepper(env, agent, seed)
     ckpt_path, warm_path = work / "checkpoint.pt", task.expert_dir / WARM_START_FILE
     history, best, wall, warm, confirm, changes = [], {"return": -np.inf}, 0.0, [], spec.confirm_episodes, []

@@ -31,6 +31,7 @@ from irlbench.envs import make_env
 from irlbench.experts.pipeline import ensure_expert
 from irlbench.run.folder import RunFolder
 from irlbench.run.scalars import require_tensorboard
+from irlbench.sac.discrete import action_dim, n_discrete_actions
 
 
 @dataclass
@@ -54,8 +55,9 @@ def run_demos(cfg: ResolvedConfig, source: str, env) -> ExpertDemos:
     """The demos a run of `cfg` is handed from `source`: checked against the task, the actions its settings ask
     for (none for learning from observation), the task's demo_selection applied, cut to n_expert_trajs."""
     demos = load_demos(source)
-    demos.check_task(cfg.task.name, env.observation_space.shape[0], env.action_space.shape[0], source,
-                     env_id=cfg.task.env_id, env_kwargs=dict(cfg.task.env_kwargs))
+    demos.check_task(cfg.task.name, env.observation_space.shape[0], action_dim(env.action_space), source,
+                     env_id=cfg.task.env_id, env_kwargs=dict(cfg.task.env_kwargs),
+                     n_actions=n_discrete_actions(env.action_space))
     if getattr(cfg.algorithm, "lfo", False):
         demos = demos.without_actions()  # learning from observation: the method never sees an action
     elif demos.actions is None:

@@ -26,7 +26,7 @@ from irlbench.envs import env_state, restore_env_state
 from irlbench.envs.absorbing import absorbing_state, is_absorbing
 from irlbench.sac import update as sac_update
 from irlbench.sac.buffers import ReplayBuffer
-from irlbench.sac.discrete import DiscreteSAC
+from irlbench.sac.discrete import DiscreteSAC, n_discrete_actions
 from irlbench.sac.flat import FlatAdam, FlatParameters
 from irlbench.sac.networks import EnsembleQ, GaussianPolicy
 from irlbench.sac.runtime import denormals_flushed, warn_if_bf16_is_emulated
@@ -313,6 +313,15 @@ class EnvStepper:
         self.env.reset(seed=0)  # gymnasium requires a reset before stepping; the state below replaces it
         restore_env_state(self.env, state["env"])
         self.obs = state["obs"].numpy().astype(self.env.observation_space.dtype)
+
+
+def agent_for_env(env, cfg: SACConfig, seed: int) -> Any:
+    """A fresh agent for env's spaces: the discrete SAC on a Discrete action space, else the continuous one."""
+    n_actions = n_discrete_actions(env.action_space)
+    if n_actions is not None:
+        return DiscreteSAC(env.observation_space.shape[0], n_actions, cfg, seed=seed)
+    return SAC(env.observation_space.shape[0], env.action_space.shape[0], env.action_space.low,
+               env.action_space.high, cfg, seed=seed)
 
 
 def online_agent(ctx, obs_dim: int | None = None, env=None, absorbing: bool = False,

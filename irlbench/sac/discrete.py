@@ -40,6 +40,11 @@ TARGET_ENTROPY_RATIO = 0.98  # H_target = 0.98 log |A| (Christodoulou 2019, sec.
 RewardFn = Callable[[dict[str, torch.Tensor]], torch.Tensor]
 
 
+def action_dim(space) -> int:
+    """The width of an action as buffers and demo files store it: a box's dimension, 1 (the index) for Discrete."""
+    return 1 if n_discrete_actions(space) is not None else int(space.shape[0])
+
+
 def n_discrete_actions(space) -> int | None:
     """The number of actions of a gymnasium Discrete space (starting at 0), None for any other space."""
     if isinstance(space, gym.spaces.Discrete):
@@ -67,6 +72,11 @@ class CategoricalPolicy(nn.Module):
     def log_prob(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """log pi(a|s) of stored actions (one float column of indices), (batch,)."""
         return self(obs).gather(1, action_index(act)[:, None])[:, 0]
+
+    def entropy_estimate(self, obs: torch.Tensor) -> torch.Tensor:
+        """H(pi(.|s)) per state, exact over the actions (the Gaussian policy's counterpart is an estimate)."""
+        log_probs = self(obs)
+        return -(log_probs.exp() * log_probs).sum(-1)
 
     def choose(self, obs: torch.Tensor, deterministic: bool, generator: torch.Generator | None = None) -> torch.Tensor:
         """Action indices for a batch: the most probable, or sampled from pi."""

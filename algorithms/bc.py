@@ -16,6 +16,11 @@ tables/table1.yaml gives BC that: [32, 32] tanh, init_log_std 0, orthogonal_init
 50000 epochs over the 1 demo at batch 100 are its 500k updates. The reference evaluates 20 episodes; irlbench's
 evaluator its own (run.eval_episodes).
 
+On a Discrete task the policy is categorical (irlbench.sac.discrete.CategoricalPolicy: the same widths and
+activation, logits over the actions) and the loss the same with its exact log pi(a|s) and entropy: imitation's
+BC on a Discrete space (SB3's categorical distribution); orthogonal_init gives its logits layer gain 0.01 as SB3
+gives its action net.
+
 Reference budget: the PIRO authors' BC ran 50000 epochs over its 1 demo at batch 100, 500k updates
 (tables/table1.yaml's BC budget); bc.yaml's own budgets are 10k updates (Hopper 50k).
 """
@@ -30,6 +35,7 @@ import torch
 
 from irlbench.common.seeding import torch_generator
 from irlbench.core.algorithm import Algorithm, Context, IterationInfo
+from irlbench.sac.discrete import CategoricalPolicy
 from irlbench.sac.networks import GaussianPolicy
 
 
@@ -46,18 +52,21 @@ class BCConfig:
     orthogonal_init: bool = False   # SB3 ActorCriticPolicy's init (imitation's default BC policy): see sb3_init
 
 
-def sb3_init(policy: GaussianPolicy) -> None:
+def sb3_init(policy: GaussianPolicy | CategoricalPolicy) -> None:
     """SB3's ActorCriticPolicy initialisation (ortho_init): orthogonal weights with gain sqrt(2) in the hidden
-    layers and 0.01 on the action mean head, zero biases."""
-    for layer in policy.trunk:
-        if isinstance(layer, torch.nn.Linear):
-            torch.nn.init.orthogonal_(layer.weight, gain=2 ** 0.5)
-            torch.nn.init.zeros_(layer.bias)
-    torch.nn.init.orthogonal_(policy.mean_head.weight, gain=0.01)
-    torch.nn.init.zeros_(policy.mean_head.bias)
+    layers and 0.01 on the action head (the Gaussian's mean, the categorical's logits), zero biases."""
+    if isinstance(policy, CategoricalPolicy):
+        *hidden, head = [m for m in policy.logits if isinstance(m, torch.nn.Linear)]
+    else:
+        hidden, head = [m for m in policy.trunk if isinstance(m, torch.nn.Linear)], policy.mean_head
+    for layer in hidden:
+        torch.nn.init.orthogonal_(layer.weight, gain=2 ** 0.5)
+        torch.nn.init.zeros_(layer.bias)
+    torch.nn.init.orthogonal_(head.weight, gain=0.01)
+    torch.nn.init.zeros_(head.bias)
 
 
-def bc_loss(policy: GaussianPolicy, obs: torch.Tensor, act: torch.Tensor, ent_weight: float,
+def bc_loss(policy: GaussianPolicy | CategoricalPolicy, obs: torch.Tensor, act: torch.Tensor, ent_weight: float,
             l2_weight: float) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     nll = -policy.log_prob(obs, act).mean()
     entropy = policy.entropy_estimate(obs).mean()
@@ -71,13 +80,16 @@ class BC(Algorithm):
     batch_act = True  # the policy network acts on a batch of observations
     Config = BCConfig
     offline = True
+    supports_discrete = True  # a categorical policy on a Discrete task
     checkpointed: ClassVar[tuple[str, ...]] = ("policy", "opt", "generator", "updates")
 
     def __init__(self, cfg: BCConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        self.policy = GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
-                                     state_dependent_std=False, action_low=ctx.action_low,
-                                     action_high=ctx.action_high, init_log_std=cfg.init_log_std)
+        self.policy: GaussianPolicy | CategoricalPolicy = (
+            CategoricalPolicy(ctx.obs_dim, ctx.n_actions, cfg.hidden_sizes, cfg.activation) if ctx.n_actions
+            else GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
+                                state_dependent_std=False, action_low=ctx.action_low, action_high=ctx.action_high,
+                                init_log_std=cfg.init_log_std))
         if cfg.orthogonal_init:
             sb3_init(self.policy)
         self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
@@ -102,5 +114,8 @@ class BC(Algorithm):
 
     @torch.inference_mode()
     def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        if isinstance(self.policy, CategoricalPolicy):  # an index per observation (a 0-d array for one)
+            index = self.policy.choose(torch.as_tensor(np.atleast_2d(obs), dtype=torch.float32), deterministic)
+            return index.numpy() if np.ndim(obs) > 1 else index.numpy()[0]
         a, _ = self.policy(torch.as_tensor(obs, dtype=torch.float32), deterministic=deterministic, with_log_prob=False)
         return a.numpy()

@@ -44,7 +44,8 @@ def test_every_method_runs_a_discrete_task_or_refuses_it_in_one_line(algo):
         resolve_config(algo, "CartPole-v1", 0)
     message = str(info.value)
     assert "\n" not in message and f"{algo} does not run on a Discrete action space like CartPole-v1's" in message
-    assert "methods that do: sac" in message
+    takers = [n for n in registry.algorithm_names() if registry.ALGORITHMS[n].discrete]
+    assert message.endswith(f"methods that do: {', '.join(takers)}") and {"bc", "sac"} <= set(takers)
 
 
 def test_the_online_base_builds_the_discrete_sac_on_a_discrete_task_and_acts_with_indices():
@@ -83,9 +84,51 @@ def test_sac_learns_to_balance_cartpole_and_its_run_resumes_identically(results,
     assert len(read_rows(folder / "evals.csv")) == len(rows)
 
 
-def test_the_expert_pipeline_refuses_a_discrete_task_in_one_line_before_writing(tmp_path):
+def test_the_expert_pipeline_refuses_a_ppo_expert_for_a_discrete_task_in_one_line_before_writing(tmp_path):
+    from dataclasses import replace
+
     from irlbench.experts.pipeline import ensure_expert
 
-    with pytest.raises(UserError, match=r"^CartPole-v1 has discrete actions: the expert pipeline's SAC and PPO"):
-        ensure_expert(get_task("CartPole-v1"), out=tmp_path / "expert")
+    task = get_task("CartPole-v1")
+    ppo = replace(task, expert=replace(task.expert, algo="ppo"))
+    with pytest.raises(UserError, match=r"^CartPole-v1 has discrete actions: its expert trains with the discrete SAC"):
+        ensure_expert(ppo, out=tmp_path / "expert")
     assert not (tmp_path / "expert").exists()
+
+
+def test_the_committed_cartpole_expert_is_a_categorical_policy_whose_demos_hold_indices():
+    from irlbench.data.files import load_demos
+    from irlbench.data.policy_file import load_policy
+    from irlbench.sac.discrete import CategoricalPolicy
+
+    task = get_task("CartPole-v1")
+    demos = load_demos(str(task.expert_dir / "demos.npz"))
+    assert isinstance(load_policy(task.expert_dir), CategoricalPolicy)
+    assert demos.actions.shape[1] == 1 and set(np.unique(demos.actions)) <= {0.0, 1.0}
+    assert demos.meta["expert_return_mean"] > 450
+
+
+def test_demos_with_an_action_outside_the_discrete_space_are_refused_in_one_line():
+    from irlbench.data.files import load_demos
+
+    demos = load_demos(str(get_task("CartPole-v1").expert_dir / "demos.npz"))
+    demos.actions[3, 0] = 2.0
+    with pytest.raises(UserError, match=r"actions must be indices 0\.\.1 of task CartPole-v1's 2 discrete actions; "
+                                        r"found values 0\.\.2$"):
+        demos.check_task("CartPole-v1", 4, 1, n_actions=2)
+    demos.actions[3, 0] = 0.5
+    with pytest.raises(UserError, match=r"not all whole$"):
+        demos.check_task("CartPole-v1", 4, 1, n_actions=2)
+
+
+def test_gail_reads_a_discrete_action_one_hot_beside_the_state():
+    import torch
+
+    gail = build_algorithm(resolve_config("gail", "CartPole-v1", 0)).algorithm
+    assert isinstance(gail.sac, DiscreteSAC) and gail.action_width == 2
+    batch = {"obs": torch.zeros(3, 4), "act": torch.tensor([[0.0], [1.0], [1.0]]), "next_obs": torch.zeros(3, 4)}
+    x = gail.disc_input(batch)
+    assert x.shape == (3, 6) and x[:, 4:].tolist() == [[1.0, 0.0], [0.0, 1.0], [0.0, 1.0]]
+    assert gail.policy_reward(batch).shape == (3,)
+    info = gail.train_iteration(1200)  # past learning_starts: the discrete SAC steps on GAIL's reward
+    assert info.updates > 0 and "disc_loss" in info.metrics

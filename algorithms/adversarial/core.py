@@ -99,7 +99,7 @@ class AdversarialImitation(OnlineSAC):
     disc_module_names: tuple[str, ...] = ("disc",)  # its networks (checkpointed)
 
     def build_discriminator(self) -> None:
-        second = self.obs_dim if self.cfg.lfo else self.ctx.act_dim
+        second = self.obs_dim if self.cfg.lfo else self.action_width
         width = self.obs_dim + second
         self.disc = mlp([width, *self.cfg.disc_hidden_sizes, 1], self.cfg.disc_activation)
         self.disc_norm = RunningNorm(width) if self.cfg.disc_input_norm else None
@@ -116,8 +116,8 @@ class AdversarialImitation(OnlineSAC):
         return self.disc.parameters()
 
     def disc_input(self, b: dict) -> torch.Tensor:
-        """(s, a), or (s, s') when learning from observation."""
-        return torch.cat([b["obs"], b["next_obs"] if self.cfg.lfo else b["act"]], -1)
+        """(s, a) (a one-hot on a Discrete task), or (s, s') when learning from observation."""
+        return torch.cat([b["obs"], b["next_obs"] if self.cfg.lfo else self.action_features(b["act"])], -1)
 
     def logits(self, b: dict) -> torch.Tensor:
         return self.disc(self.disc_input(b)).squeeze(-1)

@@ -19,6 +19,9 @@ Deviations from the reference (imitation's gail.py): SAC instead of PPO as the p
 shared backend), with its discriminator schedule (disc_every / disc_steps / agent_window, on the replay buffer's
 recent rows, where imitation trains on each PPO rollout).
 
+On a Discrete task the discriminator reads (s, one-hot a) and the policy step is the backend's discrete SAC
+(imitation's GAIL on a Discrete space one-hot encodes the action the same way, its preprocess_obs).
+
 Reference budget: imitation's GAIL on PPO; the PIRO authors' harness (PolynomialTime/PIRO
 baselines/GAIL/configs/gail_*.yml) ran 2.1M env steps on Hopper and 4.2M on the other MuJoCo tasks. irlbench runs
 every method at the task's budget (1M on MuJoCo), so the paper's GAIL rows are at 2-4x ours.
@@ -41,3 +44,4 @@ class GAIL(AdversarialImitation):
     name = "gail"
     Config = GAILConfig
     supports_lfo = True  # lfo=true: the discriminator sees (s, s') pairs
+    supports_discrete = True  # D(s, one-hot a) with the discrete SAC as the policy step

@@ -20,6 +20,7 @@ import torch
 
 from irlbench.core.algorithm import Algorithm, Context, IterationInfo
 from irlbench.sac.agent import ActorFactory, online_agent
+from irlbench.sac.discrete import one_hot_actions
 
 
 class OnlineSAC(Algorithm):
@@ -54,6 +55,17 @@ class OnlineSAC(Algorithm):
     def agent_obs(self, obs: np.ndarray) -> np.ndarray:
         """An env observation as the agent sees it."""
         return obs
+
+    # -- actions as a learned function of (s, a) reads them -------------------------------------
+    @property
+    def action_width(self) -> int:
+        """The width of action_features: the action dimension, or a Discrete space's number of actions."""
+        return self.ctx.n_actions or self.ctx.act_dim
+
+    def action_features(self, act: torch.Tensor) -> torch.Tensor:
+        """Stored actions as a reward or discriminator on (s, a) reads them: as they are, or one-hot on a Discrete
+        task (the buffer holds the index)."""
+        return act if self.ctx.n_actions is None else one_hot_actions(act, self.ctx.n_actions)
 
     # -- the shared loop -----------------------------------------------------------------------
     def train_iteration(self, max_steps: int) -> IterationInfo:

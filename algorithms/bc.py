@@ -66,6 +66,27 @@ def sb3_init(policy: GaussianPolicy | CategoricalPolicy) -> None:
     torch.nn.init.zeros_(head.bias)
 
 
+def cloning_policy(ctx: Context, hidden_sizes: tuple[int, ...], activation: str,
+                   init_log_std: float) -> GaussianPolicy | CategoricalPolicy:
+    """The policy BC and DAgger fit: categorical on a Discrete task, else an unsquashed Gaussian with a
+    state-independent log-std whose actions are clipped to the bounds."""
+    if ctx.n_actions:
+        return CategoricalPolicy(ctx.obs_dim, ctx.n_actions, hidden_sizes, activation)
+    return GaussianPolicy(ctx.obs_dim, ctx.act_dim, hidden_sizes, activation, squash=False, state_dependent_std=False,
+                          action_low=ctx.action_low, action_high=ctx.action_high, init_log_std=init_log_std)
+
+
+@torch.inference_mode()
+def policy_action(policy: GaussianPolicy | CategoricalPolicy, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+    """A policy's action for one observation or a batch: a Discrete task's index (a 0-d array for one), else the
+    Gaussian's (mean when deterministic)."""
+    if isinstance(policy, CategoricalPolicy):
+        index = policy.choose(torch.as_tensor(np.atleast_2d(obs), dtype=torch.float32), deterministic)
+        return index.numpy() if np.ndim(obs) > 1 else index.numpy()[0]
+    a, _ = policy(torch.as_tensor(obs, dtype=torch.float32), deterministic=deterministic, with_log_prob=False)
+    return a.numpy()
+
+
 def bc_loss(policy: GaussianPolicy | CategoricalPolicy, obs: torch.Tensor, act: torch.Tensor, ent_weight: float,
             l2_weight: float) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     nll = -policy.log_prob(obs, act).mean()
@@ -85,11 +106,7 @@ class BC(Algorithm):
 
     def __init__(self, cfg: BCConfig, ctx: Context):
         super().__init__(cfg, ctx)
-        self.policy: GaussianPolicy | CategoricalPolicy = (
-            CategoricalPolicy(ctx.obs_dim, ctx.n_actions, cfg.hidden_sizes, cfg.activation) if ctx.n_actions
-            else GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
-                                state_dependent_std=False, action_low=ctx.action_low, action_high=ctx.action_high,
-                                init_log_std=cfg.init_log_std))
+        self.policy = cloning_policy(ctx, cfg.hidden_sizes, cfg.activation, cfg.init_log_std)
         if cfg.orthogonal_init:
             sb3_init(self.policy)
         self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
@@ -112,10 +129,5 @@ class BC(Algorithm):
         self.updates += n
         return IterationInfo(steps=n, updates=n, metrics={k: float(v) / n for k, v in totals.items()})
 
-    @torch.inference_mode()
     def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
-        if isinstance(self.policy, CategoricalPolicy):  # an index per observation (a 0-d array for one)
-            index = self.policy.choose(torch.as_tensor(np.atleast_2d(obs), dtype=torch.float32), deterministic)
-            return index.numpy() if np.ndim(obs) > 1 else index.numpy()[0]
-        a, _ = self.policy(torch.as_tensor(obs, dtype=torch.float32), deterministic=deterministic, with_log_prob=False)
-        return a.numpy()
+        return policy_action(self.policy, obs, deterministic)

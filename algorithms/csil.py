@@ -136,6 +136,8 @@ def _unstack(params: torch.Tensor) -> Params:
 class CSIL(OnlineSAC):
     name = "csil"
     Config = CSILConfig
+    discrete_refusal = ("its coherent reward is the log-ratio of a stationary Gaussian policy to its prior over a "
+                        "continuous action box (the reference defines no categorical form)")
     checkpointed: ClassVar[tuple[str, ...]] = ("gen", "bc_policy", "reward_policy", "reward_opt")
 
     def __init__(self, cfg: CSILConfig, ctx: Context):

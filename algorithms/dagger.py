@@ -18,13 +18,12 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from irlbench.algorithms.bc import bc_loss
+from irlbench.algorithms.bc import bc_loss, cloning_policy, policy_action
 from irlbench.common.errors import UserError
 from irlbench.common.seeding import numpy_generator, torch_generator
 from irlbench.core.algorithm import Algorithm, Context, IterationInfo
 from irlbench.data.policy_file import load_policy
 from irlbench.envs import env_state, restore_env_state
-from irlbench.sac.networks import GaussianPolicy
 
 
 @dataclass(frozen=True)
@@ -55,6 +54,7 @@ def beta(cfg: DAggerConfig, round_index: int) -> float:
 
 class DAgger(Algorithm):
     name = "dagger"
+    supports_discrete = True  # BC's categorical policy and likelihood, the categorical expert's argmax as labels
     batch_act = True  # the policy network acts on a batch of observations
     Config = DAggerConfig
     checkpointed: ClassVar[tuple[str, ...]] = ("policy", "opt", "obs", "labels", "gen", "rounds", "rng", "env_obs")
@@ -63,9 +63,7 @@ class DAgger(Algorithm):
         super().__init__(cfg, ctx)
 
         self.expert = load_policy(ctx.task.expert_dir)
-        self.policy = GaussianPolicy(ctx.obs_dim, ctx.act_dim, cfg.hidden_sizes, cfg.activation, squash=False,
-                                     state_dependent_std=False, action_low=ctx.action_low,
-                                     action_high=ctx.action_high, init_log_std=cfg.init_log_std)
+        self.policy = cloning_policy(ctx, cfg.hidden_sizes, cfg.activation, cfg.init_log_std)
         self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
         t = ctx.expert_demos.transitions()
         self.obs = [torch.as_tensor(t["obs"])]
@@ -75,10 +73,8 @@ class DAgger(Algorithm):
         self.rounds = 0
         self.env_obs, _ = ctx.env.reset(seed=ctx.seed)
 
-    @torch.inference_mode()
     def _expert_action(self, obs: np.ndarray) -> np.ndarray:
-        a, _ = self.expert(torch.as_tensor(obs, dtype=torch.float32), deterministic=True, with_log_prob=False)
-        return a.numpy()
+        return policy_action(self.expert, obs, deterministic=True)
 
     def _collect(self, n: int) -> None:
         b = beta(self.cfg, self.rounds)
@@ -92,7 +88,7 @@ class DAgger(Algorithm):
             if terminated or truncated:
                 self.env_obs, _ = self.ctx.env.reset()
         self.obs.append(torch.as_tensor(np.asarray(obs_l), dtype=torch.float32))
-        self.labels.append(torch.as_tensor(np.asarray(lab_l), dtype=torch.float32))
+        self.labels.append(torch.as_tensor(np.asarray(lab_l).reshape(n, -1), dtype=torch.float32))  # indices: 1 column
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         n = min(self.cfg.round_steps, max_steps)
@@ -108,10 +104,8 @@ class DAgger(Algorithm):
         self.rounds += 1
         return IterationInfo(steps=n, env_steps=n, updates=self.cfg.bc_updates, metrics=metrics)
 
-    @torch.inference_mode()
     def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
-        a, _ = self.policy(torch.as_tensor(obs, dtype=torch.float32), deterministic=deterministic, with_log_prob=False)
-        return a.numpy()
+        return policy_action(self.policy, obs, deterministic)
 
     def state_dict(self) -> dict:
         """The checkpointed attributes and the env mid-episode (DAgger steps the training env itself)."""

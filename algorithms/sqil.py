@@ -34,6 +34,7 @@ class SQILConfig:
 
 class SQIL(OnlineSAC):
     name = "sqil"
+    supports_discrete = True  # its paper's own setting (soft Q-learning on Atari): here the discrete SAC's soft Q
     Config = SQILConfig
     checkpointed: ClassVar[tuple[str, ...]] = ("gen",)
 

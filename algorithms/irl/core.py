@@ -26,6 +26,7 @@ from irlbench.core.algorithm import Context, IterationInfo
 from irlbench.core.online import OnlineSAC
 from irlbench.envs.fixed_horizon import FixedHorizon
 from irlbench.sac.agent import SAC
+from irlbench.sac.discrete import action_dim, one_hot_actions
 from irlbench.sac.networks import mlp
 
 
@@ -55,11 +56,13 @@ class IRLConfig:
 
 
 class RewardNet(nn.Module):
-    """r_theta(s) or r_theta(s, a): an MLP with an output clamp."""
+    """r_theta(s) or r_theta(s, a): an MLP with an output clamp. On a Discrete task (`n_actions`) it reads the
+    action one-hot (the stored index's), so act_dim is then the number of actions."""
 
-    def __init__(self, obs_dim: int, act_dim: int, cfg: IRLConfig):
+    def __init__(self, obs_dim: int, act_dim: int, cfg: IRLConfig, n_actions: int | None = None):
         super().__init__()
         self.use_action = cfg.reward_input == "sa"
+        self.n_actions = n_actions
         in_dim = obs_dim + (act_dim if self.use_action else 0)
         sizes = [in_dim, *cfg.reward_hidden_sizes]
         if cfg.reward_first_linear:
@@ -70,7 +73,9 @@ class RewardNet(nn.Module):
         self.clamp = float(cfg.reward_clamp)
 
     def inputs(self, obs: torch.Tensor, act: torch.Tensor | None) -> torch.Tensor:
-        return torch.cat([obs, act], -1) if self.use_action and act is not None else obs
+        if not self.use_action or act is None:
+            return obs
+        return torch.cat([obs, act if self.n_actions is None else one_hot_actions(act, self.n_actions)], -1)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor | None = None) -> torch.Tensor:
         out = self.body(self.inputs(obs, act)).squeeze(-1)
@@ -102,7 +107,7 @@ class Trajectories:
 
 def collect_trajectories(env, agent: SAC, n: int, horizon: int, ignore_done: bool, seed: int) -> Trajectories:
     """n stochastic episodes; with ignore_done the env keeps stepping to the horizon (reference)."""
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    obs_dim, act_dim = env.observation_space.shape[0], action_dim(env.action_space)  # a Discrete task: the index
     O, A, N2 = np.zeros((n, horizon, obs_dim), np.float32), np.zeros((n, horizon, act_dim), np.float32), \
         np.zeros((n, horizon, obs_dim), np.float32)
     M, R = np.zeros((n, horizon), np.float32), np.zeros(n)
@@ -162,7 +167,7 @@ class SampleBasedIRL(OnlineSAC):
         # no padded terminal state enters its buffer; only the trajectories handed to the reward step are
         # fixed-horizon ones (the collection env below, and the expert trajectories).
         super().__init__(cfg, ctx, env=ctx.env if env is None else env)
-        self.reward_net = RewardNet(ctx.obs_dim, ctx.act_dim, cfg)
+        self.reward_net = RewardNet(ctx.obs_dim, self.action_width, cfg, n_actions=ctx.n_actions)
         self.reward_opt = torch.optim.Adam(self.reward_net.parameters(), lr=cfg.reward_lr,
                                            betas=(cfg.reward_beta1, 0.999), weight_decay=cfg.reward_weight_decay)
         self.expert = expert_trajectories(ctx, fixed_horizon=cfg.fixed_horizon)

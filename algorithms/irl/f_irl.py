@@ -65,6 +65,7 @@ def firl_reward_loss(logits: torch.Tensor, rewards: torch.Tensor, divergence: st
 
 class FIRL(SampleBasedIRL):
     name = "f_irl"
+    supports_discrete = True  # the reward net reads (s, one-hot a) or s; the discrete SAC is the policy step
     Config = FIRLConfig
     checkpointed: ClassVar[tuple[str, ...]] = ("disc", "disc_opt", "disc_gen")
 

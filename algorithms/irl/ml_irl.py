@@ -31,6 +31,7 @@ def ml_irl_loss(r_agent: torch.Tensor, r_expert: torch.Tensor, horizon: int) -> 
 
 class MLIRL(SampleBasedIRL):
     name = "ml_irl"
+    supports_discrete = True  # the reward net reads (s, one-hot a) or s; the discrete SAC is the policy step
     Config = MLIRLConfig
 
     def likelihood_loss(self, agent: dict, expert: dict) -> torch.Tensor:

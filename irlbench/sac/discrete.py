@@ -87,8 +87,9 @@ class CategoricalPolicy(nn.Module):
 
 
 def action_index(act: torch.Tensor) -> torch.Tensor:
-    """The buffer's one float column of action indices as a (batch,) long tensor."""
-    return act.reshape(len(act), -1)[:, 0].round().long()
+    """Stored actions (one float column of indices, (..., 1), or the indices themselves) as a long tensor of the
+    leading shape: (batch,) for a buffer's batch, (episodes, steps) for padded trajectories."""
+    return (act[..., 0] if act.ndim > 1 else act).round().long()
 
 
 def one_hot_actions(act: torch.Tensor, n_actions: int) -> torch.Tensor:

@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from irlbench.core import registry
 from irlbench.run.folder import read_rows
 from irlbench.run.trainer import run_experiment
 
@@ -123,3 +124,54 @@ def test_moment_matching_and_tabular_resume_identically(algo, task, results, mon
     assert_same_logs(folder, ref_folder)
     if task == "GridWorld-v0":
         assert log_iterations(folder, "recovery.jsonl")  # the grid's recovery log is checked too
+
+
+def tiny_overrides(algo: str) -> dict:
+    """The smallest settings that exercise a method's whole loop within 600 budget units: small networks, SAC
+    updates from step 50, and each family's own schedule shortened so that its learned parts update before the
+    interruption (a discriminator round, a reward step, a BC pretraining, a ranking round)."""
+    import dataclasses
+
+    cls = registry.load_algorithm_class(algo)
+    fields = {f.name for f in dataclasses.fields(cls.Config)}
+    over: dict = {"run": {"eval_every": 200, "eval_episodes": 2, "checkpoint_every": 100, "chunk": 100}}
+    if not cls.offline and not cls.tabular:
+        over["sac"] = dict(ONLINE["sac"])
+    shortened = {"policy_steps": 100, "agent_trajs": 1, "disc_every": 50, "disc_batch_size": 16, "disc_steps": 2,
+                 "bc_steps": 50, "critic_pretrain_steps": 20, "round_steps": 100, "bc_updates": 20,
+                 "updates_per_iteration": 100, "iterations_per_call": 5, "f_every": 100, "rank_every": 100}
+    over.update({k: v for k, v in shortened.items() if k in fields})
+    return over
+
+
+# CSIL resumes within 1e-9 of the uninterrupted run but not bit for bit (its first row after the resume: return
+# -1265.24685812 against -1265.24685751): some of its state is rebuilt, not restored (issue 53's note)
+NOT_YET_EXACT = {"csil": "resumes within 1e-9 of the uninterrupted run, not bit for bit"}
+
+
+@pytest.mark.parametrize("algo", [pytest.param(a, marks=pytest.mark.xfail(strict=True, reason=NOT_YET_EXACT[a]))
+                                  if a in NOT_YET_EXACT else a for a in sorted(registry.ALGORITHMS)])
+def test_every_method_resumes_to_the_same_rows_and_log_lines(algo, results, monkeypatch):
+    """Interrupted after its third trainer callback (past a checkpoint), every registered method resumes to the
+    uninterrupted run's evals.csv rows and every JSONL log line (timings aside)."""
+    from irlbench.suite.pins import budget
+
+    task = budget(algo)[0] if budget(algo) else "Pendulum-v1"
+    over, steps = tiny_overrides(algo), 600
+    ref_folder, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
+    cls = registry.load_algorithm_class(algo)
+    original, calls = cls.train_iteration, {"n": 0}
+
+    def crashing(self, max_steps):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return original(self, max_steps)
+
+    monkeypatch.setattr(cls, "train_iteration", crashing)
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
+    monkeypatch.setattr(cls, "train_iteration", original)
+    folder, resumed = run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
+    assert strip_wall(resumed) == strip_wall(reference)
+    assert_same_logs(folder, ref_folder)

@@ -91,7 +91,9 @@ class FrozenPriorRows:
     """pi_BC's Gaussian parameters at each expert and replay row's obs and next_obs, computed once per row:
     the prior is frozen, so recomputing them in every update (two passes of the stationary policy over 512
     rows, 15% of an update's arithmetic on Hopper) repeats the same numbers. Replay rows are filled as the
-    buffer grows (the rows added since the last update); nothing here is checkpointed, it is recomputed."""
+    buffer grows (the rows added since the last update). The replay rows filled so far are checkpointed with them
+    (state_dict): recomputing them on resume in one batch gave other rounding than the row-by-row fills of the
+    uninterrupted run (1e-9 apart, so the resumed run was not bit-identical)."""
 
     CHUNK = 4096
 
@@ -127,6 +129,22 @@ class FrozenPriorRows:
         self.replay["prior_obs"][rows] = self._params(buffer.obs[rows])
         self.replay["prior_next"][rows] = self._params(buffer.next_obs[rows])
         self.pos, self.size = buffer.pos, buffer.size
+
+
+    def state_dict(self) -> dict:
+        """The replay rows filled so far and where the buffer stood (the expert rows are recomputed: once, alike)."""
+        filled = {k: v[: self.size].clone() for k, v in (self.replay or {}).items()}
+        return {"replay": filled, "pos": self.pos, "size": self.size}
+
+    def load_state_dict(self, state: dict, buffer) -> None:
+        """Restore the filled replay rows (a checkpoint without them: they are recomputed at the next update)."""
+        if not state.get("size"):
+            return
+        shape = (buffer.capacity, 2, buffer.act_dim)
+        self.replay = {"prior_obs": torch.zeros(shape), "prior_next": torch.zeros(shape)}
+        for k, v in state["replay"].items():
+            self.replay[k][: len(v)] = v
+        self.pos, self.size = int(state["pos"]), int(state["size"])
 
 
 def _unstack(params: torch.Tensor) -> Params:
@@ -273,9 +291,13 @@ class CSIL(OnlineSAC):
         sac.n_updates += 1
         return {**metrics, "critic_loss": loss.detach(), "actor_loss": pi_loss.detach()}
 
+    def state_dict(self) -> dict:
+        return {**super().state_dict(), "prior_rows": self.prior.state_dict()}
+
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
-        self.prior = FrozenPriorRows(self.bc_policy, self.expert)  # the restored pi_BC's, recomputed
+        self.prior = FrozenPriorRows(self.bc_policy, self.expert)  # the restored pi_BC's
+        self.prior.load_state_dict(state.get("prior_rows", {}), self.sac.buffer)
 
     def iteration_metrics(self) -> dict[str, float]:
         return self.pretrain_metrics

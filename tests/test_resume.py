@@ -144,13 +144,7 @@ def tiny_overrides(algo: str) -> dict:
     return over
 
 
-# CSIL resumes within 1e-9 of the uninterrupted run but not bit for bit (its first row after the resume: return
-# -1265.24685812 against -1265.24685751): some of its state is rebuilt, not restored (issue 53's note)
-NOT_YET_EXACT = {"csil": "resumes within 1e-9 of the uninterrupted run, not bit for bit"}
-
-
-@pytest.mark.parametrize("algo", [pytest.param(a, marks=pytest.mark.xfail(strict=True, reason=NOT_YET_EXACT[a]))
-                                  if a in NOT_YET_EXACT else a for a in sorted(registry.ALGORITHMS)])
+@pytest.mark.parametrize("algo", sorted(registry.ALGORITHMS))
 def test_every_method_resumes_to_the_same_rows_and_log_lines(algo, results, monkeypatch):
     """Interrupted after its third trainer callback (past a checkpoint), every registered method resumes to the
     uninterrupted run's evals.csv rows and every JSONL log line (timings aside)."""

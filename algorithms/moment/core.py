@@ -90,11 +90,12 @@ def hybrid_ratio(schedule, t: int) -> float:
 class MomentMatching(SampleBasedIRL):
     Config = MomentConfig
     supports_lfo = False  # the critic f(s, a) and the references need expert actions
+    supports_discrete = True  # f(s, one-hot a), the discrete SAC as the policy step (FILTER refuses: its resets)
     checkpointed: ClassVar[tuple[str, ...]] = ("f", "f_updates", "f_gen")  # f's optimiser is re-made at every f-step (and after a resume)
 
     def __init__(self, cfg: MomentConfig, ctx, env=None):
         super().__init__(cfg, ctx, env)
-        self.f = mlp([ctx.obs_dim + ctx.act_dim, *cfg.f_hidden_sizes, 1], "relu")
+        self.f = mlp([ctx.obs_dim + self.action_width, *cfg.f_hidden_sizes, 1], "relu")
         self.f_updates = 0
         self.f_gen = torch_generator(ctx.seed, "moment_cost")
         self.f_opt = self._f_optimizer()
@@ -104,7 +105,8 @@ class MomentMatching(SampleBasedIRL):
         return (OAdam if self.cfg.optimistic else torch.optim.Adam)(self.f.parameters(), lr=lr)
 
     def cost(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self.f(torch.cat([obs, act], -1)).squeeze(-1)
+        """f(s, a): the critic's cost (a Discrete task's action one-hot)."""
+        return self.f(torch.cat([obs, self.action_features(act)], -1)).squeeze(-1)
 
     def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         return -self.cost(obs, act)
@@ -116,8 +118,8 @@ class MomentMatching(SampleBasedIRL):
             self.f_opt = self._f_optimizer()  # re-created each step with lr / k, as the reference does
             ie = torch.randint(0, len(ex["obs"]), (b,), generator=self.f_gen)
             ia = torch.randint(0, len(ag["obs"]), (b,), generator=self.f_gen)
-            xe = torch.cat([ex["obs"][ie], ex["act"][ie]], -1)
-            xa = torch.cat([ag["obs"][ia], ag["act"][ia]], -1)
+            xe = torch.cat([ex["obs"][ie], self.action_features(ex["act"][ie])], -1)
+            xa = torch.cat([ag["obs"][ia], self.action_features(ag["act"][ia])], -1)
             loss = moment_loss(self.f(xe).squeeze(-1), self.f(xa).squeeze(-1))
             gp = gradient_penalty(self.f, xe, xa, self.f_gen, target=cfg.gp_target)
             total = loss + cfg.gp_weight * gp

@@ -23,6 +23,7 @@ class FILTER(MomentMatching):
     name = "filter"
     Config = FilterConfig
     needs_sim_state = True  # training episodes reset to expert states
+    supports_discrete = False
     discrete_refusal = "it resets training episodes to the demos' MuJoCo states, which a Discrete task's env does not restore"
     checkpointed: ClassVar[tuple[str, ...]] = ("resets",)
 

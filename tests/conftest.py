@@ -10,6 +10,31 @@ torch.set_num_threads(1)
 
 
 @pytest.fixture
+def interrupt(monkeypatch):
+    """interrupt(algo, task, overrides, steps, suite, results, at): run seed 0 and stop it as Ctrl-C would, at its
+    `at`-th trainer callback (the run folder then holds what a real interruption leaves)."""
+    from irlbench.core import registry
+    from irlbench.run.trainer import run_experiment
+
+    def run(algo: str, task: str, over: dict, steps: int, suite: str, results, at: int) -> None:
+        cls = registry.load_algorithm_class(algo)
+        original, calls = cls.train_iteration, {"n": 0}
+
+        def crashing(self, max_steps):
+            calls["n"] += 1
+            if calls["n"] == at:
+                raise KeyboardInterrupt
+            return original(self, max_steps)
+
+        monkeypatch.setattr(cls, "train_iteration", crashing)
+        with pytest.raises(KeyboardInterrupt):
+            run_experiment(algo, task, 0, over, steps, suite, results, progress=False)
+        monkeypatch.setattr(cls, "train_iteration", original)
+
+    return run
+
+
+@pytest.fixture
 def results(tmp_path):
     """A fresh results root per test."""
     return tmp_path / "results"

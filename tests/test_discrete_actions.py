@@ -58,26 +58,14 @@ def test_the_online_base_builds_the_discrete_sac_on_a_discrete_task_and_acts_wit
     assert built.algorithm.act(np.zeros((3, 4), np.float32), False).shape == (3,)
 
 
-def test_sac_learns_to_balance_cartpole_and_its_run_resumes_identically(results, monkeypatch):
+def test_sac_learns_to_balance_cartpole_and_its_run_resumes_identically(results, interrupt):
     """3000 env steps (1000 random): the return rises well past the random policy's ~9 (125 here); a run stopped
     after its second iteration resumes to the same rows."""
     over = {"run": {"eval_every": 1000, "eval_episodes": 5, "chunk": 500, "checkpoint_every": 500}}
     _, rows = run_experiment("sac", "CartPole-v1", 0, over, 3000, "ref", results, progress=False)
     returns = [float(r["return_mean"]) for r in rows]
     assert returns[0] < 20 and returns[-1] > 60, returns
-    cls = registry.load_algorithm_class("sac")
-    original, calls = cls.train_iteration, {"n": 0}
-
-    def crashing(self, max_steps):
-        calls["n"] += 1
-        if calls["n"] == 5:  # past the checkpoint at 2000 env steps
-            raise KeyboardInterrupt
-        return original(self, max_steps)
-
-    monkeypatch.setattr(cls, "train_iteration", crashing)
-    with pytest.raises(KeyboardInterrupt):
-        run_experiment("sac", "CartPole-v1", 0, over, 3000, "crash", results, progress=False)
-    monkeypatch.setattr(cls, "train_iteration", original)
+    interrupt("sac", "CartPole-v1", over, 3000, "crash", results, at=5)  # past the checkpoint at 2000 env steps
     folder, resumed = run_experiment("sac", "CartPole-v1", 0, over, 3000, "crash", results, progress=False)
     strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
     assert [{k: v for k, v in r.items() if k != "wall_s"} for r in resumed] == strip

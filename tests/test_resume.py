@@ -41,25 +41,10 @@ def assert_same_logs(folder, reference_folder):
 
 
 @pytest.mark.parametrize("algo,task", [("ml_irl", "Pendulum-v1"), ("gail", "InvertedPendulum-v4")])
-def test_online_run_interrupted_mid_episode_resumes_identically(algo, task, results, monkeypatch):
+def test_online_run_interrupted_mid_episode_resumes_identically(algo, task, results, interrupt):
     over = dict(ONLINE) if algo == "ml_irl" else {"sac": ONLINE["sac"], "run": {**ONLINE["run"], "chunk": 100}}
     ref_folder, reference = run_experiment(algo, task, 0, over, 600, "ref", results, progress=False)
-    from irlbench.core import registry
-
-    cls = registry.load_algorithm_class(algo)
-    original = cls.train_iteration
-    calls = {"n": 0}
-
-    def crashing(self, max_steps):
-        calls["n"] += 1
-        if calls["n"] == 4:  # after the checkpoint at 300 steps: mid-way between evaluations
-            raise KeyboardInterrupt
-        return original(self, max_steps)
-
-    monkeypatch.setattr(cls, "train_iteration", crashing)
-    with pytest.raises(KeyboardInterrupt):
-        run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
-    monkeypatch.setattr(cls, "train_iteration", original)
+    interrupt(algo, task, over, 600, "crash", results, at=4)  # after the checkpoint at 300 steps, between evaluations
     folder, resumed = run_experiment(algo, task, 0, over, 600, "crash", results, progress=False)
     assert strip_wall(resumed) == strip_wall(reference)
     assert_same_logs(folder, ref_folder)
@@ -94,7 +79,7 @@ def test_sigkill_at_several_points_then_resume(results):
 
 
 @pytest.mark.parametrize("algo,task", [("filter", "Pendulum-v1"), ("mm", "Pendulum-v1"), ("maxent_irl", "GridWorld-v0")])
-def test_moment_matching_and_tabular_resume_identically(algo, task, results, monkeypatch):
+def test_moment_matching_and_tabular_resume_identically(algo, task, results, interrupt):
     if algo in ("filter", "mm"):
         over = {"policy_steps": 100, "agent_trajs": 1, "f_batch_size": 64,
                 "sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
@@ -104,21 +89,7 @@ def test_moment_matching_and_tabular_resume_identically(algo, task, results, mon
         over = {"iterations_per_call": 5, "run": {"eval_every": 20, "eval_episodes": 2, "checkpoint_every": 10}}
         steps, crash_at = 40, 4
     ref_folder, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
-    from irlbench.core import registry
-
-    cls = registry.load_algorithm_class(algo)
-    original, calls = cls.train_iteration, {"n": 0}
-
-    def crashing(self, max_steps):
-        calls["n"] += 1
-        if calls["n"] == crash_at:
-            raise KeyboardInterrupt
-        return original(self, max_steps)
-
-    monkeypatch.setattr(cls, "train_iteration", crashing)
-    with pytest.raises(KeyboardInterrupt):
-        run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
-    monkeypatch.setattr(cls, "train_iteration", original)
+    interrupt(algo, task, over, steps, "crash", results, at=crash_at)
     folder, resumed = run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
     assert strip_wall(resumed) == strip_wall(reference)
     assert_same_logs(folder, ref_folder)
@@ -145,7 +116,7 @@ def tiny_overrides(algo: str) -> dict:
 
 
 @pytest.mark.parametrize("algo", sorted(registry.ALGORITHMS))
-def test_every_method_resumes_to_the_same_rows_and_log_lines(algo, results, monkeypatch):
+def test_every_method_resumes_to_the_same_rows_and_log_lines(algo, results, interrupt):
     """Interrupted after its third trainer callback (past a checkpoint), every registered method resumes to the
     uninterrupted run's evals.csv rows and every JSONL log line (timings aside)."""
     from irlbench.suite.pins import budget
@@ -153,19 +124,7 @@ def test_every_method_resumes_to_the_same_rows_and_log_lines(algo, results, monk
     task = budget(algo)[0] if budget(algo) else "Pendulum-v1"
     over, steps = tiny_overrides(algo), 600
     ref_folder, reference = run_experiment(algo, task, 0, over, steps, "ref", results, progress=False)
-    cls = registry.load_algorithm_class(algo)
-    original, calls = cls.train_iteration, {"n": 0}
-
-    def crashing(self, max_steps):
-        calls["n"] += 1
-        if calls["n"] == 4:
-            raise KeyboardInterrupt
-        return original(self, max_steps)
-
-    monkeypatch.setattr(cls, "train_iteration", crashing)
-    with pytest.raises(KeyboardInterrupt):
-        run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
-    monkeypatch.setattr(cls, "train_iteration", original)
+    interrupt(algo, task, over, steps, "crash", results, at=4)
     folder, resumed = run_experiment(algo, task, 0, over, steps, "crash", results, progress=False)
     assert strip_wall(resumed) == strip_wall(reference)
     assert_same_logs(folder, ref_folder)

@@ -23,47 +23,20 @@ def test_same_seed_twice_identical_rows(results):
     assert strip_wall(a) != strip_wall(c)
 
 
-def test_interrupted_run_resumes_to_the_same_rows(results, monkeypatch):
-    from irlbench.algorithms.bc import BC
-
+def test_interrupted_run_resumes_to_the_same_rows(results, interrupt):
     _, reference = run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "ref", results, progress=False)
-    original = BC.train_iteration
-    calls = {"n": 0}
-
-    def crashing(self, max_steps):
-        calls["n"] += 1
-        if calls["n"] == 5:  # after the checkpoint at 200 updates, mid-way to 300
-            raise KeyboardInterrupt
-        return original(self, max_steps)
-
-    monkeypatch.setattr(BC, "train_iteration", crashing)
-    with pytest.raises(KeyboardInterrupt):
-        run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "crash", results, progress=False)
+    interrupt("bc", "Pendulum-v1", FAST, 400, "crash", results, at=5)  # after the checkpoint at 200 updates
     folder = results / "crash" / "bc" / "Pendulum-v1" / "seed0"
     assert len(read_rows(folder / "evals.csv")) == 3  # rows at 0, 100, 200 survive
-    monkeypatch.setattr(BC, "train_iteration", original)
     _, resumed = run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "crash", results, progress=False)
     assert strip_wall(resumed) == strip_wall(reference)
 
 
-def test_a_run_started_on_other_demos_is_not_resumed_on_todays(results, monkeypatch):
+def test_a_run_started_on_other_demos_is_not_resumed_on_todays(results, interrupt):
     """The task's expert replaced while a run stood half-way: going on would normalise its scores by two experts."""
     import json
 
-    from irlbench.algorithms.bc import BC
-
-    original, calls = BC.train_iteration, {"n": 0}
-
-    def crashing(self, max_steps):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, max_steps)
-
-    monkeypatch.setattr(BC, "train_iteration", crashing)
-    with pytest.raises(KeyboardInterrupt):
-        run_experiment("bc", "Pendulum-v1", 0, FAST, 400, "swap", results, progress=False)
-    monkeypatch.setattr(BC, "train_iteration", original)
+    interrupt("bc", "Pendulum-v1", FAST, 400, "swap", results, at=3)
     meta_path = results / "swap" / "bc" / "Pendulum-v1" / "seed0" / "meta.json"
     meta = json.loads(meta_path.read_text())
     today = meta["demos"]["expert_return_mean"]

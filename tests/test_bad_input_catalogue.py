@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from irlbench.cli import main
+from irlbench.run.folder import RunFolder
 from tests.conftest import make_demos
 
 ZIP_JUNK = b"PK\x03\x04" + b"junk" * 10
@@ -201,6 +202,16 @@ def _field_cases() -> list[tuple[str, list[str], str]]:
             cases.append((f"{algo}-{name}-zero", base + ["--set", f"{name}=[0, 64]"], "must be a positive layer width"))
         for name in activations:
             cases.append((f"{algo}-{name}-typo", base + ["--set", f"{name}=relux"], "(did you mean 'relu'?)"))
+        # legal but absurd (issue 53, kind 1): each would crash after the run folder, hang, or ask for memory
+        if rates:
+            cases.append((f"{algo}-{rates[0]}-1e308", base + ["--set", f"{rates[0]}=1e308"], "is above the limit 10.0"))
+        if counts:
+            cases.append((f"{algo}-{counts[0]}-1e12", base + ["--set", f"{counts[0]}=1e12"], "is above the limit"))
+        if widths:
+            cases.append((f"{algo}-{widths[0]}-65536x2", base + ["--set", f"{widths[0]}=[65536, 65536]"],
+                          "this machine can hold"))
+        if "agent_trajs" in fields:
+            cases.append((f"{algo}-agent_trajs-memory", base + ["--set", "agent_trajs=1e8"], "GiB are free"))
     return cases
 
 
@@ -524,6 +535,72 @@ def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_pa
         assert {p: b for p, b in after.items() if p.name != "status.json"} == \
                {p: b for p, b in snapshot.items() if p.name != "status.json"}
     assert not (tmp_path / "elsewhere").exists() and not (tmp_path / "t.md").exists()
+
+
+# Every file of a run folder that a command reads, damaged every way a disk, a crash or an editor damages a
+# file, derived from RunFolder's names (a file added there joins the catalogue): each is one line naming it.
+FILE_DAMAGES = {"binary": b"\xff\xfe\x00\x81junk\x00", "utf16": "status: complete\n".encode("utf-16"),
+                "folder": None, "empty": b""}
+# (the bc run writes one of RunFolder.LOGS, metrics.jsonl; recovery.jsonl and visitation.jsonl are cut back on
+# resume by the same reader, cut_jsonl)
+READ_BY = {"resume": (RunFolder.STATUS, RunFolder.CONFIG, RunFolder.EVALS, RunFolder.CHECKPOINT, RunFolder.METRICS),
+           "table": (RunFolder.STATUS, RunFolder.EVALS)}
+
+
+def _file_damage_cases():
+    cases = []
+    for command, names in READ_BY.items():
+        for name in names:
+            for damage in FILE_DAMAGES:
+                if damage == "empty" and name == RunFolder.METRICS:
+                    continue  # an empty log is a log without lines yet (a resume recomputes them)
+                cases.append((command, name, damage))
+    return cases
+
+
+@pytest.mark.parametrize("command,name,damage", _file_damage_cases(), ids=lambda v: str(v))
+def test_every_run_file_damaged_every_way(command, name, damage, finished_bc, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    import irlbench.suite.sweep as sweep
+
+    results = tmp_path / "results"
+    shutil.copytree(finished_bc, results)
+    folder = results / "runs" / "bc" / "Pendulum-v1" / "seed0"
+    if command == "resume":
+        (folder / "status.json").write_text('{"status": "running"}')
+    (folder / name).unlink()
+    (folder / name).mkdir() if FILE_DAMAGES[damage] is None else (folder / name).write_bytes(FILE_DAMAGES[damage])
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
+    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    others = {p: p.read_bytes() for p in folder.iterdir() if p.is_file() and p.name not in (".lock", "status.json")}
+    argv = {"resume": RUN + ["--set", "run.eval_episodes=1", "--results", str(results), "--no-progress"],
+            "table": ["table", "runs", "--results", str(results), "--out", str(tmp_path / "t")]}[command]
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("irlbench: error: ") and f"{name}:" in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert {p: p.read_bytes() for p in others} == others  # nothing but the status's reason is written
+    assert not (tmp_path / "t.md").exists()
+
+
+def test_a_resume_refuses_an_evals_file_that_lost_rows(finished_bc, tmp_path, capsys):
+    """Rows are fsynced before each checkpoint, so fewer rows than the checkpoint counts means lost results:
+    resuming would write a table with a hole in it."""
+    import shutil
+
+    results = tmp_path / "results"
+    shutil.copytree(finished_bc, results)
+    folder = results / "runs" / "bc" / "Pendulum-v1" / "seed0"
+    (folder / "status.json").write_text('{"status": "running"}')
+    header = (folder / "evals.csv").read_text().splitlines()[0]
+    (folder / "evals.csv").write_text(header + "\n")
+    code = main(RUN + ["--set", "run.eval_episodes=1", "--results", str(results), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "holds 0 evaluation rows, but the checkpoint was taken after" in err, err
+    assert (folder / "evals.csv").read_text() == header + "\n"
 
 
 def test_a_held_run_is_in_use_not_damaged(finished_bc, tmp_path, capsys):

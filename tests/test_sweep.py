@@ -90,5 +90,11 @@ def test_a_finished_run_made_under_other_settings_is_named_by_the_dry_run(tmp_pa
     main(["sweep", "--suite", str(tmp_path / "mine.yaml"), "--results", str(tmp_path / "res"), "--dry-run"])
     out = capsys.readouterr().out
     assert "seed 0  steps 20  complete\n" in out
-    assert "seed 1  steps 20  complete under other settings (task_spec differs from today's)" in out
+    assert "seed 1  steps 20  complete under other settings (task_spec differs from today's): refused" in out
     assert "1 run folder made under other settings" in out
+    # a plain sweep refuses the changed one by name (its table would mix settings) and keeps the other
+    assert main(["sweep", "--suite", str(tmp_path / "mine.yaml"), "--results", str(tmp_path / "res"),
+                 "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "bc Pendulum-v1 seed 1: failed: " in err and "seed1 holds a run with a different config" in err
+    assert "seed 0: failed" not in err

@@ -258,7 +258,30 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
                          for root in ("ray", "local"))
             assert [{k: v for k, v in r.items() if k != "wall_s"} for r in got] == \
                    [{k: v for k, v in r.items() if k != "wall_s"} for r in want]
+        assert _ray_processes("raylet"), "the cluster's raylets are not under this process: the checks below see nothing"
+        assert not _ray_processes("_run_shipped"), "a run task still runs after the sweep returned"
     finally:
         if ray.is_initialized():
             ray.shutdown()
         cluster.shutdown()
+    deadline = time.time() + 30
+    while _ray_processes("ray") and time.time() < deadline:
+        time.sleep(0.5)
+    assert not _ray_processes("ray"), f"left running after the cluster's shutdown: {_ray_processes('ray')}"
+
+
+def _ray_processes(fragment: str) -> list[tuple[int, str]]:
+    """Live processes under this test process (the cluster's raylets and their workers are) whose command line
+    holds `fragment`."""
+    from irlbench.suite.reaper import descendants
+
+    found = []
+    for pid in descendants(os.getpid()):
+        try:
+            cmdline = open(f"/proc/{pid}/cmdline").read().replace("\0", " ")
+            state = open(f"/proc/{pid}/stat").read().rsplit(") ", 1)[1][0]
+        except OSError:
+            continue
+        if state not in "ZX" and fragment in cmdline:
+            found.append((pid, cmdline[:120]))
+    return found

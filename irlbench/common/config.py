@@ -252,8 +252,12 @@ FRACTIONS = {"holdout_fraction", "reset_prob", "beta_decay"}  # (sac.tau and gam
 #  eval_episodes 10,000: each is one environment stepped in lock-step (its memory and a simulator each);
 #  learning rates 10: above it Adam's steps leave float32's range within a few updates (1e308 does not even
 #  convert to a float32 tensor).
+#  any other count (gradient steps per reward step, episodes per reward step, epochs, ...) 1e9: a billion of
+#  anything per iteration is, like total_steps, years of one core (an episode count is also checked against
+#  memory where the task is known, irlbench.core.resolve).
 UPPER_LIMITS = {"buffer_size": 100_000_000, "batch_size": 1_000_000, "hidden_sizes": 65_536,
                 "total_steps": 1_000_000_000, "eval_episodes": 10_000}
+MAX_COUNT = 1_000_000_000
 MAX_LEARNING_RATE = 10.0
 MAX_SEEDS = 10_000  # seeds of one suite (a sweep plans a run folder per seed, algorithm and task)
 
@@ -331,10 +335,12 @@ def check_range(name: str, value: Any, where: str) -> None:
         raise UserError(f"{where} must lie in [0, 1], got {value!r}")
     if "weight_decay" in name and value < 0:
         raise UserError(f"{where} must be >= 0, got {value!r}")
-    limit = UPPER_LIMITS.get(name) or (UPPER_LIMITS["batch_size"] if name.endswith("batch_size") else None)
+    limit = UPPER_LIMITS.get(name) or (UPPER_LIMITS["batch_size"] if name.endswith("batch_size") else None) or \
+        (MAX_COUNT if _is_positive_count(name) else None)
     if limit is not None and value > limit:
         what = {"buffer_size": "allocate that many transitions", "total_steps": "train for years",
-                "eval_episodes": "build that many evaluation environments"}.get(name, "allocate a batch that large")
+                "eval_episodes": "build that many evaluation environments"}.get(
+            name, "allocate a batch that large" if name.endswith("batch_size") else "loop that many times")
         shown = f"{value:,}" if abs(value) < 1e15 else f"{float(value):.3g}"
         raise UserError(f"{where} = {shown} is above the limit {limit:,} (a typo? it would {what})")
 

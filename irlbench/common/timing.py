@@ -34,3 +34,8 @@ class PhaseTimes:
         out = {f"time_{k}_s": v for k, v in self.seconds.items()}
         self.seconds.clear()
         return out
+
+
+def human_duration(hours: float) -> str:
+    """'3.2 h' or, under an hour, '12 min' (a '0.0 h' estimate tells nothing)."""
+    return f"{hours:.1f} h" if hours >= 1 else f"{max(1, round(hours * 60))} min"

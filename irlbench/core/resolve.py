@@ -107,6 +107,10 @@ def resolve_config(algo: str, task_name: str, seed: int, overrides: dict | None 
     sac = build_dataclass(SACConfig, sac_values, where="sac")
     if not cls.offline and not entry.tabular:  # the replay buffer must fit: said here, so --dry-run says it too
         check_buffer_fits(*task_dims(task.name), sac.buffer_size)
+        if isinstance(getattr(algorithm, "agent_trajs", None), int):  # one reward step's T-step agent episodes
+            check_buffer_fits(*task_dims(task.name), algorithm.agent_trajs * task.horizon,
+                              f"{algo}.agent_trajs={algorithm.agent_trajs:,} (episodes of {task.horizon} steps, "
+                              f"{algorithm.agent_trajs * task.horizon:,} transitions)")
     return ResolvedConfig(algo=algo, task=task, seed=seed, algorithm=algorithm, sac=sac,
                           run=build_dataclass(RunConfig, run_values, where="run"))
 

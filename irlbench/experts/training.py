@@ -16,6 +16,7 @@ from tqdm.auto import tqdm
 from irlbench.common.config import build_dataclass, deep_merge, to_plain
 from irlbench.common.errors import UserError
 from irlbench.common.files import package_versions, workspace
+from irlbench.common.timing import human_duration
 from irlbench.data.demos import ExpertDemos
 from irlbench.data.evaluate import random_policy_return
 from irlbench.data.files import load_npz
@@ -69,7 +70,7 @@ def _report(bar, steps: int, **fields: str) -> None:
         return
     t0, s0, name = bar.started
     rate = (steps - s0) / max(time.perf_counter() - t0, 1e-9)
-    eta = f", ETA {(bar.total - steps) / rate / 3600:.1f} h" if rate > 0 and steps < bar.total else ""
+    eta = f", ETA {human_duration((bar.total - steps) / rate / 3600)}" if rate > 0 and steps < bar.total else ""
     shown = ", ".join(f"{k} {v}" for k, v in fields.items())
     print(f"{name}: {steps:,}/{bar.total:,} steps, {shown}, {rate:.0f} steps/s{eta}", file=sys.stderr, flush=True)
 

@@ -23,6 +23,9 @@ def load_results(results_root: Path, suite: str) -> pd.DataFrame:
     frames = []
     for rf in RunFolder.find(Path(results_root, suite)):
         rows = rf.eval_rows() if rf.evals_path.exists() else []
+        if not rows and (rf.status() or {}).get("status") == "complete":
+            raise UserError(f"{rf.evals_path}: the run is marked complete but has no evaluation rows (the file was "
+                            "emptied or removed); remove the run folder to run it again")
         if rows:
             frame = pd.DataFrame(rows)
             frame["status"] = (rf.status() or {}).get("status", "unknown")

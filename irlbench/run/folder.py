@@ -131,8 +131,13 @@ def cut_jsonl(path: Path, last_iteration: int) -> None:
     foreign line is dropped too."""
     if not path.exists():
         return
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: damaged run log ({one_line(exc)[:120]}); remove the run folder to run it "
+                        "again") from None
     kept = []
-    for line in path.read_text().splitlines():
+    for line in lines:
         try:
             row = json.loads(line)
         except json.JSONDecodeError:
@@ -299,8 +304,13 @@ class RunFolder:
         path = self.path / name
         if not path.exists():
             return []
+        try:
+            lines = path.read_text().splitlines()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UserError(f"{path}: damaged run log ({one_line(exc)[:120]}); remove the run folder to run it "
+                            "again") from None
         rows = []
-        for line in path.read_text().splitlines():
+        for line in lines:
             try:
                 row = json.loads(line)
             except json.JSONDecodeError:
@@ -359,7 +369,10 @@ class RunFolder:
 
     def cut_back(self, rows: int, iteration: int) -> None:
         """On resume: evals.csv to the checkpoint's `rows`, every log to its `iteration` (the rest is recomputed)."""
-        self.eval_rows()  # a damaged file fails here, by name
+        held = len(self.eval_rows())  # a damaged file fails here, by name
+        if held < rows:  # rows are fsynced before each checkpoint: fewer means the file lost finished results
+            raise UserError(f"{self.evals_path}: holds {held} evaluation rows, but the checkpoint was taken after "
+                            f"{rows}; the file lost finished results: remove the run folder to run it again")
         truncate_rows(self.evals_path, rows)
         for name in self.LOGS:
             cut_jsonl(self.path / name, iteration)

@@ -25,12 +25,13 @@ def available_memory_bytes() -> int | None:
     return None
 
 
-def check_buffer_fits(obs_dim: int, act_dim: int, capacity: int) -> None:
-    """A one-line UserError, before allocating, when a buffer would not fit in this machine's free memory."""
+def check_buffer_fits(obs_dim: int, act_dim: int, capacity: int, setting: str | None = None) -> None:
+    """A one-line UserError, before allocating, when `capacity` transitions (a replay buffer, or the agent
+    samples of one reward step) would not fit in this machine's free memory."""
     need = int(capacity) * (2 * obs_dim + act_dim + 2) * 4
     free = available_memory_bytes()
     if free is not None and need > 0.8 * free:
-        raise UserError(f"sac.buffer_size={int(capacity):,} needs ~{need / 2**30:.1f} GiB for this task "
+        raise UserError(f"{setting or f'sac.buffer_size={int(capacity):,}'} needs ~{need / 2**30:.1f} GiB for this task "
                         f"(obs dim {obs_dim}, action dim {act_dim}); {free / 2**30:.1f} GiB are free")
 
 

@@ -244,7 +244,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                          f"  started on an earlier expert ({change}): refused on resume")
             elif settings:
                 other_config += 1
-                where = (f"  complete under other settings ({settings} differs from today's)" if state == "complete"
+                where = (f"  complete under other settings ({settings} differs from today's): refused" if state == "complete"
                          else f"  started under other settings ({settings} differs from today's): refused on resume")
             print(f"{spec.algo:<14} {spec.task:<22} seed {spec.seed}  steps {spec.steps or 'default'}{where}")
         print(f"suite {suite.name}: {cost_line}")
@@ -254,8 +254,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   f"{'them' if other_expert > 1 else 'it'} to run again on today's demos")
         if other_config:
             print(f"{other_config} run folder{'s' if other_config > 1 else ''} made under other settings than the runs "
-                  "resolve to today (each kept its config.yaml; a sweep reuses a finished one as it is): remove "
-                  f"{'them' if other_config > 1 else 'it'} to run again under today's")
+                  "resolve to today (each kept its config.yaml; the sweep fails them, naming each): remove "
+                  f"{'them' if other_config > 1 else 'it'} to run again under today's, or sweep the code they were made by")
         if lacking:
             print(f"tasks without demos (their runs will fail): {', '.join(lacking)}")
         return 0

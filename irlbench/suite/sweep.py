@@ -27,6 +27,7 @@ import irlbench.tables
 from irlbench.common.config import MAX_SEEDS, build_dataclass, deep_merge, load_yaml, same_config
 from irlbench.common.errors import UserError, did_you_mean, one_line
 from irlbench.common.files import RunInUseError, atomic_write
+from irlbench.common.timing import human_duration
 from irlbench.core.algorithm import Algorithm
 from irlbench.core.registry import algorithm_names, get_algorithm_entry, load_algorithm_class
 from irlbench.core.resolve import resolve_config
@@ -370,8 +371,8 @@ def recorded_expert_change(spec: RunSpec, suite: str, results_root: Path) -> str
 def recorded_config_change(spec: RunSpec, suite: str, results_root: Path) -> str | None:
     """For a run folder whose stored config.yaml is not what the run resolves to today (a setting, a method
     default or a task spec changed since): the first block that differs ("sac", "algorithm", "task_spec", ...).
-    A finished one is still reused by the sweep (its scores were made under its own config.yaml); an unfinished
-    one is refused on resume. None: no folder, an unreadable one, or the same settings."""
+    The sweep refuses such a folder, finished or not (the trainer's folder check; its scores were made under
+    its own config.yaml). None: no folder, an unreadable one, or the same settings."""
     rf = RunFolder.of(Path(results_root), spec.suite or suite, spec.algo, spec.task, spec.seed)
     try:
         stored = rf.config() if rf.has_run() else None
@@ -430,11 +431,6 @@ def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str |
             "tasks_without_speed": sorted(unknown), "methods_at_sac_speed": sorted(at_sac_speed)}
 
 
-def _duration(hours: float) -> str:
-    """'3.2 h' or, under an hour, '12 min' (a 0.0 h estimate tells nothing)."""
-    return f"{hours:.1f} h" if hours >= 1 else f"{max(1, round(hours * 60))} min"
-
-
 def describe_cost(cost: dict, workers: int) -> str:
     """The estimate as the one line `sweep` prints (and `--dry-run` ends with)."""
     done = [f"{cost[key]} {word}" for key, word in (("complete_runs", "complete"), ("partial_runs", "to resume"))
@@ -447,8 +443,8 @@ def describe_cost(cost: dict, workers: int) -> str:
     where = (f"the speeds measured on {' and '.join(other)} (not this machine, {cost['this_machine']}; "
              "`irlbench bench --speed --update-estimates` re-measures)" if other else "this machine's measured speed")
     line = (f"{runs}, {cost['env_steps']:,} env steps{left} of the online ones, "
-            f"~{_duration(cost['hours'])} of one core at {where} "
-            f"(~{_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
+            f"~{human_duration(cost['hours'])} of one core at {where} "
+            f"(~{human_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
     if cost["methods_at_sac_speed"]:
         line += (f"; {', '.join(cost['methods_at_sac_speed'])} counted at SAC's speed (not measured: "
                  "`irlbench bench --methods ... --update-estimates`)")

@@ -211,14 +211,13 @@ def test_a_shipped_run_resumes_from_the_drivers_files_in_a_folder_of_its_own(tmp
 
 @pytest.mark.slow
 def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_path, monkeypatch):
-    """A real multi-node Ray cluster on this machine (ray.cluster_utils: a head without CPUs, two worker nodes);
-    one worker node is killed mid-sweep. Every run completes, in the driver's results folder, with the rows of a
-    local sweep, and no task is left running."""
+    """A real multi-node Ray cluster made as a user makes one: `ray start --head` (no CPUs) and two
+    `ray start --address` nodes, each started in a working folder of its own; one node is killed mid-sweep.
+    Every run completes, in the driver's results folder, with the rows of a local sweep; no task runs after the
+    sweep returns and no process of the cluster is left once it is stopped."""
     pytest.importorskip("ray", reason="the Ray backend is an optional extra")
+    import socket
     import threading
-
-    import ray
-    from ray.cluster_utils import Cluster
 
     import irlbench.suite.sweep as sweep
     from irlbench.run.folder import read_rows
@@ -228,22 +227,34 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
         "overrides: {gail: {sac: {learning_starts: 50, batch_size: 16, hidden_sizes: [16, 16]},\n"
         "                   run: {chunk: 100, eval_every: 100, eval_episodes: 1}}}\n")
     monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
-    monkeypatch.setenv("PYTHONPATH", str(Path(__file__).resolve().parent.parent))
     suite = sweep.load_suite("four")
     sweep.run_suite(suite, tmp_path / "local", workers=1)
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0})
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    ray_cli = str(Path(sys.executable).with_name("ray"))
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+
+    def node(name: str, *args: str) -> subprocess.Popen:
+        (tmp_path / name).mkdir()
+        return subprocess.Popen([ray_cli, "start", "--block", *args], cwd=tmp_path / name, env=env,
+                                start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    address = f"127.0.0.1:{port}"
+    nodes = [node("head", "--head", f"--port={port}", "--num-cpus=0", "--include-dashboard=false")]
     try:
-        doomed = cluster.add_node(num_cpus=1)
-        cluster.add_node(num_cpus=1)
-        cluster.wait_for_nodes()
-        monkeypatch.setenv("RAY_ADDRESS", cluster.address)
+        _wait_for_nodes(address, 1, env)
+        for count, name in enumerate(("node-a", "node-b"), start=2):  # one at a time: two joining at once race
+            nodes.append(node(name, f"--address={address}", "--num-cpus=1"))
+            _wait_for_nodes(address, count, env)
+        monkeypatch.setenv("RAY_ADDRESS", address)
         killed: list[float] = []
 
-        def kill_when_running():  # once runs have started on the cluster: the doomed node dies under one of them
-            deadline = time.time() + 120
+        def kill_when_running():  # once runs are being collected: node a dies under whatever it runs
+            deadline = time.time() + 180
             while not list((tmp_path / "ray").glob("four/gail/Pendulum-v1/seed*/evals.csv")) and time.time() < deadline:
                 time.sleep(0.2)
-            cluster.remove_node(doomed)
+            os.killpg(nodes[1].pid, signal.SIGKILL)
             killed.append(time.time())
 
         killer = threading.Thread(target=kill_when_running)
@@ -258,30 +269,45 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
                          for root in ("ray", "local"))
             assert [{k: v for k, v in r.items() if k != "wall_s"} for r in got] == \
                    [{k: v for k, v in r.items() if k != "wall_s"} for r in want]
-        assert _ray_processes("raylet"), "the cluster's raylets are not under this process: the checks below see nothing"
-        assert not _ray_processes("_run_shipped"), "a run task still runs after the sweep returned"
+        sessions = {n.pid for n in nodes}
+        assert _session_processes(sessions, "raylet"), "no raylet seen in the nodes' sessions: the checks see nothing"
+        assert not _session_processes(sessions, "_run_shipped"), "a run task still runs after the sweep returned"
     finally:
-        if ray.is_initialized():
-            ray.shutdown()
-        cluster.shutdown()
+        for n in nodes:
+            if n.poll() is None:
+                os.killpg(n.pid, signal.SIGTERM)
+                n.wait(timeout=60)
     deadline = time.time() + 30
-    while _ray_processes("ray") and time.time() < deadline:
+    while _session_processes({n.pid for n in nodes}) and time.time() < deadline:
         time.sleep(0.5)
-    assert not _ray_processes("ray"), f"left running after the cluster's shutdown: {_ray_processes('ray')}"
+    assert not _session_processes({n.pid for n in nodes}), "left running after the cluster was stopped"
 
 
-def _ray_processes(fragment: str) -> list[tuple[int, str]]:
-    """Live processes under this test process (the cluster's raylets and their workers are) whose command line
-    holds `fragment`."""
-    from irlbench.suite.reaper import descendants
+def _wait_for_nodes(address: str, count: int, env: dict, timeout: float = 240) -> None:
+    """Until the cluster at `address` has `count` live nodes (a loaded 2-core machine takes a minute)."""
+    script = (f"import ray; ray.init(address={address!r}, log_to_driver=False); "
+              "print(sum(n['Alive'] for n in ray.nodes()))")
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+        if out.returncode == 0 and out.stdout.strip().splitlines()[-1:] == [str(count)]:
+            return
+        time.sleep(2)
+    pytest.fail(f"the Ray cluster at {address} did not reach {count} nodes in {timeout:.0f} s")
 
+
+def _session_processes(sessions: set[int], fragment: str = "") -> list[tuple[int, str]]:
+    """Live processes of the given sessions (each `ray start` node was started as a session of its own, and its
+    raylet and workers stay in it) whose command line holds `fragment`."""
     found = []
-    for pid in descendants(os.getpid()):
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
         try:
-            cmdline = open(f"/proc/{pid}/cmdline").read().replace("\0", " ")
-            state = open(f"/proc/{pid}/stat").read().rsplit(") ", 1)[1][0]
+            fields = (entry / "stat").read_text().rsplit(") ", 1)[1].split()
+            cmdline = (entry / "cmdline").read_text().replace("\0", " ")
         except OSError:
             continue
-        if state not in "ZX" and fragment in cmdline:
-            found.append((pid, cmdline[:120]))
+        if fields[0] not in "ZX" and int(fields[3]) in sessions and fragment in cmdline:
+            found.append((int(entry.name), cmdline[:120]))
     return found

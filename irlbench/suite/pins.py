@@ -104,13 +104,19 @@ BUDGETS: dict[str, tuple[str, int, dict]] = {
 # own code path: the categorical likelihood, the discrete SAC, the one-hot discriminator or reward, the soft-Q
 # agent). Same rules: a budget where both seeds are >= FLOOR and settled. Curves: `irlbench sweep` of every
 # discrete family at the task's settings (eval every 2000, 10 episodes), seeds 0 / 1, at 5619632.
-CART = "CartPole-v1"
+CART, GRID = "CartPole-v1", "GridWorld-v0"
 DISCRETE_BUDGETS: dict[str, tuple[str, int, dict]] = {
     "bc": (CART, 2000, {}),          # 1.00 / 1.00 from the first evaluation (2000 updates) to 20000
     "sqil": (CART, 6000, {}),        # s0 0.35 1.00 1.00 1.00 at 2000..8000, s1 0.46 1.00 1.00 1.00 (0.90 dips from 14000)
     "gail": (CART, 16000, {}),       # s0 1.00 from 12000; s1 0.90 0.91 0.95 0.98 0.94 at 12000..20000
     "dac": (CART, 16000, {}),        # s0 0.99 0.99 0.97 1.00 1.00 at 12000..20000; s1 0.90 0.96 1.00 0.98 0.97
     "iq_learn": (CART, 8000, {}),    # s0 1.00 at 6000..16000 (0.83 at 20000); s1 1.00 from 4000 (the soft-Q agent)
+    # On the grid, the reward-learning families (on the terminating CartPole a learned reward's level decides
+    # whether ending at once pays: issue 52's note). Curves: the grid suite's runs at 5619632 (20 episodes), at
+    # env steps that count the reward steps' rollouts too (the budget counts policy steps: ~2/3 of them).
+    "piro": (GRID, 20000, {}),       # s0 0.71 0.77 0.77 0.98 0.98 at 11k..23k; s1 0.41 0.47 0.60 0.84 0.84
+    "rank_ral": (GRID, 10000, {}),   # s0 0.98 from 6k; s1 0.98 from 5k (every evaluation after)
+    "mm": (GRID, 14000, {}),         # at 5 x T policy steps: s0 0.65 at 9k, 0.98 from 12k (seed 1: the pin run's)
 }
 
 # Registered methods without a pin, and why. Their code must be covered by another method's pin.
@@ -136,7 +142,7 @@ def budget(algo: str) -> tuple[str, int, dict] | None:
     return None if pin is None else (pin[0], int(pin[1]), dict(pin[2]) if len(pin) > 2 else {})
 
 
-DISCRETE_SLOW = {"gail", "dac"}  # discrete pins too slow for the default test run (~1-3 min a seed here)
+DISCRETE_SLOW = {"gail", "dac", "piro", "rank_ral", "mm"}  # discrete pins too slow for the default test run (~1-3 min a seed here)
 
 
 def spec_is_slow(spec: dict) -> bool:

@@ -389,6 +389,52 @@ LunarLanderWind-v3:
   sac: {lr: 3.0e-4, batch_size: 256, learning_starts: 10000}
   expert: *lunar_ppo
 
+# The discrete lander (four engines: none, left, main, right) and its windy form: the discrete reward-transfer pair.
+LunarLander-v3:
+  summary: "Box2D lander, four discrete engine choices, 1000 steps, no wind (the discrete reward-transfer source)"
+  actions: discrete
+  horizon: 1000
+  total_steps: 200000
+  eval_every: 10000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  obs_labels: [x, y]
+  sac: {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, learning_starts: 10000, decoupled_entropy: true}
+  expert:
+    # SB3 PPO with rl-baselines3-zoo's LunarLander settings (n_steps 1024, batch 64, gae 0.98, gamma 0.999,
+    # 4 epochs, entropy 0.01) and its 1M steps, one env instead of the zoo's 16, exported as the categorical policy.
+    # Committed: seed 0, 1M steps (7 min here), best evaluation 272 (10 episodes), 25 demos 245.2 +- 53.0 (13.3..296.1,
+    # all land before 1000 steps; random -234.5). At 500k: best 229, demos 195.9 +- 77.3.
+    algo: ppo
+    steps: 1000000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 200
+    ppo: &lunar_discrete_ppo {n_steps: 1024, batch_size: 64, gae_lambda: 0.98, gamma: 0.999, n_epochs: 4, ent_coef: 0.01}
+
+LunarLanderDiscreteWind-v3:
+  summary: "The discrete lander with stochastic wind and turbulence (enable_wind): the discrete transfer target"
+  gym_id: LunarLander-v3
+  actions: discrete
+  env_kwargs: {enable_wind: true, wind_power: 15.0, turbulence_power: 1.5}
+  horizon: 1000
+  total_steps: 200000
+  eval_every: 10000
+  eval_episodes: 10
+  n_expert_trajs: 10
+  obs_labels: [x, y]
+  sac: {hidden_sizes: [256, 256], lr: 3.0e-4, batch_size: 256, learning_starts: 10000, decoupled_entropy: true}
+  expert:
+    # the same PPO settings, trained directly in the wind for twice the steps. Committed: seed 0, 2M steps (17 min),
+    # best evaluation 218, 25 demos 136.0 +- 107.6 (-57.7..266.7; random -285.3): short of 200, as the continuous
+    # windy expert is (154.7); a transfer target needs no demos, only this normaliser. At 500k: demos -28.1 +- 120.3.
+    algo: ppo
+    steps: 2000000
+    eval_every: 10000
+    n_demos: 25
+    target_return: 200
+    ppo: *lunar_discrete_ppo
+
 # The AntMaze experts' walker (envs/maze_walker.py): Ant-v4 tracking 1.5 m/s along a commanded heading that
 # turns at random times, observation rotated into the heading's frame. Not a benchmark task.
 AntHeading-v0:

@@ -169,6 +169,38 @@ def test_iq_learn_on_a_discrete_task_is_the_actor_free_soft_q_form():
     assert info.updates > 0 and "iq_loss" in info.metrics and "actor_loss" not in info.metrics
 
 
+def test_p2il_on_a_discrete_task_is_its_objective_over_the_soft_q_values_by_hand():
+    """P2IL's sil_port loss on the soft-Q agent: r_w on (s, one-hot a), Q(s, a) read off the critic's row,
+    V = alpha logsumexp(Q / alpha) of the expert states, y = (1 - d) gamma V_target(s'); then the objective
+    -E_E[r] + sum_c w_c delta_c + (1 - gamma) E_E[V] + 0.5 E_c[r^2], w = softmax(tau delta), written out here."""
+    import torch
+
+    from irlbench.sac.soft_q import SoftQAgent
+
+    p2il = build_algorithm(resolve_config("p2il", "CartPole-v1", 0)).algorithm
+    assert isinstance(p2il.sac, SoftQAgent) and p2il.action_width == 2
+    g = torch.Generator().manual_seed(0)
+    batch = lambda n: {"obs": torch.randn(n, 4, generator=g), "act": torch.tensor([[0.0], [1.0], [1.0]][:n]),
+                       "next_obs": torch.randn(n, 4, generator=g), "terminated": torch.tensor([0.0, 1.0, 0.0][:n])}
+    exp, pol = batch(2), batch(3)
+    loss, metrics, _ = p2il._sil_port_loss(pol, exp)
+
+    c = {k: torch.cat([exp[k], pol[k]]) for k in exp}
+    alpha, gamma, tau = float(p2il.sac.alpha), p2il.sac.cfg.gamma, p2il.cfg.tau
+    one_hot = torch.nn.functional.one_hot(c["act"][:, 0].long(), 2).float()
+    r = p2il.r(torch.cat([c["obs"], one_hot], -1))[:, 0]
+    q = torch.stack([critic(c["obs"]) for critic in p2il.sac.critics]).mean(0).gather(1, c["act"].long())[:, 0]
+    q_next = torch.stack([critic(c["next_obs"]) for critic in p2il.sac.critic_targets])
+    v_target = (alpha * torch.logsumexp(q_next / alpha, -1)).min(0).values
+    q_exp = torch.stack([critic(exp["obs"]) for critic in p2il.sac.critics]).mean(0)
+    v_exp = alpha * torch.logsumexp(q_exp / alpha, -1)
+    delta = ((r + (1 - c["terminated"]) * gamma * v_target) - q).abs()
+    w = torch.softmax(tau * delta, 0)
+    by_hand = -r[:2].mean() + (w * delta).sum() + (1 - gamma) * v_exp.mean() + 0.5 * (r ** 2).mean()
+    assert torch.allclose(loss, by_hand, atol=1e-6), (float(loss), float(by_hand))
+    assert torch.allclose(metrics["value_term"], (1 - gamma) * v_exp.mean(), atol=1e-6)
+
+
 def test_rank_game_ranks_one_hot_actions_beside_the_next_state_on_a_discrete_task():
     import torch
 

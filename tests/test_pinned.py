@@ -103,3 +103,16 @@ def test_every_demo_run_is_a_pinned_run():
         assert demo_cfg == pin_cfg, f"demo's {run.algo} differs from its pin"
         assert BY_ID[pins.pin_id(spec)]["normalised"] >= pins.FLOOR
 
+
+
+def test_every_family_has_a_pin_on_a_discrete_task():
+    """Issue 52: each family's discrete form (its own code path) is pinned on a Discrete task at a learning budget."""
+    from irlbench.envs import get_task
+
+    families = {"cloning": {"bc", "dagger"}, "rl": {"sac", "sqil"}, "adversarial": {"gail", "dac", "airl"},
+                "soft-q": {"iq_learn", "p2il"}, "sample-based irl": {"ml_irl", "piro", "f_irl"},
+                "rank game": {"rank_pal", "rank_ral"}, "moment matching": {"mm", "hype"}}
+    discrete = [s for s in SPECS if s.get("discrete")]
+    assert all(get_task(s["task"]).discrete for s in discrete)
+    missing = [name for name, members in families.items() if not members & {s["algo"] for s in discrete}]
+    assert not missing, f"no discrete pin for the {', '.join(missing)} family"

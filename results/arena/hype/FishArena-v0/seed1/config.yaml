@@ -12,7 +12,7 @@ algorithm:
   reward_lr: 0.0001
   reward_weight_decay: 0.001
   reward_beta1: 0.9
-  policy_steps: 5000
+  policy_steps: 300
   agent_trajs: 4
   collect_ignore_done: false
   fixed_horizon: false

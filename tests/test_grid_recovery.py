@@ -149,3 +149,32 @@ def test_a_grid_run_prints_its_recovery_and_leaves_its_reward_map_beside_the_tru
     assert "reward recovery: Pearson" in out and "EPIC" in out and "far start" in out
     folder = tmp_path / "runs" / "maxent_irl" / "GridWorld-v0" / "seed0"
     assert (folder / "reward_map.png").stat().st_size > 1000 and (folder / "reward_map.pdf").exists()
+
+
+def test_the_support_check_finds_shaping_where_it_is_and_fits_anything_on_a_one_action_support():
+    """tools/grid_support_check.py's residual: 0 for the truth scaled and shaped (any coverage), > 0 for noise
+    under the uniform coverage, and 0 for noise on the optimal demonstrator's support (one transition per state:
+    the demos there say nothing of the reward's values, issue 52)."""
+    import importlib.util
+    from pathlib import Path
+
+    from irlbench.envs import get_task, make_env
+    from irlbench.envs.tabular import demonstrator_policy, occupancy
+
+    spec = importlib.util.spec_from_file_location(
+        "grid_support_check", Path(__file__).resolve().parent.parent / "tools" / "grid_support_check.py")
+    check = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(check)
+    mdp = make_env(get_task("GridWorld-v0")).unwrapped.mdp
+    S, A = mdp.n_states, mdp.n_actions
+    phi = np.random.default_rng(1).normal(size=S)
+    shaped = 2.0 * mdp.R[:, None, None] + 0.5 + mdp.gamma * phi[None, None, :] - phi[:, None, None]
+    shaped = np.broadcast_to(shaped, (S, A, S))
+    noise = np.random.default_rng(2).normal(size=(S, A, S))
+    uniform = mdp.P / (S * A)
+    support = occupancy(mdp, demonstrator_policy(mdp))[:, :, None] * mdp.P
+    assert check.shaping_residual(shaped, uniform, mdp.R, mdp.gamma) < 1e-8
+    assert check.shaping_residual(noise, uniform, mdp.R, mdp.gamma) > 0.5
+    assert check.shaping_residual(noise, support, mdp.R, mdp.gamma) < 1e-8
+    truth = np.broadcast_to(mdp.R[:, None, None], (S, A, S)).astype(float)
+    assert check.epic(shaped, truth, uniform, mdp.gamma) < 1e-6

@@ -233,14 +233,16 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     ray_cli = str(Path(sys.executable).with_name("ray"))
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+    # the nodes' temp root in tmp_path: `ray start --head` leaves ray_current_cluster there, not in /tmp/ray
+    # (where a later ray.init() on this machine would try to join the stopped cluster)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent), "RAY_TMPDIR": str(tmp_path / "ray-tmp")}
 
     def node(name: str, *args: str) -> subprocess.Popen:
         (tmp_path / name).mkdir()
         return subprocess.Popen([ray_cli, "start", "--block", *args], cwd=tmp_path / name, env=env,
                                 start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
-    address = f"127.0.0.1:{port}"
+    address, started = f"127.0.0.1:{port}", time.time()
     nodes = [node("head", "--head", f"--port={port}", "--num-cpus=0", "--include-dashboard=false")]
     try:
         _wait_for_nodes(address, 1, env)
@@ -281,6 +283,8 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
     while _session_processes({n.pid for n in nodes}) and time.time() < deadline:
         time.sleep(0.5)
     assert not _session_processes({n.pid for n in nodes}), "left running after the cluster was stopped"
+    assert not Path("/tmp/ray/ray_current_cluster").exists() or \
+        Path("/tmp/ray/ray_current_cluster").stat().st_mtime < started, "the test left this machine a cluster address"
 
 
 def _wait_for_nodes(address: str, count: int, env: dict, timeout: float = 240) -> None:

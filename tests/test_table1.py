@@ -173,6 +173,23 @@ def test_iqm_aggregate_with_bootstrap_ci(synthetic):
     assert agg.loc["piro", "ci_low"] <= agg.loc["piro", "iqm"] <= agg.loc["piro", "ci_high"]
 
 
+def test_a_methods_ci_does_not_move_when_another_method_joins_the_table(synthetic):
+    """Each method's bootstrap has its own generator (irlbench.report.bootstrap): before, one generator drew for
+    every method in turn, and GAIL's upper bound moved from 0.938 to 0.905 as other methods' runs were added."""
+    alone = iqm_aggregate(synthetic, ["piro"], ["Hopper-v4", "Ant-v4"], reps=200).set_index("algo")
+    beside = iqm_aggregate(synthetic, ["gail", "piro"], ["Hopper-v4", "Ant-v4"], reps=200).set_index("algo")
+    assert alone.loc["piro", ["ci_low", "ci_high"]].tolist() == beside.loc["piro", ["ci_low", "ci_high"]].tolist()
+    from rliable import metrics
+
+    from irlbench.report.bootstrap import interval_estimates
+
+    scores = {"a": np.random.default_rng(0).normal(size=(20, 2)), "b": np.random.default_rng(1).normal(size=(20, 2))}
+    iqm = lambda x: np.array([metrics.aggregate_iqm(x)])  # noqa: E731
+    one = interval_estimates({"a": scores["a"]}, iqm, reps=300, seed=0)[1]["a"]
+    assert np.array_equal(one, interval_estimates(scores, iqm, reps=300, seed=0)[1]["a"])
+    assert not np.array_equal(one, interval_estimates({"a": scores["a"]}, iqm, reps=300, seed=1)[1]["a"])
+
+
 def test_the_normalised_table_gives_each_cells_mean_and_seed_range(synthetic):
     from irlbench.report.tables import normalised_table
 

@@ -24,6 +24,7 @@ from irlbench.common.files import write_text
 from irlbench.data.demos import normaliser_return
 from irlbench.data.files import handed_demos_meta
 from irlbench.envs import get_task
+from irlbench.report.bootstrap import interval_estimates
 from irlbench.report.tables import (
     MISSING,
     OTHER_EXPERT,
@@ -116,7 +117,6 @@ def comparison_table(published: pd.DataFrame, mine: pd.DataFrame, tasks: list[st
                      reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """One row per method (the user's first): counted runs, mean ± std and IQM [95% CI] of the expert-normalised
     final score over tasks x runs, and per user method the probability that it improves on that row's (rliable)."""
-    from rliable import library as rly
     from rliable import metrics
 
     both = pd.concat([mine.assign(source="yours"), published.assign(source="published")], ignore_index=True)
@@ -125,13 +125,12 @@ def comparison_table(published: pd.DataFrame, mine: pd.DataFrame, tasks: list[st
     algos = yours + [a for a in order if a in theirs] + sorted(theirs - set(order))
     cut: dict[str, str] = {}
     scores, _ = score_matrix(both, algos, tasks, cut)
-    np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
-    iqm, iqm_ci = rly.get_interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps)
+    iqm, iqm_ci = interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps, seed)
     pairs = {f"{a},{b}": (scores[a], scores[b]) for a in yours if a in scores for b in scores if b != a}
     prob: dict = {}
     prob_ci: dict = {}
     if pairs:
-        prob, prob_ci = rly.get_interval_estimates(pairs, metrics.probability_of_improvement, reps=reps)
+        prob, prob_ci = interval_estimates(pairs, metrics.probability_of_improvement, reps, seed)
     final = counted_runs(final_rows(both))
     rows = []
     for algo in algos:

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from irlbench.envs.tabular import value_iteration
+from irlbench.report.bootstrap import interval_estimates
 from irlbench.report.figures import save_figure
 from irlbench.report.tables import UNFINISHED, expert_returns
 
@@ -224,12 +224,9 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
     from rliable import metrics, plot_utils
 
     algos = list(scores)
-    rng = np.random.RandomState(seed)
-    # arch (rliable's bootstrap) warns that RandomState is deprecated in its API; the draws are the same
-    warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
     aggregate = lambda x: np.array([metrics.aggregate_iqm(x), metrics.aggregate_median(x),
                                     metrics.aggregate_mean(x), metrics.aggregate_optimality_gap(x)])
-    point, interval = rly.get_interval_estimates(scores, aggregate, reps=reps, random_state=rng)
+    point, interval = interval_estimates(scores, aggregate, reps, seed)
     fig, _ = plot_utils.plot_interval_estimates(point, interval, metric_names=["IQM", "Median", "Mean", "Optimality gap"],
                                                 algorithms=algos, xlabel="expert-normalised score",
                                                 subfigure_width=3.2, row_height=0.45, max_ticks=3,
@@ -246,7 +243,7 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
     others = [a for a in algos if a != highlight]
     if highlight in scores and others:
         pairs = {f"{highlight},{other}": (scores[highlight], scores[other]) for other in others}
-        prob, prob_ci = rly.get_interval_estimates(pairs, metrics.probability_of_improvement, reps=reps, random_state=rng)
+        prob, prob_ci = interval_estimates(pairs, metrics.probability_of_improvement, reps, seed)
         fig, ax = plt.subplots(figsize=(4.5, 0.6 + 0.5 * len(others)))
         plot_utils.plot_probability_of_improvement(prob, prob_ci, ax=ax)
         figures["improvement"] = fig

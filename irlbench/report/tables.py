@@ -13,6 +13,7 @@ from irlbench.common.files import write_text
 from irlbench.data.files import demo_meta, task_normaliser
 from irlbench.envs import get_task, make_env
 from irlbench.envs.arena import table_visitation, visitation_error
+from irlbench.report.bootstrap import interval_estimates
 from irlbench.report.figures import save_figure
 from irlbench.run.folder import RunFolder
 from irlbench.suite.sweep import REOPT_SUFFIX, learns_reward, suite_paper
@@ -266,15 +267,13 @@ def normalised_table(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> pd
 def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """IQM of expert-normalised final scores over tasks x seeds, with 95% stratified-bootstrap CIs (rliable).
     Only algorithms with a score on every task are aggregated (rliable needs a full matrix)."""
-    from rliable import library as rly
     from rliable import metrics
 
     cut: dict[str, str] = {}
     scores, _ = score_matrix(df, algos, tasks, cut)
     if not scores:
         return pd.DataFrame(columns=["algo", "iqm", "ci_low", "ci_high", "n", "cut"])
-    np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
-    point, interval = rly.get_interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps)
+    point, interval = interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps, seed)
     return pd.DataFrame([{"algo": a, "iqm": float(point[a][0]), "ci_low": float(interval[a][0][0]),
                           "ci_high": float(interval[a][1][0]), "n": int(scores[a].size), "cut": cut.get(a, "")}
                          for a in scores])

@@ -623,7 +623,10 @@ def _run_ray(runs: list[RunSpec], suite: str, root: str, workers: int, bar) -> l
     # a local instance started here dies with this process, even a SIGKILLed one (irlbench/suite/reaper.py)
     watchdog = reaper.start() if started and not address else None
     if started:
-        kwargs = {"address": address} if address else {"num_cpus": max(1, workers), "include_dashboard": False}
+        # without RAY_ADDRESS a new local instance, even where a `ray start` left /tmp/ray/ray_current_cluster
+        # behind (ray.init() would try to join that cluster and refuse num_cpus)
+        kwargs = {"address": address} if address else {"address": "local", "num_cpus": max(1, workers),
+                                                        "include_dashboard": False}
         ray.init(ignore_reinit_error=True, log_to_driver=False, **kwargs)
     try:
         task = ray.remote(num_cpus=1)(_run_shipped)

@@ -12,7 +12,7 @@ algorithm:
   reward_lr: 0.0001
   reward_weight_decay: 0.001
   reward_beta1: 0.9
-  policy_steps: 5000
+  policy_steps: 250
   agent_trajs: 10
   collect_ignore_done: false
   fixed_horizon: true
@@ -44,6 +44,7 @@ sac:
   alpha: 0.2
   learn_alpha: true
   target_entropy: null
+  decoupled_entropy: true
   buffer_size: 1000000
   learning_starts: 500
   random_warmup: true
@@ -91,13 +92,17 @@ task_spec:
     batch_size: 64
     learning_starts: 500
     gamma: 0.9
+    decoupled_entropy: true
   expert:
     algo: exact
     steps: 1000000
     eval_every: 10000
     eval_episodes: 5
+    confirm_episodes: 0
     n_demos: 50
     deterministic_demos: false
+    state_dtype: float64
+    demo_storage: arrays
     target_return: null
     sac: {}
     ppo: {}
@@ -106,3 +111,4 @@ task_spec:
     temperature: 0.75
   obs_labels: []
   paper_expert_return: null
+  actions: discrete

@@ -20,6 +20,7 @@ sac:
   alpha: 0.2
   learn_alpha: true
   target_entropy: null
+  decoupled_entropy: true
   buffer_size: 1000000
   learning_starts: 500
   random_warmup: true
@@ -67,13 +68,17 @@ task_spec:
     batch_size: 64
     learning_starts: 500
     gamma: 0.9
+    decoupled_entropy: true
   expert:
     algo: exact
     steps: 1000000
     eval_every: 10000
     eval_episodes: 5
+    confirm_episodes: 0
     n_demos: 50
     deterministic_demos: false
+    state_dtype: float64
+    demo_storage: arrays
     target_return: null
     sac: {}
     ppo: {}
@@ -82,3 +87,4 @@ task_spec:
     temperature: 0.75
   obs_labels: []
   paper_expert_return: null
+  actions: discrete

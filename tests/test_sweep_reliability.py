@@ -216,7 +216,9 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
     Every run completes, in the driver's results folder, with the rows of a local sweep; no task runs after the
     sweep returns and no process of the cluster is left once it is stopped."""
     pytest.importorskip("ray", reason="the Ray backend is an optional extra")
+    import shutil
     import socket
+    import tempfile
     import threading
 
     import irlbench.suite.sweep as sweep
@@ -233,9 +235,11 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     ray_cli = str(Path(sys.executable).with_name("ray"))
-    # the nodes' temp root in tmp_path: `ray start --head` leaves ray_current_cluster there, not in /tmp/ray
-    # (where a later ray.init() on this machine would try to join the stopped cluster)
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent), "RAY_TMPDIR": str(tmp_path / "ray-tmp")}
+    # the nodes' temp root a folder of this test's: `ray start --head` leaves ray_current_cluster there, not in
+    # /tmp/ray (where a later ray.init() on this machine would try to join the stopped cluster); short, as Ray's
+    # socket paths must fit 107 bytes
+    ray_tmp = tempfile.mkdtemp(prefix="irlray", dir="/tmp")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent), "RAY_TMPDIR": ray_tmp}
 
     def node(name: str, *args: str) -> subprocess.Popen:
         (tmp_path / name).mkdir()
@@ -279,6 +283,7 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
             if n.poll() is None:
                 os.killpg(n.pid, signal.SIGTERM)
                 n.wait(timeout=60)
+        shutil.rmtree(ray_tmp, ignore_errors=True)
     deadline = time.time() + 30
     while _session_processes({n.pid for n in nodes}) and time.time() < deadline:
         time.sleep(0.5)

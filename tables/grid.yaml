@@ -20,12 +20,11 @@ algos: [maxent_irl, ml_irl_tabular, trro, apprenticeship, ml_irl, piro, piro_rel
 tasks: [GridWorld-v0]
 seeds: [0, 1]
 scales:
-  # the paper's noisy-expert case: the Boltzmann demonstrator's demos; the tabular learners and the deep ones
-  # that run in ~1-3 min here (IQ-Learn, P2IL, DAC, rank-RAL and HyPE left out for CPU time: 5-8 min per run)
+  # the paper's noisy-expert case: the Boltzmann demonstrator's demos; every method of the default scale (on the
+  # Discrete(5) grid each deep run takes ~1-3 min here; through the 2-D box IQ-Learn, P2IL, DAC, rank-RAL and
+  # HyPE took 5-8 min and were left out)
   boltzmann:
     tasks: [GridWorldNoisy-v0]
-    algos: [maxent_irl, ml_irl_tabular, trro, apprenticeship, ml_irl, piro, piro_released, f_irl, rank_pal, gail,
-            airl, mm]
   smoke:
     tasks: [GridWorld-v0]
     steps: {default: 1000}

@@ -188,6 +188,11 @@ def test_a_methods_ci_does_not_move_when_another_method_joins_the_table(syntheti
     one = interval_estimates({"a": scores["a"]}, iqm, reps=300, seed=0)[1]["a"]
     assert np.array_equal(one, interval_estimates(scores, iqm, reps=300, seed=0)[1]["a"])
     assert not np.array_equal(one, interval_estimates({"a": scores["a"]}, iqm, reps=300, seed=1)[1]["a"])
+    from irlbench.report.bootstrap import performance_profiles
+
+    taus = np.linspace(-1, 1, 5)
+    profile = performance_profiles({"a": scores["a"]}, taus, reps=300)[1]["a"]
+    assert np.array_equal(profile, performance_profiles(scores, taus, reps=300)[1]["a"])  # the figures' CIs too
 
 
 def test_the_normalised_table_gives_each_cells_mean_and_seed_range(synthetic):

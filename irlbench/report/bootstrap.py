@@ -19,20 +19,33 @@ def entry_seed(seed: int, name: str) -> int:
     return (seed * 1_000_003 + zlib.crc32(name.encode())) % 2**32
 
 
-def interval_estimates(scores: Mapping, func: Callable[..., np.ndarray], reps: int, seed: int = 0
-                       ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """(point, interval) as rly.get_interval_estimates returns them, each entry bootstrapped on its own.
-    rliable's StratifiedBootstrap draws its indices from numpy's global generator (its random_state reaches
-    only arch's unused one), so that generator is seeded per entry here and restored afterwards."""
-    from rliable import library as rly
-
+def _per_entry(scores: Mapping, estimate: Callable[[dict], tuple[dict, dict]], seed: int
+               ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """`estimate` on each entry alone, numpy's global generator seeded for it (rliable's StratifiedBootstrap
+    draws its indices there; its random_state reaches only arch's unused one) and restored afterwards."""
     point, interval = {}, {}
     saved = np.random.get_state()
     try:
         for name, value in scores.items():
             np.random.seed(entry_seed(seed, name))
-            p, i = rly.get_interval_estimates({name: value}, func, reps=reps)
+            p, i = estimate({name: value})
             point[name], interval[name] = p[name], i[name]
     finally:
         np.random.set_state(saved)
     return point, interval
+
+
+def interval_estimates(scores: Mapping, func: Callable[..., np.ndarray], reps: int, seed: int = 0
+                       ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(point, interval) as rly.get_interval_estimates returns them, each entry bootstrapped on its own."""
+    from rliable import library as rly
+
+    return _per_entry(scores, lambda one: rly.get_interval_estimates(one, func, reps=reps), seed)
+
+
+def performance_profiles(scores: Mapping, taus: np.ndarray, reps: int, seed: int = 0
+                         ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(profiles, CIs) as rly.create_performance_profile returns them, each method bootstrapped on its own."""
+    from rliable import library as rly
+
+    return _per_entry(scores, lambda one: rly.create_performance_profile(one, taus, reps=reps), seed)

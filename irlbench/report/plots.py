@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from irlbench.envs.tabular import value_iteration
-from irlbench.report.bootstrap import interval_estimates
+from irlbench.report.bootstrap import interval_estimates, performance_profiles
 from irlbench.report.figures import save_figure
 from irlbench.report.tables import UNFINISHED, expert_returns
 
@@ -220,7 +220,6 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
     matplotlib.use("Agg")
 
     import matplotlib.pyplot as plt
-    from rliable import library as rly
     from rliable import metrics, plot_utils
 
     algos = list(scores)
@@ -234,7 +233,7 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
     figures = {"aggregate": fig}
     top = max(1.2, float(max(s.max() for s in scores.values())))
     taus = np.linspace(min(0.0, float(min(s.min() for s in scores.values()))), top, 41)
-    profiles, profile_cis = rly.create_performance_profile(scores, taus, reps=reps)
+    profiles, profile_cis = performance_profiles(scores, taus, reps, seed)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=profile_cis, ax=ax,
                                          xlabel=r"expert-normalised score ($\tau$)")

@@ -126,16 +126,22 @@ def read_run_config(path: Path) -> dict:
     return data
 
 
+def read_log_lines(path: Path) -> list[str]:
+    """The lines of a JSONL run log; an unreadable one (binary, another encoding, a folder in its place) is a
+    one-line UserError naming it."""
+    try:
+        return path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: damaged run log ({one_line(exc)[:120]}); remove the run folder to run it "
+                        "again") from None
+
+
 def cut_jsonl(path: Path, last_iteration: int) -> None:
     """Keep the lines of a metrics/recovery log up to `last_iteration` (a resume recomputes the rest); a torn or
     foreign line is dropped too."""
     if not path.exists():
         return
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UserError(f"{path}: damaged run log ({one_line(exc)[:120]}); remove the run folder to run it "
-                        "again") from None
+    lines = read_log_lines(path)
     kept = []
     for line in lines:
         try:
@@ -304,11 +310,7 @@ class RunFolder:
         path = self.path / name
         if not path.exists():
             return []
-        try:
-            lines = path.read_text().splitlines()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UserError(f"{path}: damaged run log ({one_line(exc)[:120]}); remove the run folder to run it "
-                            "again") from None
+        lines = read_log_lines(path)
         rows = []
         for line in lines:
             try:

@@ -27,15 +27,24 @@ def step_reward(mdp: TabularMDP, reward: np.ndarray) -> np.ndarray:
     return np.where(mdp.terminal[:, None], 0.0, r_sa)
 
 
+def terminal_value(mdp: TabularMDP, terminal_reward: float) -> float:
+    """The value of the absorbing goal to a reward that pays `terminal_reward` there every step (a learned
+    absorbing state's; 0 for the state rewards, whose goal pays nothing), with no choice and no entropy there."""
+    return terminal_reward / (1.0 - mdp.gamma)
+
+
 def soft_value_iteration(mdp: TabularMDP, reward: np.ndarray, temperature: float = 1.0, tol: float = 1e-10,
-                         max_iter: int = 10_000, q_init: np.ndarray | None = None, iterations: int | None = None):
+                         max_iter: int = 10_000, q_init: np.ndarray | None = None, iterations: int | None = None,
+                         terminal_reward: float = 0.0):
     """Soft-optimal Q, V and policy pi(a|s) = exp((Q - V)/temperature) for a state or (S, A, S) reward.
-    `iterations` caps the number of backups (partial policy improvement, as ML-IRL uses)."""
+    `iterations` caps the number of backups (partial policy improvement, as ML-IRL uses); `terminal_reward`: the
+    reward of each step at the absorbing goal (see terminal_value)."""
     r = step_reward(mdp, reward)
     Q = np.zeros((mdp.n_states, mdp.n_actions)) if q_init is None else q_init.copy()
+    v_goal = terminal_value(mdp, terminal_reward)
     for _ in range(iterations or max_iter):
         V = temperature * logsumexp(Q / temperature, axis=1)
-        V = np.where(mdp.terminal, 0.0, V)  # absorbing goal: no reward, no entropy
+        V = np.where(mdp.terminal, v_goal, V)  # absorbing goal: its fixed value, no entropy
         Q_new = r + mdp.gamma * mdp.P @ V
         done = np.max(np.abs(Q_new - Q)) < tol
         Q = Q_new
@@ -43,15 +52,18 @@ def soft_value_iteration(mdp: TabularMDP, reward: np.ndarray, temperature: float
             break
     V = temperature * logsumexp(Q / temperature, axis=1)
     pi = np.exp((Q - V[:, None]) / temperature)
-    return Q, np.where(mdp.terminal, 0.0, V), pi / pi.sum(1, keepdims=True)
+    return Q, np.where(mdp.terminal, v_goal, V), pi / pi.sum(1, keepdims=True)
 
 
-def value_iteration(mdp: TabularMDP, reward: np.ndarray, tol: float = 1e-10, max_iter: int = 10_000):
-    """Hard-optimal Q and a deterministic greedy policy (one-hot rows), for a state or (S, A, S) reward."""
+def value_iteration(mdp: TabularMDP, reward: np.ndarray, tol: float = 1e-10, max_iter: int = 10_000,
+                    terminal_reward: float = 0.0):
+    """Hard-optimal Q and a deterministic greedy policy (one-hot rows), for a state or (S, A, S) reward;
+    `terminal_reward` as in soft_value_iteration."""
     r = step_reward(mdp, reward)
     Q = np.zeros((mdp.n_states, mdp.n_actions))
+    v_goal = terminal_value(mdp, terminal_reward)
     for _ in range(max_iter):
-        V = np.where(mdp.terminal, 0.0, Q.max(1))
+        V = np.where(mdp.terminal, v_goal, Q.max(1))
         Q_new = r + mdp.gamma * mdp.P @ V
         if np.max(np.abs(Q_new - Q)) < tol:
             Q = Q_new

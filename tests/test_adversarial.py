@@ -431,3 +431,26 @@ def test_airl_refuses_an_input_normalisation_it_does_not_have(tmp_path):
 
     with pytest.raises(UserError, match="airl: disc_input_norm is not supported"):
         build("airl", tmp_path, disc_input_norm=True)
+
+
+@pytest.mark.parametrize("algo_name, absorbing", [("gail", False), ("dac", True), ("airl", True)])
+def test_termination_reward_is_the_learned_reward_into_and_at_the_absorbing_state(tmp_path, algo_name, absorbing):
+    """What ending an episode is worth to a method with absorbing states (DAC's and AIRL's default): its reward on
+    (s, a, s_abs) and on (s_abs, 0, s_abs); None without them (GAIL's default: a done mask, worth 0 after)."""
+    from irlbench.envs.absorbing import absorbing_state, with_indicator
+
+    algo = build(algo_name, tmp_path)
+    obs, act = torch.randn(4, 3), torch.rand(4, 1) * 2 - 1
+    out = algo.termination_reward(obs, act)
+    if not absorbing:
+        assert out is None
+        return
+    into, at_absorbing = out
+    s_abs = torch.as_tensor(absorbing_state(4))
+    by_hand = algo.user_reward({"obs": torch.as_tensor(with_indicator(obs.numpy())), "act": act,
+                                "next_obs": s_abs.expand(4, -1), "terminated": torch.zeros(4)})
+    with torch.no_grad():
+        loop = algo.user_reward({"obs": s_abs[None], "act": torch.zeros(1, 1), "next_obs": s_abs[None],
+                                 "terminated": torch.zeros(1)})
+    assert into.shape == (4,) and torch.allclose(into, by_hand)
+    assert at_absorbing == pytest.approx(float(loop[0]))

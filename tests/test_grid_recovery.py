@@ -178,3 +178,43 @@ def test_the_support_check_finds_shaping_where_it_is_and_fits_anything_on_a_one_
     assert check.shaping_residual(noise, support, mdp.R, mdp.gamma) < 1e-8
     truth = np.broadcast_to(mdp.R[:, None, None], (S, A, S)).astype(float)
     assert check.epic(shaped, truth, uniform, mdp.gamma) < 1e-6
+
+
+class TableRewardWithTermination(TableReward):
+    """A learner with absorbing states: moving into the goal leads to s_abs, whose every step pays `at_goal`; the
+    move into it pays what the table pays on leaving the cell."""
+
+    def __init__(self, grid, table, at_goal):
+        super().__init__(grid, table)
+        self.at_goal = at_goal
+
+    def termination_reward(self, obs, act):
+        return self.reward(obs, act, obs), self.at_goal
+
+
+def test_a_learned_absorbing_reward_decides_what_reaching_the_goal_is_worth_to_the_plan():
+    """The truth + 10, positive on every live cell: planned with the goal worth 0 after it (a done mask), the best
+    plan waits beside the goal (9 a step) and scores below the optimum; the same reward with a learned absorbing
+    state paying 10 a step is the truth + 10 everywhere, goal included: the truth's plan, the optimum exactly. An
+    absorbing state paying 5 a step is worth less than waiting: the plan waits again."""
+    grid = GridWorld()
+    offset = np.broadcast_to(grid.mdp.R[:, None, None], grid.mdp.P.shape) + 10.0
+    hovering = grid_recovery_report(TableReward(grid, offset), grid, horizon=50)
+    assert hovering["normalised_optimal_for_learned"] < 0.9
+    reaching = grid_recovery_report(TableRewardWithTermination(grid, offset, at_goal=10.0), grid, horizon=50)
+    for prefix in ("", "far_start_", "slip_"):
+        assert reaching[f"{prefix}normalised_optimal_for_learned"] == pytest.approx(1.0, abs=1e-6)
+    below = grid_recovery_report(TableRewardWithTermination(grid, offset, at_goal=5.0), grid, horizon=50)
+    assert below["normalised_optimal_for_learned"] < 0.9
+
+
+def test_the_goals_value_in_the_solvers_is_its_per_step_reward_over_one_minus_gamma():
+    from irlbench.envs.tabular import terminal_value
+
+    mdp = GridWorld(size=3).mdp
+    goal = int(np.flatnonzero(mdp.terminal)[0])
+    Q, V, _ = soft_value_iteration(mdp, np.zeros(mdp.n_states), terminal_reward=2.0)
+    assert V[goal] == pytest.approx(terminal_value(mdp, 2.0)) == pytest.approx(2.0 / (1 - mdp.gamma))
+    Qh, _ = value_iteration(mdp, np.zeros(mdp.n_states), terminal_reward=2.0)
+    into = int(np.flatnonzero(mdp.P[:, 2, goal] > 0.5)[0])  # the cell above the goal, moving down
+    assert Qh[into, 2] == pytest.approx(mdp.gamma * 2.0 / (1 - mdp.gamma))

@@ -23,7 +23,7 @@ from torch.nn import functional as F
 from irlbench.common.seeding import torch_generator
 from irlbench.core.algorithm import Context
 from irlbench.core.online import OnlineSAC
-from irlbench.envs.absorbing import AbsorbingIndicator, absorbing_transitions, with_indicator
+from irlbench.envs.absorbing import AbsorbingIndicator, absorbing_state, absorbing_transitions, with_indicator
 from irlbench.sac.networks import RunningNorm, mlp
 
 
@@ -188,6 +188,20 @@ class AdversarialImitation(OnlineSAC):
 
     def user_reward(self, b: dict) -> torch.Tensor:
         return self.policy_reward(b)
+
+    def termination_reward(self, obs: torch.Tensor, act: torch.Tensor) -> tuple[torch.Tensor, float] | None:
+        """With absorbing states, what ending an episode is worth to the learned reward: r(s, a, s_abs) for each
+        terminating (obs, act) and r(s_abs, 0, s_abs), received at s_abs every step after; without them, None
+        (termination is worth 0 after, as the SAC's done mask treats it)."""
+        if not self.cfg.absorbing:
+            return None
+        s_abs = torch.as_tensor(absorbing_state(self.obs_dim))
+        into = {"obs": torch.as_tensor(self.agent_obs(obs.numpy())), "act": act,
+                "next_obs": s_abs.expand(len(obs), -1), "terminated": torch.zeros(len(obs))}
+        loop = {"obs": s_abs[None], "act": torch.zeros_like(act[:1]), "next_obs": s_abs[None],
+                "terminated": torch.zeros(1)}
+        with torch.no_grad():
+            return self.user_reward(into), float(self.user_reward(loop).reshape(-1)[0])
 
     @classmethod
     def checkpointed_attributes(cls) -> list[str]:

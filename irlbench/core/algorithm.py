@@ -185,6 +185,12 @@ class Algorithm:
         """The learned reward, for reward-recovery and transfer evaluation."""
         raise NotImplementedError(f"{self.name} learns no reward")
 
+    def termination_reward(self, obs: torch.Tensor, act: torch.Tensor) -> tuple[torch.Tensor, float] | None:
+        """What ending an episode by (obs, act) is worth to the learned reward, where the method learns it (DAC's
+        absorbing states): r(s, a, s_abs) per row and the reward of every step at s_abs after. None: the episode's
+        end is worth 0 after it, as a done mask treats it (the default)."""
+        return None
+
     @classmethod
     def checkpointed_attributes(cls) -> list[str]:
         """Every class's `checkpointed` names along the hierarchy, bases first."""

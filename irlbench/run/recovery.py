@@ -122,6 +122,22 @@ def learned_transition_reward(algo, grid) -> np.ndarray | None:
     return r.reshape(S, A, S)
 
 
+def learned_termination(algo, grid) -> tuple[np.ndarray, float] | None:
+    """What reaching the grid's goal is worth to a method that learns it (DAC's absorbing states, DAC's and AIRL's
+    default): the (S, A) rewards r(s, a, s_abs) of each move taken as the one that ends the episode, and the
+    reward of each step at s_abs after it. None for a method whose episode end is worth 0 after it (a done mask):
+    the tabular goal's convention already. Planning such a reward with the goal worth 0 instead measured the wrong
+    policy: DAC's imitation policy reached the goal on every seed (1.00), the plan for its reward never did (0.78)."""
+    S, A = grid.mdp.n_states, grid.mdp.n_actions
+    obs = torch.as_tensor(grid.all_observations()).repeat_interleave(A, dim=0)
+    acts = torch.arange(A, dtype=torch.float32).repeat(S)[:, None]  # the stored form of an action: its index
+    learned = algo.termination_reward(obs, acts) if hasattr(algo, "termination_reward") else None
+    if learned is None:
+        return None
+    into, at_absorbing = learned
+    return into.reshape(S, A).numpy().astype(np.float64), float(at_absorbing)
+
+
 # The transfers of a recovered reward (issue 24): the policy optimal for it, planned exactly, under a start
 # distribution the demos do not follow and under other dynamics. Potential shaping leaves the optimal policy
 # unchanged in any dynamics; a reward that only reproduces the expert's choices in the training MDP need not.
@@ -137,16 +153,17 @@ def far_start(mdp) -> np.ndarray:
     return p0
 
 
-def planned_return(mdp, reward: np.ndarray, horizon: int) -> float:
+def planned_return(mdp, reward: np.ndarray, horizon: int, terminal_reward: float = 0.0) -> float:
     """True return, from the MDP's start distribution, of the policy optimal (hard value iteration) for
-    `reward`, a state reward or an (S, A, S) table."""
-    return expected_return(mdp, value_iteration(mdp, reward)[1], mdp.R, horizon)
+    `reward`, a state reward or an (S, A, S) table, that pays `terminal_reward` each step at the goal."""
+    return expected_return(mdp, value_iteration(mdp, reward, terminal_reward=terminal_reward)[1], mdp.R, horizon)
 
 
-def transfer_scores(mdp, reward: np.ndarray, horizon: int) -> dict[str, float]:
+def transfer_scores(mdp, reward: np.ndarray, horizon: int, terminal_reward: float = 0.0) -> dict[str, float]:
     """The true return of the policy optimal for `reward` in `mdp`, with the optimum's and the uniform random
     policy's in the same MDP, and the normalised (learned - uniform) / (optimum - uniform)."""
-    learned, optimum = planned_return(mdp, reward, horizon), planned_return(mdp, mdp.R, horizon)
+    learned = planned_return(mdp, reward, horizon, terminal_reward)
+    optimum = planned_return(mdp, mdp.R, horizon)
     uniform = expected_return(mdp, np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions), mdp.R, horizon)
     span = optimum - uniform
     return {"return": learned, "optimum": optimum, "uniform": uniform,
@@ -166,19 +183,25 @@ def grid_recovery_report(algo, grid, horizon: int, temperature: float | None = N
         return None
     report = reward_recovery(learned, mdp.R, mdp.P, mdp.gamma, mask=~mdp.terminal)
     table = learned_transition_reward(algo, grid)
+    termination = None if table is None else learned_termination(algo, grid)
+    terminal_reward = 0.0
+    if termination is not None:  # moves into the goal lead to s_abs, and the goal's own steps are s_abs's
+        into, terminal_reward = termination
+        table[:, :, mdp.terminal] = into[:, :, None]
+        table[mdp.terminal] = terminal_reward
     planned = learned if table is None else table  # plan on the reward as the method defines it
     if table is not None:  # shaping-invariant, on the reward as the method defines it (state, action, next state)
         truth = np.broadcast_to(np.asarray(mdp.R, float)[:, None, None], table.shape)
         report["epic_transitions"] = epic_distance_transitions(table, truth, mdp.P, mdp.gamma)
     slipped = type(grid)(size=grid.size, goal=grid.goal, slip=TRANSFER_SLIP, gamma=grid.gamma).mdp
     for name, target in (("", mdp), ("far_start_", replace(mdp, p0=far_start(mdp))), ("slip_", slipped)):
-        scores = transfer_scores(target, planned, horizon)
+        scores = transfer_scores(target, planned, horizon, terminal_reward)
         report[f"{name}return_optimal_for_learned"] = scores["return"]
         report[f"{name}normalised_optimal_for_learned"] = scores["normalised"]
         report[f"{name}return_expert"] = scores["optimum"]
     report["return_demonstrator"] = expected_return(mdp, pi_demonstrator, mdp.R, horizon)
     report["expert_log_likelihood"] = log_likelihood(occupancy(mdp, pi_demonstrator),
-                                                     soft_value_iteration(mdp, planned)[2])
+                                                     soft_value_iteration(mdp, planned, terminal_reward=terminal_reward)[2])
     return report
 
 

@@ -185,7 +185,7 @@ def grid_recovery_report(algo, grid, horizon: int, temperature: float | None = N
     table = learned_transition_reward(algo, grid)
     termination = None if table is None else learned_termination(algo, grid)
     terminal_reward = 0.0
-    if termination is not None:  # moves into the goal lead to s_abs, and the goal's own steps are s_abs's
+    if table is not None and termination is not None:  # moves into the goal lead to s_abs, the goal's steps are s_abs's
         into, terminal_reward = termination
         table[:, :, mdp.terminal] = into[:, :, None]
         table[mdp.terminal] = terminal_reward

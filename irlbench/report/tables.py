@@ -510,6 +510,8 @@ def recovery_table(recovery: pd.DataFrame, df: pd.DataFrame, algos: list[str]) -
                "the policy optimal for the learned reward, planned exactly, in the training MDP, from the cell "
                "farthest from the goal, and under slip 0.2 (replanned in those dynamics), each normalised (learned - "
                "uniform) / (optimum - uniform) there; return: its raw true return in the training MDP, 50 steps. "
+               "Reaching the goal ends an episode: worth 0 after it, except to a method with absorbing states (DAC, "
+               "AIRL), planned with its learned reward into and at s_abs. "
                f"Exact returns: {references}.")
     return table, caption
 

@@ -119,3 +119,29 @@ def test_the_fish_arena_end_to_end(tmp_path, monkeypatch):
     md = (tmp_path / "out" / "a_visitation.md").read_text()
     assert "(empirical policy)" in md and "(uniform policy)" in md and "maxent_irl" in md and "| bc |" in md
     assert (tmp_path / "out" / "a_visitation_FishArena-v0.png").exists()
+
+
+def test_the_arena_policy_check_reads_the_fish_and_a_uniform_policy_exactly():
+    """tools/arena_policy_check.py: the fish's own per-zone moves are at KL 0 from themselves, with the entropy and
+    staying rate of their counts; the uniform policy has log 5 nats, stays 1/5 of steps, and a positive KL."""
+    pytest.importorskip("trajectorytools")
+    import importlib.util
+    from pathlib import Path
+
+    from irlbench.envs import get_task, make_env
+
+    spec = importlib.util.spec_from_file_location(
+        "arena_policy_check", Path(__file__).resolve().parent.parent / "tools" / "arena_policy_check.py")
+    check = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(check)
+    arena = make_env(get_task("FishArena-v0")).unwrapped
+    empirical, weights = check.empirical_policy(arena)
+    assert weights.sum() == pytest.approx(1.0) and np.allclose(empirical[weights > 0].sum(1), 1.0)
+    moves = np.concatenate(arena.demo_moves())
+    fish = check.policy_stats(empirical, empirical, weights)
+    assert fish["kl"] == pytest.approx(0.0, abs=1e-9)
+    assert fish["stay"] == pytest.approx(float((moves == 0).mean()))  # visit-weighted = the share of all steps
+    assert 0.0 < fish["entropy"] < np.log(5)
+    uniform = check.policy_stats(np.full_like(empirical, 0.2), empirical, weights)
+    assert uniform["entropy"] == pytest.approx(np.log(5)) and uniform["stay"] == pytest.approx(0.2)
+    assert uniform["kl"] == pytest.approx(np.log(5) - fish["entropy"])  # KL to uniform = log|A| - H

@@ -61,7 +61,9 @@ class DAgger(Algorithm):
 
     def __init__(self, cfg: DAggerConfig, ctx: Context):
         super().__init__(cfg, ctx)
-
+        if ctx.task.expert.algo == "tracks":
+            raise UserError(f"dagger queries an expert policy for labels; {ctx.task.name}'s demos are recorded tracks "
+                            "(expert.algo tracks), with no policy to query: a task with a trained or exact expert")
         self.expert = load_policy(ctx.task.expert_dir)
         self.policy = cloning_policy(ctx, cfg.hidden_sizes, cfg.activation, cfg.init_log_std)
         self.opt = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)

@@ -145,3 +145,15 @@ def test_the_arena_policy_check_reads_the_fish_and_a_uniform_policy_exactly():
     uniform = check.policy_stats(np.full_like(empirical, 0.2), empirical, weights)
     assert uniform["entropy"] == pytest.approx(np.log(5)) and uniform["stay"] == pytest.approx(0.2)
     assert uniform["kl"] == pytest.approx(np.log(5) - fish["entropy"])  # KL to uniform = log|A| - H
+
+
+def test_dagger_refuses_the_arena_in_one_line_before_a_run_folder(tmp_path, capsys):
+    """DAgger labels with an expert policy; the arena's demonstrators are recorded fish, so it says so and stops."""
+    pytest.importorskip("trajectorytools")
+    from irlbench.cli import main
+
+    code = main(["run", "--algo", "dagger", "--env", "FishArena-v0", "--steps", "100", "--results", str(tmp_path / "r"),
+                 "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0 and len(err) == 1 and "recorded tracks" in err[0] and "no policy to query" in err[0]
+    assert not (tmp_path / "r").exists()

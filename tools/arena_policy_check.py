@@ -3,7 +3,8 @@
 For finished runs of the arena suite whose folders keep their checkpoints (`irlbench sweep --suite arena --results
 R`), per run: the policy's move entropy in each zone and its probability of staying, averaged with the fish's zone
 visits as weights, and the KL divergence from the fish's per-zone move frequencies (the empirical policy) to it.
-A discrete SAC's or tabular policy is read exactly; any other from MONTE_CARLO sampled actions per zone.
+A tabular table, a discrete SAC's actor, the soft-Q agent's softmax(Q / alpha) and a categorical BC policy are read
+exactly; any other policy from MONTE_CARLO sampled actions per zone.
 
     python tools/arena_policy_check.py R/arena piro ml_irl gail bc iq_learn
 """
@@ -43,6 +44,9 @@ def policy_table(algo, arena, seed: int = 0) -> np.ndarray:
     if sac is not None and hasattr(sac, "policy") and hasattr(sac, "actor"):
         with torch.no_grad():
             return sac.policy(torch.as_tensor(algo.agent_obs(obs)))[0].numpy().astype(np.float64)
+    if sac is not None and hasattr(sac, "log_policy"):  # the soft-Q agent (IQ-Learn, P2IL): softmax(Q / alpha)
+        with torch.no_grad():
+            return sac.log_policy(torch.as_tensor(algo.agent_obs(obs))).exp().numpy().astype(np.float64)
     if isinstance(getattr(algo, "policy", None), CategoricalPolicy):  # BC, DAgger: log-probabilities of the moves
         with torch.no_grad():
             return algo.policy(torch.as_tensor(obs)).exp().numpy().astype(np.float64)

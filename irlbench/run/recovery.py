@@ -126,8 +126,9 @@ def learned_termination(algo, grid) -> tuple[np.ndarray, float] | None:
     """What reaching the grid's goal is worth to a method that learns it (DAC's absorbing states, DAC's and AIRL's
     default): the (S, A) rewards r(s, a, s_abs) of each move taken as the one that ends the episode, and the
     reward of each step at s_abs after it. None for a method whose episode end is worth 0 after it (a done mask):
-    the tabular goal's convention already. Planning such a reward with the goal worth 0 instead measured the wrong
-    policy: DAC's imitation policy reached the goal on every seed (1.00), the plan for its reward never did (0.78)."""
+    the tabular goal's convention already. Planning such a reward with the goal worth 0 instead plans a reward the
+    method did not learn: AIRL's GridWorld-v0 seed 1 scored 1.00 that way, 0.81 with its own s_abs reward (-0.35 a
+    step, less than waiting beside the goal pays)."""
     S, A = grid.mdp.n_states, grid.mdp.n_actions
     obs = torch.as_tensor(grid.all_observations()).repeat_interleave(A, dim=0)
     acts = torch.arange(A, dtype=torch.float32).repeat(S)[:, None]  # the stored form of an action: its index

@@ -1,0 +1,92 @@
+"""What GAIL's and DAC's final learned rewards pay for standing, hopping and falling on Hopper-v4 (issue 50).
+
+Runs against the frozen worktree of the published runs (code acb5fea; its checkpoints load with that version only):
+    cd /work/frozen-acb5fea && OMP_NUM_THREADS=1 .venv/bin/python <this file> <results>/table1-cpu gail:2 gail:3 ...
+Per finished run with its final checkpoint: the deterministic policy's first evaluation episode (the evaluator's
+seed), the learned reward along it and along the one training demo, the discounted learned return of each
+(gamma of the run's SAC), and the same policy's episode with N(0, 0.3^2) action noise (a stumble: it may fall).
+For DAC (absorbing states) also what ending is worth: r(s_T, a_T, s_abs) + gamma r(s_abs) / (1 - gamma).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import torch
+
+from irlbench.absorbing import absorbing_state
+from irlbench.evaluate import EVAL_SEED_BASE
+from irlbench.transfer import load_run
+from irlbench.envs import get_task, make_env
+
+
+def episode(algo, env, seed: int, noise: float = 0.0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    rows: dict[str, list] = {"obs": [], "act": [], "next_obs": [], "true": []}
+    terminated = truncated = False
+    while not (terminated or truncated):
+        act = algo.act(obs, True)
+        if noise:
+            act = np.clip(act + noise * rng.standard_normal(act.shape), -1.0, 1.0)
+        nxt, r, terminated, truncated, _ = env.step(act)
+        for k, v in zip(rows, (obs, act, nxt, r)):
+            rows[k].append(v)
+        obs = nxt
+    out = {k: np.asarray(v, dtype=np.float32) for k, v in rows.items()}
+    out["terminated"] = np.array(terminated)
+    return out
+
+
+def learned(algo, obs, act, next_obs) -> np.ndarray:
+    return algo.reward(torch.as_tensor(obs), torch.as_tensor(act), torch.as_tensor(next_obs)).numpy()
+
+
+def discounted(r: np.ndarray, gamma: float) -> float:
+    return float((gamma ** np.arange(len(r)) * r).sum())
+
+
+def ending_value(algo, obs_T: np.ndarray, act_T: np.ndarray, gamma: float) -> float | None:
+    """DAC: r(s_T, a_T, s_abs) + gamma r(s_abs, 0, s_abs) / (1 - gamma); GAIL: None (a done mask: 0 after)."""
+    if not algo.cfg.absorbing:
+        return None
+    s_abs = torch.as_tensor(absorbing_state(algo.obs_dim))[None]
+    with torch.no_grad():
+        into = algo.policy_reward({"obs": torch.as_tensor(algo.agent_obs(obs_T[None])), "act": torch.as_tensor(act_T[None]),
+                                   "next_obs": s_abs, "terminated": torch.zeros(1)})
+        stay = algo.policy_reward({"obs": s_abs, "act": torch.zeros(1, algo.ctx.act_dim), "next_obs": s_abs,
+                                   "terminated": torch.zeros(1)})
+    return float(into[0] + gamma * stay[0] / (1 - gamma))
+
+
+def main(root: str, runs: list[str]) -> None:
+    env = make_env(get_task("Hopper-v4"))
+    for item in runs:
+        name, seed = item.split(":")
+        run = load_run(f"{root}/{name}/Hopper-v4/seed{seed}")
+        algo, gamma = run.algorithm, run.algorithm.sac.cfg.gamma
+        exp = algo.expert
+        keep = exp["obs"][:, -1] == 0 if algo.cfg.absorbing else torch.ones(len(exp["obs"]), dtype=torch.bool)
+        e_obs, e_act, e_next = (exp[k][keep].numpy() for k in ("obs", "act", "next_obs"))
+        if algo.cfg.absorbing:  # the stored rows carry the indicator; reward() adds it itself
+            e_obs, e_next = e_obs[:, :-1], e_next[:, :-1]
+            live = e_next.any(1)  # rows into s_abs have next_obs zeroed
+            e_obs, e_act, e_next = e_obs[live], e_act[live], e_next[live]
+        r_exp = learned(algo, e_obs, e_act, e_next)
+        print(f"{name} seed {seed} (gamma {gamma}): expert demo {len(r_exp)} steps, learned r per step mean "
+              f"{r_exp.mean():.3f} [p10 {np.percentile(r_exp, 10):.3f}, p90 {np.percentile(r_exp, 90):.3f}], "
+              f"discounted {discounted(r_exp, gamma):.1f}")
+        for label, noise in (("own", 0.0), ("noisy 0.3", 0.3)):
+            ep = episode(algo, env, EVAL_SEED_BASE, noise)
+            r = learned(algo, ep["obs"], ep["act"], ep["next_obs"])
+            end = ending_value(algo, ep["obs"][-1], ep["act"][-1], gamma) if ep["terminated"] else None
+            true_return = float(ep["true"].sum())
+            print(f"  {label:9s}: {len(r)} steps{' (falls)' if ep['terminated'] else ''}, true return {true_return:.1f}, "
+                  f"learned r per step mean {r.mean():.3f} [p10 {np.percentile(r, 10):.3f}, p90 {np.percentile(r, 90):.3f}], "
+                  f"discounted {discounted(r, gamma):.1f}"
+                  + (f", ending worth {end:.1f} after" if end is not None else ""), flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2:])

@@ -168,11 +168,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--bootstrap-reps", type=int, default=2000, help="bootstrap replicates of rliable's intervals")
     s.set_defaults(func="report.commands:cmd_compare")
 
-    s = sub.add_parser("plot", help="reward curves from result rows")
-    s.add_argument("kind", choices=["curves", "grid"], help="curves: reward curves; grid: recovered grid rewards")
+    s = sub.add_parser("plot", help="reward curves from result rows; a method's training metrics per seed")
+    s.add_argument("kind", choices=["curves", "grid", "metrics"],
+                   help="curves: reward curves; grid: recovered grid rewards; metrics: one method's logged training "
+                        "metrics (losses) per seed beside its evaluations")
     s.add_argument("--suite", required=True)
     s.add_argument("--scale", default=None)
-    s.add_argument("--env", default=None, help="grid: the tabular task (default GridWorld-v0)")
+    s.add_argument("--env", default=None, help="grid: the tabular task (default GridWorld-v0); metrics: the task "
+                                                "(needed when the method ran on several)")
+    s.add_argument("--algo", default=None, help="metrics: the method whose runs to plot")
+    s.add_argument("--metric", action="append", default=None,
+                   help="metrics: a logged metric to plot (repeatable; default: every one the runs logged)")
     s.add_argument("--seed", type=int, default=0, help="grid: which seed's rewards")
     s.add_argument("--results", default="results")
     s.add_argument("--out", default=None, help="output path without extension (PNG and PDF are written)")

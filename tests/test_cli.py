@@ -103,6 +103,20 @@ def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
     assert "| Pendulum-v1 |" in text and " ± " in text and "runtime per iteration" in text
     assert main(["plot", "curves", "--suite", "tiny", "--results", str(results), "--out", str(tmp_path / "c")]) == 0
     assert (tmp_path / "c.png").stat().st_size > 1000 and (tmp_path / "c.pdf").exists()
+    # one method's logged training metrics per seed beside its evaluations; a bad choice names what is there
+    logged = json.loads((results / "tiny" / "bc" / "Pendulum-v1" / "seed0" / "metrics.jsonl").read_text().splitlines()[-1])
+    metric = next(k for k, v in logged.items() if k not in ("iteration", "progress") and isinstance(v, float))
+    assert main(["plot", "metrics", "--suite", "tiny", "--algo", "bc", "--metric", metric, "--results", str(results),
+                 "--out", str(tmp_path / "m")]) == 0
+    assert (tmp_path / "m.png").stat().st_size > 1000 and (tmp_path / "m.pdf").exists()
+    capsys.readouterr()
+    for args, message in ((["--algo", "gail"], "--algo 'gail' has no runs there; methods with runs under"),
+                          ([], "--algo is required for `plot metrics`"),
+                          (["--algo", "bc", "--env", "Hopper-v4"], "--env 'Hopper-v4' has no bc runs; its tasks: Pendulum-v1"),
+                          (["--algo", "bc", "--metric", "nope"], f"bc on Pendulum-v1 logged no metric 'nope'; it logged: {metric}")):
+        assert main(["plot", "metrics", "--suite", "tiny", "--results", str(results), "--out", str(tmp_path / "x"), *args]) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()
 
 
 BAD_INPUTS = [

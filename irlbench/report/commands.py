@@ -10,7 +10,7 @@ from irlbench.common.errors import UserError
 from irlbench.envs import get_task, make_env
 from irlbench.report.compare import compare
 from irlbench.report.html import build_report, default_path
-from irlbench.report.plots import plot_grid_rewards, plot_suite_curves
+from irlbench.report.plots import logged_metrics, plot_grid_rewards, plot_seed_diagnostics, plot_suite_curves
 from irlbench.report.tables import (
     load_results,
     reoptimised_results,
@@ -74,10 +74,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     is_suite = is_suite_path(args.suite) or packaged_suite(args.suite).exists()
     if not is_suite:
         check_suite_name(args.suite, nested=True)
-    if args.kind == "grid":
+    if args.kind in ("grid", "metrics"):
         if is_suite:
             args.suite = load_suite(args.suite, args.scale).name
-        return _plot_grid(args)
+        return _plot_grid(args) if args.kind == "grid" else _plot_metrics(args)
     suite_name, groups = args.suite, {}
     if is_suite:
         suite = load_suite(args.suite, args.scale)
@@ -101,6 +101,33 @@ def _plot_grid(args: argparse.Namespace) -> int:
     rewards = {rf.algo: rf.reward_map() for rf in with_maps}
     out = Path(args.out or f"tables/{args.suite}_grid")
     paths = plot_grid_rewards(rewards, make_env(task).unwrapped, out)
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0
+
+
+def _plot_metrics(args: argparse.Namespace) -> int:
+    """One method's runs of a suite: its logged training metrics per seed beside its evaluations."""
+    suite_dir = Path(args.results, args.suite)
+    every = [rf for rf in RunFolder.find(suite_dir) if rf.evals_path.exists()]
+    algos = sorted({rf.algo for rf in every})
+    if not args.algo or args.algo not in algos:
+        what = f"--algo {args.algo!r} has no runs there" if args.algo else "--algo is required for `plot metrics`"
+        raise UserError(f"{what}; methods with runs under {suite_dir}: {', '.join(algos) or 'none'}")
+    runs = [rf for rf in every if rf.algo == args.algo]
+    tasks = sorted({rf.task for rf in runs})
+    task = args.env or (tasks[0] if len(tasks) == 1 else None)
+    if task not in tasks:
+        raise UserError(f"--env {'is required: ' + args.algo + ' ran on several tasks' if task is None else repr(task) + ' has no ' + args.algo + ' runs'}"
+                        f"; its tasks: {', '.join(tasks)}")
+    runs = sorted((rf for rf in runs if rf.task == task), key=lambda rf: rf.seed)
+    available = logged_metrics(runs)
+    metrics = args.metric or available
+    unknown = [m for m in metrics if m not in available]
+    if unknown or not metrics:
+        raise UserError(f"{args.algo} on {task} logged no metric {', '.join(map(repr, unknown))}; "
+                        f"it logged: {', '.join(available) or 'none'}")
+    out = Path(args.out or f"tables/{args.suite}_{args.algo}_{task}_metrics")
+    paths = plot_seed_diagnostics(runs, metrics, out, title=f"{args.suite}: {args.algo} on {task}")
     print("wrote " + ", ".join(map(str, paths)))
     return 0
 

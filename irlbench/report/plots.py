@@ -11,6 +11,7 @@ from irlbench.envs.tabular import value_iteration
 from irlbench.report.bootstrap import interval_estimates, performance_profiles
 from irlbench.report.figures import save_figure
 from irlbench.report.tables import UNFINISHED, expert_returns
+from irlbench.run.folder import RunFolder
 
 
 def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | None = None,
@@ -266,3 +267,64 @@ def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: P
         out = base if len(groups) == 1 else base.with_name(f"{base.name}_{group}")
         written += plot_curves(df[df["task"].isin(tasks)], out, expert_returns(tasks, df), title=f"{suite_name}: {group}")
     return written
+
+
+COUNTER_KEYS = ("iteration", "progress")  # metrics.jsonl's counters, not training signals
+
+
+def logged_metrics(runs: list[RunFolder]) -> list[str]:
+    """The numeric training metrics any of these runs logged (metrics.jsonl), in first-seen order."""
+    names: dict[str, None] = {}
+    for rf in runs:
+        for row in rf.log_rows(rf.METRICS):
+            names.update({k: None for k, v in row.items() if k not in COUNTER_KEYS and isinstance(v, (int, float))
+                          and not isinstance(v, bool)})
+    return list(names)
+
+
+def seed_diagnostics_figure(runs: list[RunFolder], metrics: list[str], smooth: int = 10, title: str = ""):
+    """One column per run (seed), one row per training metric: the metric against training progress (thin: every
+    iteration; bold: a rolling median over `smooth` iterations), the run's normalised evaluations on a second
+    axis, so a swing in the score can be read beside the loss that came with it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(metrics), len(runs), figsize=(3.2 * len(runs), 2.3 * len(metrics) + 0.6),
+                             squeeze=False, sharex="col")
+    for col, rf in enumerate(runs):
+        logs = pd.DataFrame(rf.log_rows(rf.METRICS))
+        evals = pd.DataFrame(rf.eval_rows())
+        x_eval = "env_steps" if pd.to_numeric(evals["env_steps"]).max() > 0 else "updates"
+        for row, name in enumerate(metrics):
+            ax = axes[row][col]
+            if name in logs.columns:
+                series = logs[["progress", name]].dropna()
+                ax.plot(series["progress"], series[name], color="tab:blue", alpha=0.25, linewidth=0.6)
+                ax.plot(series["progress"], series[name].rolling(smooth, min_periods=1).median(), color="tab:blue",
+                        linewidth=1.2)
+            score = ax.twinx()
+            score.plot(pd.to_numeric(evals[x_eval]), pd.to_numeric(evals["normalised"]), color="tab:red",
+                       marker="o", markersize=3, linewidth=1)
+            score.set_ylim(-0.05, 1.2)
+            score.tick_params(axis="y", labelcolor="tab:red", labelsize=7)
+            ax.tick_params(labelsize=7)
+            if col == 0:
+                ax.set_ylabel(name, color="tab:blue")
+            if col == len(runs) - 1:
+                score.set_ylabel("normalised score", color="tab:red")
+            if row == 0:
+                state = (rf.status() or {}).get("status", "unknown")
+                ax.set_title(f"seed {rf.seed}" + ("" if state == "complete" else f" ({state})"), fontsize=9)
+            if row == len(metrics) - 1:
+                ax.set_xlabel("env steps" if x_eval == "env_steps" else "updates", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_seed_diagnostics(runs: list[RunFolder], metrics: list[str], out: Path, title: str = "") -> list[Path]:
+    """`irlbench plot metrics`: seed_diagnostics_figure as PNG and PDF."""
+    return save_figure(seed_diagnostics_figure(runs, metrics, title=title), out)

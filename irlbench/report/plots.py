@@ -290,6 +290,7 @@ def seed_diagnostics_figure(runs: list[RunFolder], metrics: list[str], smooth: i
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(len(metrics), len(runs), figsize=(3.2 * len(runs), 2.3 * len(metrics) + 0.6),
                              squeeze=False, sharex="col")
@@ -310,6 +311,7 @@ def seed_diagnostics_figure(runs: list[RunFolder], metrics: list[str], smooth: i
             score.set_ylim(-0.05, 1.2)
             score.tick_params(axis="y", labelcolor="tab:red", labelsize=7)
             ax.tick_params(labelsize=7)
+            ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(4))  # 6-digit step labels overlap
             if col == 0:
                 ax.set_ylabel(name, color="tab:blue")
             if col == len(runs) - 1:

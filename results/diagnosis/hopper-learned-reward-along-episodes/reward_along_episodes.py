@@ -1,11 +1,12 @@
-"""What GAIL's and DAC's final learned rewards pay for standing, hopping and falling on Hopper-v4 (issue 50).
+"""What the final learned rewards of GAIL, DAC and IQ-Learn pay along their own episodes and along the demo, on Hopper-v4 (issue 50).
 
 Runs against the frozen worktree of the published runs (code acb5fea; its checkpoints load with that version only):
     cd /work/frozen-acb5fea && OMP_NUM_THREADS=1 .venv/bin/python <this file> <results>/table1-cpu gail:2 gail:3 ...
 Per finished run with its final checkpoint: the deterministic policy's first evaluation episode (the evaluator's
 seed), the learned reward along it and along the one training demo, the discounted learned return of each
 (gamma of the run's SAC), and the same policy's episode with N(0, 0.3^2) action noise (a stumble: it may fall).
-For DAC (absorbing states) also what ending is worth: r(s_T, a_T, s_abs) + gamma r(s_abs) / (1 - gamma).
+For DAC (absorbing states) also what ending is worth: r(s_T, a_T, s_abs) + gamma r(s_abs) / (1 - gamma); for
+IQ-Learn what its implicit reward pays for the falling step itself: Q(s_T, a_T) (its target is 0 at a done).
 """
 
 from __future__ import annotations
@@ -47,9 +48,14 @@ def discounted(r: np.ndarray, gamma: float) -> float:
     return float((gamma ** np.arange(len(r)) * r).sum())
 
 
-def ending_value(algo, obs_T: np.ndarray, act_T: np.ndarray, gamma: float) -> float | None:
-    """DAC: r(s_T, a_T, s_abs) + gamma r(s_abs, 0, s_abs) / (1 - gamma); GAIL: None (a done mask: 0 after)."""
-    if not algo.cfg.absorbing:
+def ending_value(algo, obs_T: np.ndarray, act_T: np.ndarray, gamma: float) -> tuple[str, float] | None:
+    """DAC: r(s_T, a_T, s_abs) + gamma r(s_abs, 0, s_abs) / (1 - gamma); IQ-Learn: r_hat of the done step, Q(s_T, a_T);
+    GAIL: None (its last step's reward is r(s_T, a_T) as any other, then 0 after: a done mask)."""
+    if algo.name == "iq_learn":
+        with torch.no_grad():
+            q = algo.sac.critic(torch.as_tensor(obs_T[None]), torch.as_tensor(act_T[None])).mean(0)
+        return "the falling step pays", float(q[0])
+    if not getattr(algo.cfg, "absorbing", False):
         return None
     s_abs = torch.as_tensor(absorbing_state(algo.obs_dim))[None]
     with torch.no_grad():
@@ -57,7 +63,7 @@ def ending_value(algo, obs_T: np.ndarray, act_T: np.ndarray, gamma: float) -> fl
                                    "next_obs": s_abs, "terminated": torch.zeros(1)})
         stay = algo.policy_reward({"obs": s_abs, "act": torch.zeros(1, algo.ctx.act_dim), "next_obs": s_abs,
                                    "terminated": torch.zeros(1)})
-    return float(into[0] + gamma * stay[0] / (1 - gamma))
+    return "ending worth", float(into[0] + gamma * stay[0] / (1 - gamma))
 
 
 def main(root: str, runs: list[str]) -> None:
@@ -67,9 +73,10 @@ def main(root: str, runs: list[str]) -> None:
         run = load_run(f"{root}/{name}/Hopper-v4/seed{seed}")
         algo, gamma = run.algorithm, run.algorithm.sac.cfg.gamma
         exp = algo.expert
-        keep = exp["obs"][:, -1] == 0 if algo.cfg.absorbing else torch.ones(len(exp["obs"]), dtype=torch.bool)
+        absorbing = getattr(algo.cfg, "absorbing", False)
+        keep = exp["obs"][:, -1] == 0 if absorbing else torch.ones(len(exp["obs"]), dtype=torch.bool)
         e_obs, e_act, e_next = (exp[k][keep].numpy() for k in ("obs", "act", "next_obs"))
-        if algo.cfg.absorbing:  # the stored rows carry the indicator; reward() adds it itself
+        if absorbing:  # the stored rows carry the indicator; reward() adds it itself
             e_obs, e_next = e_obs[:, :-1], e_next[:, :-1]
             live = e_next.any(1)  # rows into s_abs have next_obs zeroed
             e_obs, e_act, e_next = e_obs[live], e_act[live], e_next[live]
@@ -85,7 +92,8 @@ def main(root: str, runs: list[str]) -> None:
             print(f"  {label:9s}: {len(r)} steps{' (falls)' if ep['terminated'] else ''}, true return {true_return:.1f}, "
                   f"learned r per step mean {r.mean():.3f} [p10 {np.percentile(r, 10):.3f}, p90 {np.percentile(r, 90):.3f}], "
                   f"discounted {discounted(r, gamma):.1f}"
-                  + (f", ending worth {end:.1f} after" if end is not None else ""), flush=True)
+                  + (f", {end[0]} {end[1]:.1f}" + (" after" if end[0] == "ending worth" else "") if end else ""),
+                  flush=True)
 
 
 if __name__ == "__main__":

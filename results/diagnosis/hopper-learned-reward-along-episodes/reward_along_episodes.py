@@ -1,4 +1,4 @@
-"""What the final learned rewards of GAIL, DAC and IQ-Learn pay along their own episodes and along the demo, on Hopper-v4 (issue 50).
+"""What the final learned rewards of GAIL, DAC, IQ-Learn and ML-IRL pay along their own episodes and along the demo, on Hopper-v4 (issue 50).
 
 Runs against the frozen worktree of the published runs (code acb5fea; its checkpoints load with that version only):
     cd /work/frozen-acb5fea && OMP_NUM_THREADS=1 .venv/bin/python <this file> <results>/table1-cpu gail:2 gail:3 ...
@@ -41,7 +41,8 @@ def episode(algo, env, seed: int, noise: float = 0.0) -> dict[str, np.ndarray]:
 
 
 def learned(algo, obs, act, next_obs) -> np.ndarray:
-    return algo.reward(torch.as_tensor(obs), torch.as_tensor(act), torch.as_tensor(next_obs)).numpy()
+    with torch.no_grad():  # ML-IRL's reward() leaves the graph on
+        return algo.reward(torch.as_tensor(obs), torch.as_tensor(act), torch.as_tensor(next_obs)).numpy()
 
 
 def discounted(r: np.ndarray, gamma: float) -> float:
@@ -72,7 +73,7 @@ def main(root: str, runs: list[str]) -> None:
         name, seed = item.split(":")
         run = load_run(f"{root}/{name}/Hopper-v4/seed{seed}")
         algo, gamma = run.algorithm, run.algorithm.sac.cfg.gamma
-        exp = algo.expert
+        exp = getattr(algo, "expert_flat", algo.expert)  # the ML-IRL family keeps the demo as padded episodes
         absorbing = getattr(algo.cfg, "absorbing", False)
         keep = exp["obs"][:, -1] == 0 if absorbing else torch.ones(len(exp["obs"]), dtype=torch.bool)
         e_obs, e_act, e_next = (exp[k][keep].numpy() for k in ("obs", "act", "next_obs"))

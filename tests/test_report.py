@@ -85,6 +85,8 @@ def test_the_page_holds_the_table_curves_rliable_figures_grid_maps_and_every_run
     gain = re.search(r"<tr><td>Pendulum-v1</td>(.*?)</tr>", table).group(1).split("<td>")[-1]
     assert gain.startswith("+")  # gail minus bc, the Gain column
     assert 'id="iqm"' in page
+    swings = page[page.index('<table id="swings-table">'):page.index("</table>", page.index('<table id="swings-table">'))]
+    assert "How steady the finals are" in page and "Pendulum-v1" in swings  # late evaluations of finished runs
     for css_id in ("curves-Pendulum-v1", "curves-GridWorld-v0", "rliable-aggregate", "rliable-profiles",
                    "rliable-improvement", "grid-GridWorld-v0"):
         assert f'id="{css_id}"' in page, css_id
@@ -148,7 +150,7 @@ def test_the_page_renders_in_headless_chromium_and_loads_nothing_external(suite_
             browser.close()
     assert requests == [url]  # the page itself and nothing else: data URIs are not fetched
     assert len(widths) == 6 and all(w > 300 for w in widths)  # every figure decoded
-    assert tables == ["results", "iqm", "run-details"]
+    assert tables == ["results", "iqm", "swings-table", "run-details"]
     assert "Pendulum-v1" in cells and "1 failed, counted at 0 normalised" in cells and "n/a" in cells  # the rendered text
     assert shot.stat().st_size > 50_000
     from PIL import Image

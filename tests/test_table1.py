@@ -465,3 +465,23 @@ def test_a_nan_final_return_marks_the_run_diverged_and_shows_no_earlier_number(s
     df.loc[(df["algo"] == "gail") & (df["task"] == "Ant-v4") & (df["seed"] == 1), "status"] = "complete"
     table = build_table(df, ["gail", "piro"], ["Ant-v4"], {}, "piro")
     assert table.loc["Ant-v4", "gail"] == "500.0 ± 400.0 (1 diverged, counted at 0 normalised)"
+
+
+def test_the_swing_table_measures_late_evaluations_of_finished_runs_only():
+    from irlbench.report.tables import evaluation_swings
+
+    def run(algo, seed, scores, status="complete", offline=False):
+        steps = [10_000 * (i + 1) for i in range(len(scores))]
+        return [{"algo": algo, "task": "Hopper-v4", "seed": seed, "env_steps": 0 if offline else s, "updates": s,
+                 "normalised": x, "status": status} for s, x in zip(steps, scores)]
+
+    # second half of the budget: steps >= 20k of 40k, i.e. the last three evaluations
+    df = pd.DataFrame(run("gail", 0, [0.0, 0.9, 0.3, 0.9]) + run("gail", 1, [0.5, 0.5, 0.5, 0.5])
+                      + run("gail", 2, [0.0, 0.0, 1.0, 0.0], status="running")  # unfinished: left out
+                      + run("bc", 0, [0.1, 0.2, 0.2, 0.4], offline=True)          # offline: by updates
+                      + run("dac", 0, [0.5]))                                    # one evaluation: no swing
+    table = evaluation_swings(df, ["gail", "bc", "dac", "piro"], ["Hopper-v4"])
+    assert list(table.columns) == ["gail", "bc"]
+    # seed 0 late 0.9, 0.3, 0.9: mean |change| 0.6; seed 1: 0.0 -> mean 0.3, late range 0.3..0.9
+    assert table.loc["Hopper-v4", "gail"] == "0.30 (0.00..0.60; late 0.30..0.90, 2 seeds)"
+    assert table.loc["Hopper-v4", "bc"] == "0.10 (0.10..0.10; late 0.20..0.40, 1 seed)"

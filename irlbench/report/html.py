@@ -3,7 +3,8 @@
 The page holds what a reader of a results section looks at: the paper-style table (the paper's numbers beside
 ours, the Gain row), reward curves per task with 95% confidence bands over seeds against env steps and against
 wall time, rliable's aggregate figures (IQM / median / mean / optimality gap, performance profiles, the
-probability that the highlighted method improves on each other one), the recovered-reward maps of grid-world
+probability that the highlighted method improves on each other one), how steady each method's late evaluations
+are (whether a final is a level or one draw from swings), the recovered-reward maps of grid-world
 runs, and every run's details (command, commit, versions, config, runtime, status, the error of a failed run).
 Images are embedded as data URIs and the CSS is inline, so the file opens with no network access and can be
 mailed or archived alone. A run the suite expects but that has no result is listed as missing, never as 0.
@@ -27,7 +28,9 @@ from irlbench.report.tables import (
     COUNTING_RULE,
     MIN_CI_VALUES,
     MISSING,
+    SWING_RULE,
     ci_text,
+    evaluation_swings,
     expert_returns,
     final_rows,
     load_results,
@@ -65,7 +68,7 @@ def build_report(suite, results_root: Path, out: Path, reps: int = 2000) -> Path
     if df.empty:
         raise UserError(f"no results under {results_root / suite.name}; run `irlbench sweep --suite {suite.name}` first")
     sections = [_header(suite, results_root, df), _table_section(suite, df), _curves_section(suite, df),
-                _aggregate_section(suite, df, reps), _grid_section(suite, df, results_root), _runs_section(suite, df, results_root)]
+                _swings_section(suite, df), _aggregate_section(suite, df, reps), _grid_section(suite, df, results_root), _runs_section(suite, df, results_root)]
     page = ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>irlbench report: {html.escape(suite.name)}</title><style>{CSS}</style></head><body>\n"
             + "\n".join(s for s in sections if s) + "\n</body></html>\n")
@@ -138,6 +141,19 @@ def _curves_section(suite, df: pd.DataFrame) -> str:
         out.append(_img(band_curves_figure(df, task, experts.get(task)),
                         f"reward curves on {task} against env steps and wall time", css_id=f"curves-{task}"))
     return "\n".join(out)
+
+
+def _swings_section(suite, df: pd.DataFrame) -> str:
+    """How steady each method's late evaluations are: whether its final is a level or one draw from swings."""
+    swings = evaluation_swings(df, suite.algo_names(), list(suite.tasks))
+    if swings.empty or not len(swings.columns):
+        return ""
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in ["task", *swings.columns])
+    body = "".join("<tr>" + f"<td>{html.escape(str(task))}</td>" + "".join(_cell(str(v)) for v in row.values) + "</tr>"
+                   for task, row in swings.iterrows())
+    return ("<h2 id=\"swings\">How steady the finals are</h2>"
+            f"<p class=\"caption\">Per cell: {html.escape(SWING_RULE)}.</p>"
+            f"<table id=\"swings-table\"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
 
 
 def _aggregate_section(suite, df: pd.DataFrame, reps: int) -> str:

@@ -264,6 +264,37 @@ def normalised_table(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> pd
     return table
 
 
+SWING_RULE = ("the mean absolute change of the expert-normalised score between consecutive evaluations in the "
+              "second half of each finished run's budget (env steps; updates for offline methods), averaged over "
+              "seeds, with its lowest and highest seed; the final's own range: the lowest and highest evaluation "
+              "there, over seeds. A final of a method that swings is one draw from that range")
+
+
+def evaluation_swings(df: pd.DataFrame, algos: list[str], tasks: list[str]) -> pd.DataFrame:
+    """Task x algo: how steady each method's evaluations are late in its finished runs (SWING_RULE), as text
+    cells; a pair without a finished run with two late evaluations is left out ("—")."""
+    cells: dict[str, dict[str, str]] = {}
+    finished = df[df["status"] == "complete"] if "status" in df.columns else df
+    for (algo, task), runs in finished.groupby(["algo", "task"]):
+        if algo not in algos or task not in tasks:
+            continue
+        swings, lows, highs = [], [], []
+        for _, run in runs.groupby("seed"):
+            clock = "env_steps" if (run["env_steps"] > 0).any() else "updates"
+            run = run.sort_values(clock)
+            late = run[run[clock] >= run[clock].max() / 2]["normalised"].dropna().to_numpy()
+            if len(late) >= 2:
+                swings.append(float(np.abs(np.diff(late)).mean()))
+                lows.append(float(late.min()))
+                highs.append(float(late.max()))
+        if swings:
+            cells.setdefault(algo, {})[task] = (f"{np.mean(swings):.2f} ({min(swings):.2f}..{max(swings):.2f}; "
+                                                f"late {min(lows):.2f}..{max(highs):.2f}, {len(swings)} seed{'s' if len(swings) > 1 else ''})")
+    table = pd.DataFrame({a: {t: cells[a].get(t, MISSING) for t in tasks} for a in algos if a in cells}, index=tasks)
+    table.index.name = "task"
+    return table
+
+
 def iqm_aggregate(df: pd.DataFrame, algos: list[str], tasks: list[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """IQM of expert-normalised final scores over tasks x seeds, with 95% stratified-bootstrap CIs (rliable).
     Only algorithms with a score on every task are aggregated (rliable needs a full matrix)."""
@@ -388,6 +419,9 @@ def write_suite_table(suite, df: pd.DataFrame, base: Path, reopt: pd.DataFrame |
                "and seed).\n")
     else:  # e.g. the zone arena: no true reward, so no expert-normalised score
         md += "\nNo expert-normalised scores (the tasks' demos define none): no IQM.\n"
+    swings = evaluation_swings(df, suite.algo_names(), list(suite.tasks))
+    if not swings.empty and len(swings.columns):
+        md += f"\nHow steady the finals are: {SWING_RULE}:\n\n" + to_markdown(swings)
     write_text(base.with_suffix(".md"), md)
     write_text(base.with_suffix(".tex"), to_latex(table, caption))
     write_text(base.with_suffix(".csv"), table.to_csv())

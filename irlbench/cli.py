@@ -1,4 +1,4 @@
-"""`irlbench` command line: list | expert | run | transfer | sweep | table | report | compare | plot | pin | bench.
+"""`irlbench` command line: list | expert | run | transfer | sweep | table | report | compare | inspect | plot | pin | bench.
 
 Parsing and dispatch only: each verb's work is a function of the wing that owns it (irlbench.suite.commands,
 irlbench.report.commands), named by its parser as "wing.module:function" and imported only when that verb runs,
@@ -167,6 +167,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="the Markdown file (default: <runs>/compare-<suite>.md)")
     s.add_argument("--bootstrap-reps", type=int, default=2000, help="bootstrap replicates of rliable's intervals")
     s.set_defaults(func="report.commands:cmd_compare")
+
+    s = sub.add_parser("inspect", help="what a finished run's learned reward pays along its policy's own episodes "
+                                       "and along the demos: whether it ranks the demos first")
+    s.add_argument("run", help="a run folder with its checkpoint, e.g. results/runs/gail/Hopper-v4/seed0")
+    s.add_argument("--episodes", type=int, default=10, help="evaluation episodes of the final policy to read "
+                                                            "(the first run.eval_episodes are its last evaluation's)")
+    s.set_defaults(func="report.commands:cmd_inspect")
 
     s = sub.add_parser("plot", help="reward curves from result rows; a method's training metrics per seed")
     s.add_argument("kind", choices=["curves", "grid", "metrics"],

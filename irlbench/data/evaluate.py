@@ -22,6 +22,8 @@ EVAL_SEED_BASE = 1_000_003
 
 
 ActFn = Callable[[np.ndarray, bool], np.ndarray]
+# on_step(episode, obs, action, next_obs, terminated): each step of each episode, for a reader that records them
+StepFn = Callable[[int, np.ndarray, np.ndarray, np.ndarray, bool], None]
 
 
 @dataclass(frozen=True)
@@ -42,18 +44,23 @@ class EvalResult:
 
 
 def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_base: int = EVAL_SEED_BASE,
-             envs: Sequence | None = None) -> EvalResult:
+             envs: Sequence | None = None, on_step: StepFn | None = None) -> EvalResult:
     """Run n episodes of `act(obs, deterministic)` in `env` on its true reward. With `envs` (copies of env, e.g.
     from `lockstep_envs`) and deterministic actions, as many episodes run at once, `act` called on their stacked
-    observations: the same episodes (seeds, order of results), ~3x cheaper per step on MuJoCo."""
+    observations: the same episodes (seeds, order of results), ~3x cheaper per step on MuJoCo. `on_step` sees
+    every step (e.g. `irlbench inspect`, which reads a learned reward along the evaluator's own episodes)."""
     if envs is not None and len(envs) > 1 and deterministic:
-        return _evaluate_lockstep(act, list(envs), n_episodes, seed_base)
+        return _evaluate_lockstep(act, list(envs), n_episodes, seed_base, on_step)
     returns, lengths = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
     for i in range(n_episodes):
         obs, _ = env.reset(seed=seed_base + i)
         done, total, steps = False, 0.0, 0
         while not done:
-            obs, reward, terminated, truncated, _ = env.step(act(obs, deterministic))
+            action = act(obs, deterministic)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            if on_step is not None:
+                on_step(i, obs, action, next_obs, bool(terminated))
+            obs = next_obs
             total += float(reward)
             steps += 1
             done = terminated or truncated
@@ -61,7 +68,8 @@ def evaluate(act: ActFn, env, n_episodes: int, deterministic: bool = True, seed_
     return EvalResult(returns, lengths, deterministic)
 
 
-def _evaluate_lockstep(act: ActFn, envs: list, n_episodes: int, seed_base: int) -> EvalResult:
+def _evaluate_lockstep(act: ActFn, envs: list, n_episodes: int, seed_base: int,
+                       on_step: StepFn | None = None) -> EvalResult:
     """Episodes i, i+1, ... i+len(envs)-1 at once, one batched `act` per step over those still running."""
     returns, lengths = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
     for first in range(0, n_episodes, len(envs)):
@@ -71,7 +79,10 @@ def _evaluate_lockstep(act: ActFn, envs: list, n_episodes: int, seed_base: int) 
         while running:
             actions = act(np.stack([obs[i] for i in running]), True)
             for (i, env), action in zip(list(running.items()), actions):
-                obs[i], reward, terminated, truncated, _ = env.step(action)
+                next_obs, reward, terminated, truncated, _ = env.step(action)
+                if on_step is not None:
+                    on_step(i, obs[i], action, next_obs, bool(terminated))
+                obs[i] = next_obs
                 returns[i] += float(reward)
                 lengths[i] += 1
                 if terminated or truncated:

@@ -1,4 +1,4 @@
-"""What each `irlbench` verb of the report wing does (table, report, compare, plot): the checks of its arguments,
+"""What each `irlbench` verb of the report wing does (table, report, compare, inspect, plot): the checks of its arguments,
 the calls, and what it prints. irlbench.cli parses and dispatches here."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from irlbench.common.errors import UserError
 from irlbench.envs import get_task, make_env
 from irlbench.report.compare import compare
 from irlbench.report.html import build_report, default_path
+from irlbench.report.inspect import inspect_run
 from irlbench.report.plots import logged_metrics, plot_grid_rewards, plot_seed_diagnostics, plot_suite_curves
 from irlbench.report.tables import (
     load_results,
@@ -66,6 +67,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     text, path = compare(Path(args.runs), load_suite(args.suite, args.scale), Path(args.results),
                          Path(args.out) if args.out else None, args.bootstrap_reps)
     print(text + f"(written to {path})")
+    return 0
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    """`irlbench inspect`: a finished run's learned reward along its own episodes and along its demos."""
+    print(inspect_run(args.run, args.episodes), end="")
     return 0
 
 

@@ -104,6 +104,7 @@ class LoadedRun:
     algorithm: Algorithm               # the trained Algorithm, state restored from checkpoint.pt
     obs_dim: int
     act_dim: int
+    built: Built | None = None         # the algorithm with its evaluation envs and normaliser, as the trainer built it
 
 
 def load_run(folder: str | Path, best: bool = False) -> LoadedRun:
@@ -125,14 +126,15 @@ def load_run(folder: str | Path, best: bool = False) -> LoadedRun:
     except UserError as exc:  # a folder of an older version: its settings no longer resolve
         raise UserError(f"{folder}: its {rf.CONFIG} does not resolve with this irlbench ({exc}); it was written by "
                         "another version: rerun the source run with this one") from None
-    algo = build_algorithm(cfg).algorithm
+    built = build_algorithm(cfg)
+    algo = built.algorithm
     try:  # weights_only: a checkpoint holding pickled objects is refused, never unpickled
         state = torch.load(ckpt, weights_only=True)
         algo.load_state_dict(state["algorithm"])
     except Exception as exc:
         raise UserError(f"{ckpt}: unreadable or foreign checkpoint ({one_line(exc)[:120]}); rerun the source run "
                         "to rewrite it") from None
-    return LoadedRun(stored["algo"], stored["task"], stored["seed"], algo, algo.ctx.obs_dim, algo.ctx.act_dim)
+    return LoadedRun(stored["algo"], stored["task"], stored["seed"], algo, algo.ctx.obs_dim, algo.ctx.act_dim, built)
 
 
 @dataclass

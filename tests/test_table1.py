@@ -485,3 +485,14 @@ def test_the_swing_table_measures_late_evaluations_of_finished_runs_only():
     # seed 0 late 0.9, 0.3, 0.9: mean |change| 0.6; seed 1: 0.0 -> mean 0.3, late range 0.3..0.9
     assert table.loc["Hopper-v4", "gail"] == "0.30 (0.00..0.60; late 0.30..0.90, 2 seeds)"
     assert table.loc["Hopper-v4", "bc"] == "0.10 (0.10..0.10; late 0.20..0.40, 1 seed)"
+
+
+def test_the_env_steps_row_counts_every_simulator_step_of_the_counted_runs(synthetic):
+    from irlbench.report.tables import ENV_STEPS_ROW
+
+    extra = pd.DataFrame(rows("ml_irl", "Hopper-v4", [2000, 2100], env_steps=26000))  # reward-step episodes besides
+    table = build_table(pd.concat([synthetic, extra]), ["piro", "gail", "bc", "ml_irl", "dac"], ["Hopper-v4", "Ant-v4"],
+                        {"Hopper-v4": 3500.0, "Ant-v4": 6000.0})
+    row = table.loc[ENV_STEPS_ROW]
+    assert row["piro"] == "10" and row["ml_irl"] == "26"  # thousands; one number where every run took the same
+    assert row["bc"] == MISSING and row["dac"] == MISSING  # offline: no env steps; no run: none

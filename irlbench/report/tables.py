@@ -153,11 +153,27 @@ def runtime_per_iteration(final: pd.DataFrame, steps_per_iteration: int = 5000) 
     return per.groupby(online["algo"]).agg(["min", "max"]).apply(lambda r: (r["min"], r["max"]), axis=1)
 
 
+ENV_STEPS_ROW = "env steps per run (k)"
+
+
+def env_steps_row(final: pd.DataFrame, algos: list[str], with_gain: bool) -> dict[str, str]:
+    """Every simulator step a method's counted runs took, in thousands, range over runs: the policy's own steps
+    (the budget) and, for the sample-based IRL methods, the agent episodes each reward step rolls out besides."""
+    online = final[final["env_steps"] > 0] if not final.empty else final
+    row = {"Expert": MISSING, **({"Gain": MISSING} if with_gain else {})}
+    for algo in algos:
+        steps = online[online["algo"] == algo]["env_steps"] if not online.empty else pd.Series(dtype=float)
+        lo, hi = (steps.min() / 1000, steps.max() / 1000) if len(steps) else (np.nan, np.nan)
+        row[algo] = MISSING if not len(steps) else (f"{lo:.0f}" if round(lo) == round(hi) else f"{lo:.0f}-{hi:.0f}")
+    return row
+
+
 def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: dict[str, float],
                 highlight: str | None = None, paper: pd.DataFrame | None = None,
                 paper_columns: dict | None = None, gain_excludes: tuple[str, ...] = (),
                 n_seeds: int | None = None, expert_cells: dict[str, str] | None = None) -> pd.DataFrame:
-    """Rows: each task (and its paper row when given), then the runtime row. Columns: Expert, algos, Gain.
+    """Rows: each task (and its paper row when given), then the runtime and env-steps rows. Columns: Expert,
+    algos, Gain.
     `n_seeds`: the seeds the suite asks for; a cell with fewer counted runs says how many it has.
     `expert_cells`: Expert cells to show instead of `experts`' number (see mixed_expert_cells)."""
     final = final_rows(df) if not df.empty else df
@@ -209,6 +225,8 @@ def build_table(df: pd.DataFrame, algos: list[str], tasks: list[str], experts: d
         rt["Gain"] = MISSING
     rows.append(rt)
     index.append("runtime per iteration (s)")
+    rows.append(env_steps_row(final, algos, "Gain" in columns))
+    index.append(ENV_STEPS_ROW)
     table = pd.DataFrame(rows, index=index, columns=columns)
     table.index.name = "task"
     return table
@@ -380,7 +398,10 @@ def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFram
                f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; {COUNTING_RULE}. "
                f"Expert = the return the runs were normalised by: the mean of the committed demos they are handed "
                f"from (the task's demo_selection; several where a task's counted runs differ).{gain} Runtime per "
-               f"iteration = wall seconds per 5,000 env steps, range over tasks.")
+               f"iteration = wall seconds per 5,000 env steps, range over tasks. Env steps per run = every simulator step "
+               f"a counted run took, in thousands, range over runs: the budget counts the policy's own steps, and the "
+               f"sample-based reward learners (ML-IRL, PIRO, f-IRL, rank-game, MM, FILTER, HyPE) also roll out agent episodes "
+               f"for each reward step, which the curves' env-step axis includes.")
     return table, caption, iqm_aggregate(df, algos, tasks)
 
 

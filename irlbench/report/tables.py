@@ -398,7 +398,7 @@ def suite_table(suite, df: pd.DataFrame) -> tuple[pd.DataFrame, str, pd.DataFram
                f"(deterministic mean actions, true reward); mean ± std over seeds; — = not run; {COUNTING_RULE}. "
                f"Expert = the return the runs were normalised by: the mean of the committed demos they are handed "
                f"from (the task's demo_selection; several where a task's counted runs differ).{gain} Runtime per "
-               f"iteration = wall seconds per 5,000 env steps, range over tasks. Env steps per run = every simulator step "
+               f"iteration = wall seconds per 5,000 env steps, range over runs. Env steps per run = every simulator step "
                f"a counted run took, in thousands, range over runs: the budget counts the policy's own steps, and the "
                f"sample-based reward learners (ML-IRL, PIRO, f-IRL, rank-game, MM, FILTER, HyPE) also roll out agent episodes "
                f"for each reward step, which the curves' env-step axis includes.")

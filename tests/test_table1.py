@@ -36,7 +36,7 @@ def test_means_stds_missing_cells_and_gain(synthetic):
     assert table.loc["Ant-v4", "bc"] == MISSING                    # a missing cell is shown as such
     assert table.loc["Ant-v4", "Gain"] == "+4500.0"
     assert table.loc["Ant-v4", "Expert"] == MISSING and table.loc["Hopper-v4", "Expert"] == "3600.0"
-    # runtime row: wall seconds per 5000 env steps, range over tasks; offline BC has none
+    # runtime row: wall seconds per 5000 env steps, range over runs; offline BC has none
     assert table.loc["runtime per iteration (s)", "gail"] == "50-100"
     assert table.loc["runtime per iteration (s)", "bc"] == MISSING
 

@@ -16,6 +16,8 @@ def test_reward_along_gives_per_step_and_discounted_means():
     along = reward_along([np.array([1.0, 1.0, 1.0]), np.array([2.0])], gamma=0.5)
     assert along.steps == 4 and along.per_step == pytest.approx(1.25)
     assert along.discounted == pytest.approx(((1 + 0.5 + 0.25) + 2.0) / 2)  # mean over episodes of sum gamma^t r_t
+    ended = reward_along([np.array([1.0, 1.0, 1.0]), np.array([2.0])], gamma=0.5, endings=np.array([-8.0, 0.0]))
+    assert ended.discounted == pytest.approx(((1 + 0.5 + 0.25 - 8.0 * 0.125) + 2.0) / 2)  # gamma^T x what ending is worth
 
 
 def test_ending_is_worth_what_the_method_learned_for_its_absorbing_state():
@@ -29,7 +31,7 @@ def test_ending_is_worth_what_the_method_learned_for_its_absorbing_state():
 
     eps = [{"obs": np.zeros((3, 2)), "act": np.zeros((3, 1))} for _ in range(2)]
     ended = np.array([True, False])
-    assert ending_worth(Absorbing(), eps, ended, gamma=0.9) == pytest.approx(-1.0 + 0.9 * 0.5 / 0.1)
+    np.testing.assert_allclose(ending_worth(Absorbing(), eps, ended, gamma=0.9), [-1.0 + 0.9 * 0.5 / 0.1, 0.0])
     assert ending_worth(DoneMask(), eps, ended, gamma=0.9) is None
     assert ending_worth(Absorbing(), eps, np.array([False, False]), gamma=0.9) is None  # no episode terminated
 
@@ -65,7 +67,9 @@ def test_inspect_reproduces_the_last_evaluation_and_reads_the_reward(results, ca
     demo = float(re.search(r"the demos it was handed \(10 episodes, 2000 steps\): learned reward per step (-?\d+\.\d+)",
                            out).group(1))
     assert "ending is worth 0 after (a done mask)" in out  # Pendulum never terminates; GAIL has no absorbing state
-    assert ("pays the demos more" in out) == (demo > own)
+    own_disc = float(re.search(r"along them: .*?discounted (-?\d+\.\d+) per episode", out).group(1))
+    demo_disc = float(re.search(r"the demos it was handed .*?discounted (-?\d+\.\d+) per episode", out).group(1))
+    assert ("ranks the demos above" in out) == (demo_disc > own_disc) and f"per step {demo:.3f} against {own:.3f}" in out
     assert main(["inspect", str(folder), "--episodes", "5"]) == 0  # more episodes: the first 3 are the evaluation's
     first = float(re.search(r"its first 3, the run's last evaluation: (-?\d+\.\d+)", capsys.readouterr().out).group(1))
     assert first == pytest.approx(final, abs=5e-4)

@@ -7,7 +7,8 @@ or more (a reward gap: nothing pulls the policy toward the demos). The final pol
 evaluator's own: its seeds, deterministic actions, lock-step as the trainer runs them, so their score is the
 run's last evaluation) are read step by step; per step and discounted (the run's gamma), the learned reward along
 them and along the demos; and what ending an episode is worth to the reward (a done mask: 0 after; absorbing
-states: what the method learned for them). Measured this way on Hopper (issue 50): GAIL's standing policies earn
+states: what the method learned for them, counted into the discounted sum). The verdict compares the discounted
+returns, the objective the policy maximises. Measured this way on Hopper (issue 50): GAIL's standing policies earn
 ~0 per step against 6.7 on the demo, IQ-Learn's falling gaits earn more than the demo, ML-IRL's less.
 """
 
@@ -42,10 +43,13 @@ class RewardAlong:
                 f"discounted {self.discounted:.1f} per episode")
 
 
-def reward_along(rewards: list[np.ndarray], gamma: float) -> RewardAlong:
-    """RewardAlong of per-episode reward arrays."""
+def reward_along(rewards: list[np.ndarray], gamma: float, endings: np.ndarray | None = None) -> RewardAlong:
+    """RewardAlong of per-episode reward arrays; `endings`: what each episode's end is worth after its last step
+    (discounted into its return; None: 0, a done mask)."""
     flat = np.concatenate(rewards)
     discounted = [float((gamma ** np.arange(len(r)) * r).sum()) for r in rewards]
+    if endings is not None:
+        discounted = [d + gamma ** len(r) * float(e) for d, r, e in zip(discounted, rewards, endings)]
     return RewardAlong(len(flat), float(flat.mean()), float(np.percentile(flat, 10)), float(np.percentile(flat, 90)),
                        float(np.mean(discounted)))
 
@@ -67,15 +71,17 @@ def learned_rewards(algo: Algorithm, episodes: list[dict[str, np.ndarray]]) -> l
     return out
 
 
-def demo_episodes(algo: Algorithm) -> list[dict[str, np.ndarray]]:
-    """The demos the run was handed, one dict of obs / act / next_obs per episode."""
+def demo_episodes(algo: Algorithm) -> tuple[list[dict[str, np.ndarray]], np.ndarray]:
+    """The demos the run was handed, one dict of obs / act / next_obs per episode, and whether each ended by
+    termination."""
     demos = algo.ctx.expert_demos
     if demos.actions is None:
         raise UserError("the run's demos hold no actions (learning from observation): its reward reads (s, s'); "
                         "inspect reads rewards of (s, a, s') only")
     flat, ends = demos.transitions(), np.cumsum(demos.episode_lengths)
     starts = np.concatenate([[0], ends[:-1]])
-    return [{k: flat[k][a:b] for k in ("obs", "act", "next_obs")} for a, b in zip(starts, ends)]
+    episodes = [{k: flat[k][a:b] for k in ("obs", "act", "next_obs")} for a, b in zip(starts, ends)]
+    return episodes, np.asarray(flat["terminated"], dtype=bool)[ends - 1]
 
 
 def policy_episodes(run: LoadedRun, n: int) -> tuple[list[dict[str, np.ndarray]], np.ndarray, np.ndarray]:
@@ -100,21 +106,23 @@ def policy_episodes(run: LoadedRun, n: int) -> tuple[list[dict[str, np.ndarray]]
 
 
 def ending_worth(algo: Algorithm, episodes: list[dict[str, np.ndarray]], terminated: np.ndarray,
-                 gamma: float) -> float | None:
-    """Mean over the terminated episodes of what ending is worth after their last step: r(s_T, a_T, s_abs) +
-    gamma r(s_abs) / (1 - gamma) where the method learns absorbing states; None where ending is worth 0 after
-    (a done mask) or no episode ended by termination."""
-    last = [ep for ep, done in zip(episodes, terminated) if done]
-    if not last:
+                 gamma: float) -> np.ndarray | None:
+    """What ending is worth after each episode's last step: r(s_T, a_T, s_abs) + gamma r(s_abs) / (1 - gamma) for a
+    terminated episode where the method learns absorbing states, 0 for one cut by the time limit; None where
+    ending is worth 0 after (a done mask) or no episode ended by termination."""
+    ended = [i for i, done in enumerate(terminated) if done]
+    if not ended:
         return None
-    obs = torch.as_tensor(np.stack([ep["obs"][-1] for ep in last]))
-    act = torch.as_tensor(np.stack([ep["act"][-1] for ep in last]))
+    obs = torch.as_tensor(np.stack([episodes[i]["obs"][-1] for i in ended]), dtype=torch.float32)
+    act = torch.as_tensor(np.stack([episodes[i]["act"][-1] for i in ended]), dtype=torch.float32)
     with torch.no_grad():
         worth = algo.termination_reward(obs, act)
     if worth is None:
         return None
     into, stay = worth
-    return float((into.detach().numpy() + gamma * stay / (1 - gamma)).mean())
+    out = np.zeros(len(episodes))
+    out[ended] = into.detach().numpy().reshape(-1) + gamma * stay / (1 - gamma)
+    return out
 
 
 def inspect_run(folder: str | Path, n_episodes: int = 10) -> str:
@@ -139,20 +147,24 @@ def inspect_run(folder: str | Path, n_episodes: int = 10) -> str:
              f"lengths {lengths.min()}..{lengths.max()}"]
     if not learns_a_reward(run.algorithm):
         return "\n".join(lines + [f"{run.algo_name} learns no reward: nothing more to read"]) + "\n"
-    own = reward_along(learned_rewards(run.algorithm, episodes), gamma)
-    demo_eps = demo_episodes(run.algorithm)
-    demo = reward_along(learned_rewards(run.algorithm, demo_eps), gamma)
     worth = ending_worth(run.algorithm, episodes, terminated, gamma)
-    ending = ("ending is worth 0 after (a done mask)" if worth is None
-              else f"ending is worth {worth:.1f} after the last step (its learned absorbing state)")
+    own = reward_along(learned_rewards(run.algorithm, episodes), gamma, worth)
+    demo_eps, demo_ended = demo_episodes(run.algorithm)
+    demo = reward_along(learned_rewards(run.algorithm, demo_eps), gamma,
+                        ending_worth(run.algorithm, demo_eps, demo_ended, gamma))
+    ending = ("ending is worth 0 after (a done mask)" if worth is None else
+              f"ending is worth {worth[terminated].mean():.1f} after the last step (its learned absorbing state; "
+              "in the discounted sum)")
     lines += [f"  along them: {own.text()}; {ending}",
               f"the demos it was handed ({len(demo_eps)} episode{'s' if len(demo_eps) > 1 else ''}, {demo.steps} "
               f"steps): {demo.text()}"]
-    if demo.per_step > own.per_step:
-        verdict = (f"the reward pays the demos more per step than the policy's own episodes ({demo.per_step:.3f} "
-                   f"against {own.per_step:.3f}): it points toward them, and the policy has not reached them")
+    per_step = f"per step {demo.per_step:.3f} against {own.per_step:.3f}"
+    if demo.discounted > own.discounted:
+        verdict = (f"the reward ranks the demos above the policy's own episodes (discounted {demo.discounted:.1f} "
+                   f"against {own.discounted:.1f}; {per_step}): it points toward them, and the policy has not "
+                   "reached them")
     else:
-        verdict = (f"the reward pays the policy's own episodes as much as the demos or more ({own.per_step:.3f} "
-                   f"against {demo.per_step:.3f}): it does not rank the demos first, so nothing pulls the policy "
-                   "toward them")
+        verdict = (f"the reward ranks the policy's own episodes as high as the demos or higher (discounted "
+                   f"{own.discounted:.1f} against {demo.discounted:.1f}; {per_step} on the demos): nothing in it pulls "
+                   "the policy toward them")
     return "\n".join(lines + [verdict]) + "\n"

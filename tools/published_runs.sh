@@ -14,10 +14,11 @@ case "${1:-}" in
   run)
     cd "$FROZEN" || exit 1
     export OMP_NUM_THREADS=1 MPLBACKEND=Agg
-    for a in $ORDER; do
-      echo "== $(date -u +%FT%T) table1 cpu $a"
-      .venv/bin/irlbench sweep --suite table1 --scale cpu --only "$a" --results "$RESULTS" --workers 2 --keep-going
-    done
+    # one sweep over every method, in this order, so both workers stay busy across methods (a sweep per method
+    # left one core idle while each method's last seed ran alone)
+    only=(); for a in $ORDER; do only+=(--only "$a"); done
+    echo "== $(date -u +%FT%T) table1 cpu: $ORDER"
+    .venv/bin/irlbench sweep --suite table1 --scale cpu "${only[@]}" --results "$RESULTS" --workers 2 --keep-going
     echo "== $(date -u +%FT%T) table1 cpu-ceiling"
     .venv/bin/irlbench sweep --suite table1 --scale cpu-ceiling --results "$RESULTS" --workers 2 --keep-going
     echo "== $(date -u +%FT%T) done" ;;

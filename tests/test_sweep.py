@@ -98,3 +98,31 @@ def test_a_finished_run_made_under_other_settings_is_named_by_the_dry_run(tmp_pa
     err = capsys.readouterr().err
     assert "bc Pendulum-v1 seed 1: failed: " in err and "seed1 holds a run with a different config" in err
     assert "seed 0: failed" not in err
+
+
+def test_the_cost_estimate_times_a_method_by_its_runs_finished_here(tmp_path):
+    """A method and task with complete runs made on this host is timed by their median progress / wall_s; runs made on
+    another host, or not complete, do not count."""
+    import json
+    import platform
+
+    from irlbench.run.folder import run_dir
+    from irlbench.suite import sweep
+
+    runs = [sweep.RunSpec("gail", "Pendulum-v1", seed, 3600, {}) for seed in range(4)]
+
+    def folder(seed: int, status: dict, host: str):
+        path = run_dir(tmp_path, "s", "gail", "Pendulum-v1", seed)
+        path.mkdir(parents=True)
+        (path / "status.json").write_text(json.dumps(status))
+        (path / "meta.json").write_text(json.dumps({"host": host}))
+
+    folder(0, {"status": "complete", "progress": 3600, "wall_s": 3600.0}, platform.node())  # 1 step/s here
+    folder(1, {"status": "complete", "progress": 3600, "wall_s": 36.0}, "elsewhere")          # not this host
+    folder(2, {"status": "running", "progress": 1800, "wall_s": 1.0}, platform.node())        # not complete
+    assert sweep.finished_run_rates(runs, "s", tmp_path) == {("gail", "Pendulum-v1"): 1.0}
+    left = sweep.estimate(runs, tmp_path, "s")
+    assert left["env_steps"] == 1800 + 3600
+    assert abs(left["hours"] - (1800 + 3600) / 3600) < 1e-9
+    assert "gail timed by their finished runs here" in sweep.describe_cost(left, 1)
+    assert "timed by" not in sweep.describe_cost(sweep.estimate(runs), 1)  # no results folder: the bench's speeds

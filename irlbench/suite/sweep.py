@@ -13,7 +13,9 @@ run restarts from its last collected checkpoint (or from scratch), and the same 
 from __future__ import annotations
 
 import os
+import platform
 import re
+import statistics
 import tempfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
@@ -397,11 +399,34 @@ def _last_evaluated_step(path: Path) -> int:
         return 0
 
 
+def finished_run_rates(runs: list[RunSpec], suite: str, results_root: Path) -> dict[tuple[str, str], float]:
+    """Budget steps/s of the complete runs among these that were made on this host, per (method, task): the
+    median over them of progress / wall_s (status.json; wall_s counts a resumed run's segments only). They are
+    the sweep's own runs on this machine at its worker count, so they time the rest of that method and task
+    better than a bench measured alone or elsewhere."""
+    per_cell: dict[tuple[str, str], list[float]] = {}
+    for r in runs:
+        rf = RunFolder.of(Path(results_root), r.suite or suite, r.algo, r.task, r.seed)
+        try:
+            status, meta = rf.status(), rf.meta()
+        except UserError:
+            continue
+        if not status or status.get("status") != "complete" or not meta or meta.get("host") != platform.node():
+            continue
+        progress, wall = _rate(status.get("progress")), _rate(status.get("wall_s"))
+        if progress and wall:
+            per_cell.setdefault((r.algo, r.task), []).append(progress / wall)
+    return {cell: statistics.median(rates) for cell, rates in per_cell.items()}
+
+
 def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str | None = None) -> dict:
     """Env steps of the online runs and hours at this machine's measured speed of each method (SAC's speed
     for methods not measured: `irlbench bench --methods --update-estimates` measures them). With a results
-    root, what its folders have already done is left out: complete runs cost nothing, partial ones their rest."""
+    root, what its folders have already done is left out: complete runs cost nothing, partial ones their rest,
+    and a method and task with complete runs made here is timed by their speed (finished_run_rates)."""
     speed, methods = measured_speed(), measured_method_speed()
+    observed = finished_run_rates(runs, suite or "", results_root) if results_root is not None else {}
+    at_run_speed: set[str] = set()
     env_steps, hours, unknown, offline, at_sac_speed = 0, 0.0, set(), 0, set()
     complete, partial = 0, 0
     for r in runs:
@@ -417,6 +442,9 @@ def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str |
         steps = max(0, total - done)
         env_steps += steps
         rate, source = run_rate(r.algo, r.task, speed, methods)
+        if (r.algo, r.task) in observed:
+            rate, source = observed[(r.algo, r.task)], "finished runs"
+            at_run_speed.add(r.algo)
         if rate is not None:  # a zero or junk speed is unknown
             hours += steps / rate / 3600
             if source == "sac" and load_algorithm_class(r.algo).needs_demos:  # SAC on the true reward is what was timed
@@ -428,7 +456,8 @@ def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str |
     return {"runs": len(runs), "offline_runs": offline, "env_steps": env_steps, "hours": hours,
             "complete_runs": complete, "partial_runs": partial,
             "speeds_from_other_machine": sorted(m for m in speed_machines() if m != here), "this_machine": here,
-            "tasks_without_speed": sorted(unknown), "methods_at_sac_speed": sorted(at_sac_speed)}
+            "tasks_without_speed": sorted(unknown), "methods_at_sac_speed": sorted(at_sac_speed),
+            "methods_at_finished_run_speed": sorted(at_run_speed)}
 
 
 def describe_cost(cost: dict, workers: int) -> str:
@@ -445,6 +474,8 @@ def describe_cost(cost: dict, workers: int) -> str:
     line = (f"{runs}, {cost['env_steps']:,} env steps{left} of the online ones, "
             f"~{human_duration(cost['hours'])} of one core at {where} "
             f"(~{human_duration(cost['hours'] / workers)} with {workers} worker{'s' if workers > 1 else ''})")
+    if cost.get("methods_at_finished_run_speed"):
+        line += f"; {', '.join(cost['methods_at_finished_run_speed'])} timed by their finished runs here"
     if cost["methods_at_sac_speed"]:
         line += (f"; {', '.join(cost['methods_at_sac_speed'])} counted at SAC's speed (not measured: "
                  "`irlbench bench --methods ... --update-estimates`)")

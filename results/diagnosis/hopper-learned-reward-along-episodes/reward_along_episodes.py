@@ -10,6 +10,8 @@ IQ-Learn what its implicit reward pays for the falling step itself: Q(s_T, a_T) 
 For AIRL the learned reward (reward(): g, the part meant to transfer) is not what its policy maximises: that is the
 shaped f = g + gamma h(s') - h(s) (policy_reward), printed beside it as "policy's f" (a falling episode's last step
 is left out of f's statistics: its worth is the "ending worth" into s_abs).
+With --soft (before the runs), each line is followed by the entropy bonus SAC adds to that reward: -alpha log pi of a
+fresh sample of the final policy at each of the rows' states, per step and discounted, and the soft reward r + bonus.
 """
 
 from __future__ import annotations
@@ -76,6 +78,16 @@ def f_summary(algo, obs, act, next_obs, gamma: float, raw_act=None, sampled: boo
     return text + f", logit f - log pi mean {(f - log_pi).mean():.1f}"
 
 
+def soft_line(algo, obs: np.ndarray, r: np.ndarray, gamma: float) -> str:
+    """The entropy bonus -alpha log pi(a|s), a ~ pi, along the rows' states (SAC's soft reward adds it)."""
+    with torch.no_grad():
+        _, log_pi = algo.sac.actor(torch.as_tensor(algo.agent_obs(obs)))
+    bonus = -float(algo.sac.alpha) * log_pi.numpy()
+    return (f"    soft: alpha {float(algo.sac.alpha):.3g}, entropy bonus per step mean {bonus.mean():.3f}, discounted "
+            f"{discounted(bonus, gamma):.1f}; r + bonus per step mean {(r + bonus).mean():.3f}, discounted "
+            f"{discounted(r + bonus, gamma):.1f}")
+
+
 def discounted(r: np.ndarray, gamma: float) -> float:
     return float((gamma ** np.arange(len(r)) * r).sum())
 
@@ -98,10 +110,11 @@ def ending_value(algo, obs_T: np.ndarray, act_T: np.ndarray, gamma: float) -> tu
     return "ending worth", float(into[0] + gamma * stay[0] / (1 - gamma))
 
 
-def main(root: str, runs: list[str]) -> None:
+def main(root: str, runs: list[str], soft: bool = False) -> None:
     env = make_env(get_task("Hopper-v4"))
     for item in runs:
         name, seed = item.split(":")
+        torch.manual_seed(0)  # the fresh policy samples of the AIRL and --soft columns: the same on every rerun
         run = load_run(f"{root}/{name}/Hopper-v4/seed{seed}")
         algo, gamma = run.algorithm, run.algorithm.sac.cfg.gamma
         exp = getattr(algo, "expert_flat", algo.expert)  # the ML-IRL family keeps the demo as padded episodes
@@ -118,6 +131,8 @@ def main(root: str, runs: list[str]) -> None:
         print(f"{name} seed {seed} (gamma {gamma}): expert demo {len(r_exp)} steps, learned r per step mean "
               f"{r_exp.mean():.3f} [p10 {np.percentile(r_exp, 10):.3f}, p90 {np.percentile(r_exp, 90):.3f}], "
               f"discounted {discounted(r_exp, gamma):.1f}" + f_summary(algo, e_obs, e_act, e_next, gamma, e_raw))
+        if soft:
+            print(soft_line(algo, e_obs, r_exp, gamma))
         for label, noise in (("own", 0.0), ("noisy 0.3", 0.3)):
             ep = episode(algo, env, EVAL_SEED_BASE, noise)
             r = learned(algo, ep["obs"], ep["act"], ep["next_obs"])
@@ -130,7 +145,12 @@ def main(root: str, runs: list[str]) -> None:
                   f"discounted {discounted(r, gamma):.1f}" + f_text
                   + (f", {end[0]} {end[1]:.1f}" + (" after" if end[0] == "ending worth" else "") if end else ""),
                   flush=True)
+            if soft:
+                print(soft_line(algo, ep["obs"], r, gamma), flush=True)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2:])
+    args = sys.argv[1:]
+    soft = "--soft" in args
+    args = [a for a in args if a != "--soft"]
+    main(args[0], args[1:], soft)

@@ -224,3 +224,31 @@ def test_suite_curves_leave_out_a_run_still_going(tmp_path, monkeypatch):
     plots.plot_suite_curves(pd.DataFrame(rows), "s", {}, tmp_path / "curves")
     assert sorted(drawn["df"]["seed"].unique()) == [0] and drawn["df"]["env_steps"].max() == 1000
     assert plots.on_common_points(pd.DataFrame(rows), "env_steps")["env_steps"].max() == 0  # what it would cut to
+
+
+def test_curves_of_many_methods_on_one_task_get_one_panel_per_method(tmp_path, monkeypatch):
+    """From PANELS_FROM methods on a task, `plot curves` also writes <base>_<task>_by_method: one visible panel per
+    method, with each seed's line, their mean, and the reference method's mean in the other panels; fewer methods
+    get the one figure only."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    import irlbench.report.plots as plots
+
+    monkeypatch.setattr("irlbench.report.plots.expert_returns", lambda tasks, df: {"T": 10.0})
+    algos = ["sac", *(f"m{i}" for i in range(plots.PANELS_FROM - 1))]
+    rows = [{"algo": a, "task": "T", "seed": seed, "env_steps": e, "updates": e, "return_mean": e / 100.0 + seed,
+             "status": "complete"} for a in algos for seed in (0, 1) for e in (0, 500, 1000)]
+    df = pd.DataFrame(rows)
+    few = plots.plot_suite_curves(df[df["algo"].isin(algos[:3])], "s", {}, tmp_path / "few")
+    assert [p.name for p in few] == ["few.png", "few.pdf"]
+    figures = {}
+    monkeypatch.setattr(plots, "save_figure", lambda fig, out: figures.setdefault(Path(out).name, fig) and [Path(out)])
+    written = plots.plot_suite_curves(df, "s", {}, tmp_path / "many")
+    assert [p.name for p in written] == ["many", "many_T_by_method"]
+    panels = [ax for ax in figures["many_T_by_method"].axes if ax.get_visible()]
+    assert [ax.get_title() for ax in panels] == [f"{a} (2 seeds)" for a in sorted(algos)]
+    m0 = panels[sorted(algos).index("m0")]
+    assert len(m0.lines) == 1 + 2 + 1 + 1  # the reference's mean, 2 seeds, their mean, the expert line
+    assert len(panels[sorted(algos).index("sac")].lines) == 2 + 1 + 1  # no reference in its own panel
+    plt.close("all")

@@ -58,6 +58,61 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
     return save_figure(fig, out)
 
 
+PANELS_FROM = 7          # methods on one task from which `plot curves` also draws one panel per method
+REFERENCE_METHOD = "sac"  # drawn in every method's panel, where it ran: SAC on the true reward, the budget's ceiling
+
+
+def plot_method_panels(df: pd.DataFrame, task: str, out: Path, expert_return: float | None = None,
+                       title: str = "", columns: int = 4) -> list[Path]:
+    """One task's curves as one panel per method on shared axes (PNG and PDF): each seed's own evaluations as a
+    thin line, their mean on the points every seed shares as a thick one, the reference method's mean (SAC on the
+    true reward) in grey and the expert's return dashed. With many methods one panel of all of them is unreadable,
+    and a mean hides how a method's seeds swing."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    sub = df[df["task"] == task]
+    algos = sorted(sub["algo"].unique())
+    colours = algo_colours(algos)
+    rows = -(-len(algos) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(3.0 * columns, 2.3 * rows), sharex=True, sharey=True,
+                             squeeze=False)
+    reference = sub[sub["algo"] == REFERENCE_METHOD]
+    ref_curve = None if reference.empty or is_offline_curve(reference) else \
+        on_common_points(reference, "env_steps").groupby("env_steps")["return_mean"].mean()
+    for ax, algo in zip(axes.flat, algos):
+        group = sub[sub["algo"] == algo]
+        if ref_curve is not None and algo != REFERENCE_METHOD:
+            ax.plot(ref_curve.index, ref_curve.to_numpy(), color="0.6", linewidth=1.2, label=f"{REFERENCE_METHOD} (mean)")
+        if is_offline_curve(group):
+            offline_reference(ax, algo, group, colours[algo])
+        else:
+            for _, seed_rows in group.groupby("seed"):
+                seed_rows = seed_rows.sort_values("env_steps")
+                ax.plot(seed_rows["env_steps"], seed_rows["return_mean"], color=colours[algo], linewidth=0.6, alpha=0.55)
+            mean = on_common_points(group, "env_steps").groupby("env_steps")["return_mean"].mean()
+            ax.plot(mean.index, mean.to_numpy(), color=colours[algo], linewidth=2.0)
+        if expert_return is not None and np.isfinite(expert_return):
+            ax.axhline(expert_return, color="k", linestyle="--", linewidth=0.8)
+        ax.set_title(f"{algo} ({group['seed'].nunique()} seeds)", fontsize=9)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(algos):]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("return", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("env steps", fontsize=8)
+    note = (f"thin: each seed; thick: mean over seeds; grey: {REFERENCE_METHOD} on the true reward (mean); "
+            "dashed: expert" if ref_curve is not None else "thin: each seed; thick: mean over seeds; dashed: expert")
+    fig.suptitle(f"{title or task}\n{note}", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, out)
+
+
 def algo_colours(algos: list[str]) -> dict[str, tuple]:
     """One colour per method, the same in every panel (tab10, tab20 beyond ten methods)."""
     import matplotlib
@@ -252,7 +307,8 @@ def aggregate_figures(scores: dict[str, np.ndarray], highlight: str | None, reps
 
 def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: Path) -> list[Path]:
     """`irlbench plot curves`: one figure per task group of the suite (tasks in no group under "other", or
-    "all" without groups), only the tasks with results; returns the files written. Runs still going are left
+    "all" without groups), only the tasks with results, and for a task with PANELS_FROM methods or more one panel
+    per method (`<base>_<task>_by_method`); returns the files written. Runs still going are left
     out: a mean over seeds stops at the shortest seed's end, so one just started would cut its method's curve."""
     if "status" in df.columns:
         df = df[~df["status"].isin(UNFINISHED)]
@@ -265,7 +321,12 @@ def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: P
     written: list[Path] = []
     for group, tasks in groups.items():
         out = base if len(groups) == 1 else base.with_name(f"{base.name}_{group}")
-        written += plot_curves(df[df["task"].isin(tasks)], out, expert_returns(tasks, df), title=f"{suite_name}: {group}")
+        experts = expert_returns(tasks, df)
+        written += plot_curves(df[df["task"].isin(tasks)], out, experts, title=f"{suite_name}: {group}")
+        for task in tasks:
+            if df.loc[df["task"] == task, "algo"].nunique() >= PANELS_FROM:
+                written += plot_method_panels(df, task, base.with_name(f"{base.name}_{task}_by_method"),
+                                              experts.get(task), title=f"{suite_name}: {task}")
     return written
 
 

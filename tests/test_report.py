@@ -237,7 +237,7 @@ def test_curves_of_many_methods_on_one_task_get_one_panel_per_method(tmp_path, m
 
     monkeypatch.setattr("irlbench.report.plots.expert_returns", lambda tasks, df: {"T": 10.0})
     algos = ["sac", *(f"m{i}" for i in range(plots.PANELS_FROM - 1))]
-    rows = [{"algo": a, "task": "T", "seed": seed, "env_steps": e, "updates": e, "return_mean": e / 100.0 + seed,
+    rows = [{"algo": a, "task": "T", "seed": seed, "env_steps": e, "updates": e, "wall_s": e / 10, "return_mean": e / 100.0 + seed,
              "status": "complete"} for a in algos for seed in (0, 1) for e in (0, 500, 1000)]
     df = pd.DataFrame(rows)
     few = plots.plot_suite_curves(df[df["algo"].isin(algos[:3])], "s", {}, tmp_path / "few")
@@ -252,3 +252,9 @@ def test_curves_of_many_methods_on_one_task_get_one_panel_per_method(tmp_path, m
     assert len(m0.lines) == 1 + 2 + 1 + 1  # the reference's mean, 2 seeds, their mean, the expert line
     assert len(panels[sorted(algos).index("sac")].lines) == 2 + 1 + 1  # no reference in its own panel
     plt.close("all")
+    from types import SimpleNamespace
+
+    from irlbench.report import html
+    monkeypatch.setattr(html, "expert_returns", lambda tasks, df: {"T": 10.0})
+    assert 'id="curves-T-by-method"' in html._curves_section(SimpleNamespace(tasks=["T"]), df)  # the report too
+    assert "by-method" not in html._curves_section(SimpleNamespace(tasks=["T"]), df[df["algo"].isin(algos[:3])])

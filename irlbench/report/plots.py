@@ -63,8 +63,14 @@ REFERENCE_METHOD = "sac"  # drawn in every method's panel, where it ran: SAC on 
 
 
 def plot_method_panels(df: pd.DataFrame, task: str, out: Path, expert_return: float | None = None,
-                       title: str = "", columns: int = 4) -> list[Path]:
-    """One task's curves as one panel per method on shared axes (PNG and PDF): each seed's own evaluations as a
+                       title: str = "") -> list[Path]:
+    """method_panels_figure as PNG and PDF."""
+    return save_figure(method_panels_figure(df, task, expert_return, title), out)
+
+
+def method_panels_figure(df: pd.DataFrame, task: str, expert_return: float | None = None, title: str = "",
+                         columns: int = 4):
+    """One task's curves as one panel per method on shared axes: each seed's own evaluations as a
     thin line, their mean on the points every seed shares as a thick one, the reference method's mean (SAC on the
     true reward) in grey and the expert's return dashed. With many methods one panel of all of them is unreadable,
     and a mean hides how a method's seeds swing."""
@@ -110,7 +116,7 @@ def plot_method_panels(df: pd.DataFrame, task: str, out: Path, expert_return: fl
             "dashed: expert" if ref_curve is not None else "thin: each seed; thick: mean over seeds; dashed: expert")
     fig.suptitle(f"{title or task}\n{note}", fontsize=9)
     fig.tight_layout()
-    return save_figure(fig, out)
+    return fig
 
 
 def algo_colours(algos: list[str]) -> dict[str, tuple]:

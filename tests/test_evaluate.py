@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from irlbench.data.evaluate import evaluate, lockstep_envs, normalised_score
@@ -15,6 +15,7 @@ finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
 
 
 @given(finite, finite, finite)
+@example(0.0, 32768.0, 0.001)  # a case that once failed against the drawn gap
 def test_the_normalised_score_is_0_at_random_1_at_the_expert_and_linear_between(ret, random, gap):
     if abs(gap) < 1e-3:
         assert math.isnan(normalised_score(ret, random, random))
@@ -22,7 +23,11 @@ def test_the_normalised_score_is_0_at_random_1_at_the_expert_and_linear_between(
     expert = random + gap
     assert normalised_score(random, random, expert) == pytest.approx(0.0, abs=1e-9)
     assert normalised_score(expert, random, expert) == pytest.approx(1.0, rel=1e-9)
-    assert normalised_score(ret, random, expert) == pytest.approx((ret - random) / gap, rel=1e-9, abs=1e-9)
+    # the slope is 1 / (expert - random) as floats hold it: random + gap loses up to half an ulp of random, which
+    # against a small gap can exceed 1e-9 relative (hypothesis found random 32768, gap 0.001: 3.4e-9)
+    held_gap = expert - random
+    assert normalised_score(ret, random, expert) == pytest.approx((ret - random) / held_gap, rel=1e-9, abs=1e-9)
+    assert held_gap == pytest.approx(gap, rel=1e-6, abs=1e-9)  # ... and that is the gap drawn, to float precision
 
 
 def test_an_unknown_normaliser_gives_nan_not_a_number_that_looks_real():

@@ -24,11 +24,11 @@ from irlbench.common.files import write_text
 from irlbench.envs import get_task, make_env
 from irlbench.report.figures import figure_png
 from irlbench.report.plots import (
-    PANELS_FROM,
     aggregate_figures,
     band_curves_figure,
     grid_rewards_figure,
     method_panels_figure,
+    wants_method_panels,
 )
 from irlbench.report.tables import (
     COUNTING_RULE,
@@ -146,7 +146,7 @@ def _curves_section(suite, df: pd.DataFrame) -> str:
     for task in tasks:
         out.append(_img(band_curves_figure(df, task, experts.get(task)),
                         f"reward curves on {task} against env steps and wall time", css_id=f"curves-{task}"))
-        if df.loc[df["task"] == task, "algo"].nunique() >= PANELS_FROM:  # one panel of them all is hard to read
+        if wants_method_panels(df, task):
             out.append(_img(method_panels_figure(df, task, experts.get(task)),
                             f"reward curves on {task}, one panel per method", css_id=f"curves-{task}-by-method"))
     return "\n".join(out)

@@ -62,6 +62,16 @@ PANELS_FROM = 7          # methods on one task from which `plot curves` also dra
 REFERENCE_METHOD = "sac"  # drawn in every method's panel, where it ran: SAC on the true reward, the budget's ceiling
 
 
+def wants_method_panels(df: pd.DataFrame, task: str) -> bool:
+    """Whether a task has enough methods that one panel of all of them is hard to read (PANELS_FROM)."""
+    return df.loc[df["task"] == task, "algo"].nunique() >= PANELS_FROM
+
+
+def _mean_curve(group: pd.DataFrame) -> pd.Series:
+    """One method's mean return over seeds on the env-step points they share (on_common_points)."""
+    return on_common_points(group, "env_steps").groupby("env_steps")["return_mean"].mean()
+
+
 def plot_method_panels(df: pd.DataFrame, task: str, out: Path, expert_return: float | None = None,
                        title: str = "") -> list[Path]:
     """method_panels_figure as PNG and PDF."""
@@ -87,8 +97,7 @@ def method_panels_figure(df: pd.DataFrame, task: str, expert_return: float | Non
     fig, axes = plt.subplots(rows, columns, figsize=(3.0 * columns, 2.3 * rows), sharex=True, sharey=True,
                              squeeze=False)
     reference = sub[sub["algo"] == REFERENCE_METHOD]
-    ref_curve = None if reference.empty or is_offline_curve(reference) else \
-        on_common_points(reference, "env_steps").groupby("env_steps")["return_mean"].mean()
+    ref_curve = None if reference.empty or is_offline_curve(reference) else _mean_curve(reference)
     for ax, algo in zip(axes.flat, algos):
         group = sub[sub["algo"] == algo]
         if ref_curve is not None and algo != REFERENCE_METHOD:
@@ -99,7 +108,7 @@ def method_panels_figure(df: pd.DataFrame, task: str, expert_return: float | Non
             for _, seed_rows in group.groupby("seed"):
                 seed_rows = seed_rows.sort_values("env_steps")
                 ax.plot(seed_rows["env_steps"], seed_rows["return_mean"], color=colours[algo], linewidth=0.6, alpha=0.55)
-            mean = on_common_points(group, "env_steps").groupby("env_steps")["return_mean"].mean()
+            mean = _mean_curve(group)
             ax.plot(mean.index, mean.to_numpy(), color=colours[algo], linewidth=2.0)
         if expert_return is not None and np.isfinite(expert_return):
             ax.axhline(expert_return, color="k", linestyle="--", linewidth=0.8)
@@ -330,7 +339,7 @@ def plot_suite_curves(df, suite_name: str, groups: dict[str, list[str]], base: P
         experts = expert_returns(tasks, df)
         written += plot_curves(df[df["task"].isin(tasks)], out, experts, title=f"{suite_name}: {group}")
         for task in tasks:
-            if df.loc[df["task"] == task, "algo"].nunique() >= PANELS_FROM:
+            if wants_method_panels(df, task):
                 written += plot_method_panels(df, task, base.with_name(f"{base.name}_{task}_by_method"),
                                               experts.get(task), title=f"{suite_name}: {task}")
     return written

@@ -441,9 +441,10 @@ def estimate(runs: list[RunSpec], results_root: Path | None = None, suite: str |
         total = resolve_config(r.algo, r.task, r.seed, r.overrides, r.steps).run.total_steps  # what the run will do
         steps = max(0, total - done)
         env_steps += steps
-        rate, source = run_rate(r.algo, r.task, speed, methods)
-        if (r.algo, r.task) in observed:
-            rate, source = observed[(r.algo, r.task)], "finished runs"
+        timed_here = (r.algo, r.task) in observed
+        rate, source = (observed[(r.algo, r.task)], "finished runs") if timed_here else \
+            run_rate(r.algo, r.task, speed, methods)
+        if timed_here:
             at_run_speed.add(r.algo)
         if rate is not None:  # a zero or junk speed is unknown
             hours += steps / rate / 3600

@@ -4,7 +4,10 @@
 # resume from their checkpoints). Run it in the background and again after every stop:
 #   FROZEN=/work/frozen-acb5fea RESULTS=/work/irlbench-runs/results nohup setsid tools/published_runs.sh run > queue.log 2>&1 &
 # `collect` copies the small files of every finished run into this checkout's results/ (commit them with their
-# finals; never half-runs). On a fresh machine copy the committed results/table1-cpu* into $RESULTS first.
+# finals; never half-runs); `commit` collects and commits each new finished run with its final in the message
+# (then regenerate the tables: `irlbench table table1 --scale cpu`, `irlbench plot curves --suite table1 --scale
+# cpu`, `irlbench report --suite table1 --scale cpu`; tests/test_published.py fails until they are). On a fresh
+# machine copy the committed results/table1-cpu* into $RESULTS first.
 set -u
 FROZEN="${FROZEN:?the frozen worktree (git worktree add --detach <dir> <commit>; make setup there)}"
 RESULTS="${RESULTS:?a results folder outside the work tree}"
@@ -28,8 +31,34 @@ case "${1:-}" in
       grep -q '"complete"' "$st" || continue
       d=$(dirname "$st"); mkdir -p "$HERE/results/$d"
       for f in config.yaml evals.csv meta.json metrics.jsonl status.json; do
-        [ -f "$d/$f" ] && ! cmp -s "$d/$f" "$HERE/results/$d/$f" && cp "$d/$f" "$HERE/results/$d/$f" && echo "copied $d/$f"
+        if [ -f "$d/$f" ] && ! cmp -s "$d/$f" "$HERE/results/$d/$f"; then
+          cp "$d/$f" "$HERE/results/$d/$f" && echo "copied $d/$f" || exit 1
+        fi
       done
     done ;;
-  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect"; exit 2 ;;
+  commit)
+    # collect, then one commit per finished run that is new or changed here, its final read from its evals.csv;
+    # a run made by other code than the frozen worktree's is named and left uncommitted
+    "$0" collect > /dev/null || exit 1
+    cd "$HERE" || exit 1
+    frozen_commit=$(git -C "$FROZEN" rev-parse HEAD)
+    for d in $(git status --porcelain --untracked-files=all -- results/table1-cpu results/table1-cpu-ceiling \
+               | awk '{print $2}' | xargs -r -n1 dirname | sort -u); do
+      line=$(.venv/bin/python - "$d" "$frozen_commit" <<'PY'
+import json, sys
+from pathlib import Path
+import pandas as pd
+run, frozen = Path(sys.argv[1]), sys.argv[2]
+meta, status = json.loads((run / "meta.json").read_text()), json.loads((run / "status.json").read_text())
+if meta.get("commit") != frozen:
+    sys.exit(f"{run}: made by {meta.get('commit')}, not the frozen {frozen[:7]}: left uncommitted")
+final = pd.read_csv(run / "evals.csv")["normalised"].iloc[-1]
+suite, algo, task, seed = run.parts[-4:]
+print(f"Issue 50: {suite} {algo} {task} {seed.replace('seed', 'seed ')} (code {frozen[:7]}): final {final:.3f} "
+      f"(wall_s {status['wall_s']:.0f}, {status['env_steps']} env steps)")
+PY
+) || continue
+      git add "$d" && git commit -q -m "$line" && echo "committed: $line"
+    done ;;
+  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect|commit"; exit 2 ;;
 esac

@@ -12,18 +12,28 @@ set -u
 FROZEN="${FROZEN:?the frozen worktree (git worktree add --detach <dir> <commit>; make setup there)}"
 RESULTS="${RESULTS:?a results folder outside the work tree}"
 HERE="$(cd "$(dirname "$0")/.." && pwd)"
-ORDER="sac piro gail dac ml_irl iq_learn bc hype piro_released airl f_irl mm filter csil p2il rank_pal rank_ral sqil dagger"
+ORDER="sac piro gail dac ml_irl iq_learn bc hype piro_released airl f_irl mm filter rank_pal rank_ral sqil dagger"
+# CSIL measured here beside a second worker: ~84 ms an update, ~4.4 h a run; P2IL ~1.6-1.9 h by the bench's
+# 28-35 ms a step, rank-game, SQIL and DAgger under 40 min by it. So the runs a session can finish go first, then
+# the ceiling's two SAC runs, then these two (CSIL first, so the last run left alone on a core is a P2IL one).
+SLOW="csil p2il"
+sweep_in_order() {  # scale, methods: one sweep, so both workers stay busy across methods (a sweep per method
+                    # left one core idle while each method's last seed ran alone)
+  local scale=$1; shift
+  local only=(); for a in "$@"; do only+=(--only "$a"); done
+  echo "== $(date -u +%FT%T) table1 $scale: $*"
+  .venv/bin/irlbench sweep --suite table1 --scale "$scale" "${only[@]}" --results "$RESULTS" --workers 2 --keep-going
+}
 case "${1:-}" in
   run)
     cd "$FROZEN" || exit 1
     export OMP_NUM_THREADS=1 MPLBACKEND=Agg
-    # one sweep over every method, in this order, so both workers stay busy across methods (a sweep per method
-    # left one core idle while each method's last seed ran alone)
-    only=(); for a in $ORDER; do only+=(--only "$a"); done
-    echo "== $(date -u +%FT%T) table1 cpu: $ORDER"
-    .venv/bin/irlbench sweep --suite table1 --scale cpu "${only[@]}" --results "$RESULTS" --workers 2 --keep-going
+    # shellcheck disable=SC2086  # the method lists split into words on purpose
+    sweep_in_order cpu $ORDER
     echo "== $(date -u +%FT%T) table1 cpu-ceiling"
     .venv/bin/irlbench sweep --suite table1 --scale cpu-ceiling --results "$RESULTS" --workers 2 --keep-going
+    # shellcheck disable=SC2086
+    sweep_in_order cpu $SLOW
     echo "== $(date -u +%FT%T) done" ;;
   collect)
     cd "$RESULTS" || exit 1

@@ -70,5 +70,14 @@ PY
 ) || continue
       git add "$d" && git commit -q -m "$line" && echo "committed: $line"
     done ;;
-  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect|commit"; exit 2 ;;
+  pause|resume)
+    # SIGSTOP / SIGCONT the workers (e.g. for a fresh-clone CI on the same cores); a run's wall_s keeps counting
+    # while it is stopped, so each window is logged in $RESULTS/pauses.csv (UTC, the pids) to be read beside it
+    pids=$(pgrep -f "$FROZEN/.venv/bin/python3 -B -c" | tr '\n' ' ')
+    [ -n "$pids" ] || { echo "no worker of $FROZEN is running"; exit 1; }
+    [ -f "$RESULTS/pauses.csv" ] || echo "event,utc,pids" > "$RESULTS/pauses.csv"
+    # shellcheck disable=SC2086
+    if [ "$1" = pause ]; then kill -STOP $pids; else kill -CONT $pids; fi
+    echo "$1,$(date -u +%FT%T),$pids" | tee -a "$RESULTS/pauses.csv" ;;
+  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect|commit|pause|resume"; exit 2 ;;
 esac

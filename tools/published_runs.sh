@@ -8,6 +8,8 @@
 # (then regenerate the tables: `irlbench table table1 --scale cpu`, `irlbench plot curves --suite table1 --scale
 # cpu`, `irlbench report --suite table1 --scale cpu`; tests/test_published.py fails until they are). On a fresh
 # machine copy the committed results/table1-cpu* into $RESULTS first.
+# While `run` goes on, change this file only by replacing it (write a copy, mv it over): bash reads a running
+# script from its file as it goes, so an in-place edit changes what the queue runs when its sweeps end.
 set -u
 FROZEN="${FROZEN:?the frozen worktree (git worktree add --detach <dir> <commit>; make setup there)}"
 RESULTS="${RESULTS:?a results folder outside the work tree}"

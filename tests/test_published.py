@@ -33,19 +33,6 @@ def run_finals(algo: str, task: str = TASK, scale: str = SCALE) -> list[float]:
     return finals
 
 
-def readme_rows() -> dict[str, list[str]]:
-    """The README Table-1 section's rows: method -> its cells (finals, mean, IQM [CI], measured)."""
-    readme = (ROOT / "README.md").read_text()
-    section = readme[readme.index("## Table 1"):]
-    section = section[:section.index("\n## ", 1)]
-    rows = {}
-    for line in section.splitlines():
-        match = re.match(r"\| `(\w+)`[^|]*\|(.*)\|\s*$", line)
-        if match:
-            rows[match.group(1)] = [cell.strip() for cell in match.group(2).split("|")]
-    return rows
-
-
 @pytest.mark.parametrize("scale", [SCALE, "cpu-ceiling"])
 def test_the_committed_table_is_the_one_the_committed_runs_make(scale, tmp_path):
     runs = load_results(ROOT / "results", f"{SUITE}-{scale}")
@@ -69,7 +56,12 @@ def markdown_rows(text: str, after: str) -> dict[str, dict[str, str]]:
 
 
 def test_every_number_of_the_readme_table_is_the_committed_runs(published):
-    rows = readme_rows()
+    readme = (ROOT / "README.md").read_text()
+    readme = readme[readme.index("## Table 1"):]
+    readme = readme[:readme.index("\n## ", 1)]  # the section alone: a later table is not this one
+    # method -> [finals, mean, IQM [CI], measured]: the README's Table-1 table, its first column `algo` (notes)
+    rows = {re.match(r"`(\w+)`", name).group(1): list(cells.values())[1:]
+            for name, cells in markdown_rows(readme, "| method |").items()}
     committed = (ROOT / "tables" / f"{SUITE}-{SCALE}.md").read_text()
     means = markdown_rows(committed, "Expert-normalised final score")[TASK]
     iqms = markdown_rows(committed, "IQM of expert-normalised")

@@ -94,7 +94,12 @@ def test_the_page_holds_the_table_curves_rliable_figures_grid_maps_and_every_run
     assert runs.count("<tr>") == 1 + 10  # header + the 10 planned runs (no tabular run on Pendulum)
     assert "failed: ValueError: boom in the solver" in runs
     missing_row = re.search(r"<tr><td>bc</td><td>Pendulum-v1</td><td>1</td>(.*?)</tr>", runs).group(1)
-    assert missing_row.count(">missing<") == 6 and "0.0" not in missing_row  # missing, never a zero
+    assert missing_row.count(">missing<") == 7 and "0.0" not in missing_row  # missing, never a zero
+    # the pace column: 10 s per 1,000 env steps in every interval -> 50 s per 5k; offline bc has none
+    gail_row = re.search(r"<tr><td>gail</td><td>Pendulum-v1</td><td>1</td>(.*?)</tr>", runs, re.S).group(1)
+    assert "<td>21</td><td>50</td>" in gail_row  # whole wall time, then the median pace
+    bc_row = re.search(r"<tr><td>bc</td><td>Pendulum-v1</td><td>0</td>(.*?)</tr>", runs, re.S).group(1)
+    assert "<td>—</td>" in bc_row
     assert "irlbench run --algo gail --env GridWorld-v0 --seed 1" in runs and "0123456789ab" in runs
 
 

@@ -17,6 +17,7 @@ import html
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from irlbench.common.errors import UserError
@@ -40,6 +41,7 @@ from irlbench.report.tables import (
     expert_returns,
     final_rows,
     load_results,
+    median_seconds_per_step,
     score_matrix,
     suite_table,
 )
@@ -215,11 +217,12 @@ def _grid_section(suite, df: pd.DataFrame, results_root: Path) -> str:
 def _runs_section(suite, df: pd.DataFrame, results_root: Path) -> str:
 
     final = {(r.algo, r.task, int(r.seed)): r for r in final_rows(df).itertuples()}
+    pace = _seconds_per_5k_steps(df)
     expected = [(r.algo, r.task, r.seed) for r in expand(suite)]
     keys = list(dict.fromkeys([*expected, *sorted(final)]))
     metas = _metas(suite, results_root, df, keys)
     head = ("<tr><th>algo</th><th>task</th><th>seed</th><th>status</th><th>final return</th><th>normalised</th>"
-            "<th>env steps</th><th>updates</th><th>wall s</th><th>commit</th><th>details</th></tr>")
+            "<th>env steps</th><th>updates</th><th>wall s</th><th>s / 5k steps</th><th>commit</th><th>details</th></tr>")
     rows = []
     for key in keys:
         algo, task, seed = key
@@ -235,9 +238,9 @@ def _runs_section(suite, df: pd.DataFrame, results_root: Path) -> str:
             cells_html = [f"<td>{html.escape(c)}</td>" for c in cells] + [_cell(state, missing=state == "missing")]
         if row is not None:
             values = [f"{row.return_mean:.1f}", f"{row.normalised:.3f}", f"{row.env_steps:,}", f"{row.updates:,}",
-                      f"{row.wall_s:.0f}"]
+                      f"{row.wall_s:.0f}", _pace_text(pace.get(key))]
         else:
-            values = ["missing"] * 5
+            values = ["missing"] * 6
         cells_html += [_cell(v, missing=v == "missing") for v in values]
         meta = metas.get(key, {})
         cells_html.append(f"<td>{html.escape(str(meta.get('commit', '—'))[:12])}</td>")
@@ -245,11 +248,26 @@ def _runs_section(suite, df: pd.DataFrame, results_root: Path) -> str:
         rows.append(f"<tr>{''.join(cells_html)}</tr>")
     counts = pd.Series([k in final for k in keys]).value_counts()
     return (f"<h2 id=\"runs\">Runs</h2><p class=\"caption\">{len(keys)} runs: {int(counts.get(True, 0))} with results, "
-            f"{int(counts.get(False, 0))} missing. Final = the last evaluation of the run.</p>"
+            f"{int(counts.get(False, 0))} missing. Final = the last evaluation of the run. Wall s is the run's whole "
+            "wall time, any stretch its process was stopped included; s / 5k steps is its median over evaluation "
+            "intervals (as the table's runtime row), which a stopped stretch moves by one interval only; — for an "
+            "offline run.</p>"
             f"<table id=\"run-details\"><thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>")
 
 
 # -- helpers ---------------------------------------------------------------------------------------------------
+def _seconds_per_5k_steps(df: pd.DataFrame) -> dict:
+    """(algo, task, seed) -> the run's median wall seconds per 5,000 env steps over its evaluation intervals."""
+    if df.empty:
+        return {}
+    per = df.groupby(["algo", "task", "seed"]).apply(median_seconds_per_step, include_groups=False) * 5000
+    return {(a, t, int(s)): float(v) for (a, t, s), v in per.items()}
+
+
+def _pace_text(seconds: float | None) -> str:
+    return "—" if seconds is None or not np.isfinite(seconds) else f"{seconds:.0f}"
+
+
 def _metas(suite, results_root: Path, df: pd.DataFrame, keys=None) -> dict:
     keys = keys if keys is not None else {(r.algo, r.task, int(r.seed)) for r in df.itertuples()}
     out = {}

@@ -149,7 +149,7 @@ def cell_stats(final: pd.DataFrame) -> pd.DataFrame:
 RUN_KEYS = ["algo", "task", "seed"]
 
 
-def _median_seconds_per_step(run: pd.DataFrame) -> float:
+def median_seconds_per_step(run: pd.DataFrame) -> float:
     """A run's median wall seconds per env step over its evaluation intervals (from 0): a stretch in which its
     process was stopped (the published runs were SIGSTOPped while CI used the cores; a suspended laptop) or shared
     a loaded machine moves one interval, not the run's number, as it moves the run's total wall_s."""
@@ -168,7 +168,7 @@ def runtime_per_iteration(df: pd.DataFrame, counted: pd.DataFrame, steps_per_ite
     rows = df.merge(online, on=RUN_KEYS)
     if rows.empty:
         return pd.Series(dtype=object)
-    per = rows.groupby(RUN_KEYS).apply(_median_seconds_per_step, include_groups=False) * steps_per_iteration
+    per = rows.groupby(RUN_KEYS).apply(median_seconds_per_step, include_groups=False) * steps_per_iteration
     per = per.dropna().reset_index(name="s")
     return per.groupby("algo")["s"].agg(["min", "max"]).apply(lambda r: (r["min"], r["max"]), axis=1)
 

@@ -144,7 +144,8 @@ def _curves_section(suite, df: pd.DataFrame) -> str:
     out = ["<h2 id=\"curves\">Reward curves</h2>",
            "<p class=\"caption\">Deterministic evaluation on the true reward; line = mean over seeds, band = 95% "
            "confidence interval of the mean (Student t over seeds; no band from one seed). Against wall time each "
-           "seed shows its latest evaluation, up to the end of its shortest seed.</p>"]
+           "seed shows its latest evaluation, up to the end of its shortest seed. Wall time counts any stretch a run's "
+           "process was stopped or shared a loaded machine; the runs table's s / 5k steps column does not.</p>"]
     for task in tasks:
         out.append(_img(band_curves_figure(df, task, experts.get(task)),
                         f"reward curves on {task} against env steps and wall time", css_id=f"curves-{task}"))

@@ -12,13 +12,8 @@ from irlbench.report.compare import compare
 from irlbench.report.html import build_report, default_path
 from irlbench.report.inspect import inspect_run
 from irlbench.report.plots import logged_metrics, plot_grid_rewards, plot_seed_diagnostics, plot_suite_curves
-from irlbench.report.tables import (
-    load_results,
-    reoptimised_results,
-    write_recovery_table,
-    write_suite_table,
-    write_visitation_table,
-)
+from irlbench.report.recovery import write_recovery_table, write_visitation_table
+from irlbench.report.tables import load_results, reoptimised_results, write_suite_table
 from irlbench.run.folder import RunFolder
 from irlbench.suite.commands import run_and_summarise
 from irlbench.suite.sweep import check_suite_name, is_suite_path, load_suite, packaged_suite, suite_names

@@ -75,6 +75,10 @@ def test_every_number_of_the_readme_table_is_the_committed_runs(published):
         assert abs(float(cells[1]) - sum(finals) / len(finals)) < 5e-4, f"{algo}: README mean {cells[1]}, runs {finals}"
         assert cells[2] == f"{iqms[algo]['IQM']} {iqms[algo]['95% CI']}", (
             f"{algo}: README IQM {cells[2]}, table {iqms[algo]}")
+    # the true-reward ceiling first, then the methods best mean first, so a reader finds the ranking at a glance
+    ranked = [algo for algo in rows if algo != "sac"]
+    assert list(rows)[0] == "sac" and ranked == sorted(ranked, key=lambda a: -float(rows[a][1])), (
+        f"README's Table 1 should list sac, then the methods by mean: {[(a, rows[a][1]) for a in rows]}")
 
 
 def test_the_readme_and_docs_name_the_finals_of_each_method_still_in_progress(published):

@@ -93,6 +93,7 @@ def test_the_readme_and_docs_name_the_finals_of_each_method_still_in_progress(pu
 
 def test_the_results_page_states_each_five_seeded_method_s_finals(published):
     text = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    where: dict[str, tuple[int, float]] = {}  # algo -> (where its finals are stated, their mean)
     for algo in sorted(set(published["algo"])):
         finals = run_finals(algo)
         if len(finals) < 5:
@@ -101,6 +102,12 @@ def test_the_results_page_states_each_five_seeded_method_s_finals(published):
                           r"([\d.]+(?: / [\d.]+){4})", text)
         assert match, f"docs/results.md states no `{algo}`, all 5 seeds: ..."
         assert match.group(1) == " / ".join(f"{f:.3f}" for f in finals), f"{algo}: docs {match.group(1)}, runs {finals}"
+        where[algo] = (match.start(), sum(finals) / len(finals))
+    # as the README's table: sac first, then best mean first
+    listed = [algo for algo, _ in sorted(where.items(), key=lambda kv: kv[1][0])]
+    ranked = [algo for algo in listed if algo != "sac"]
+    assert listed[0] == "sac" and ranked == sorted(ranked, key=lambda a: -where[a][1]), (
+        f"docs/results.md should list sac, then the methods by mean: {listed}")
 
 
 @pytest.mark.parametrize("task", ["Walker2d-v4", "HalfCheetah-v4"])

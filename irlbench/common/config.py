@@ -226,8 +226,8 @@ def to_plain(obj: Any) -> Any:
     return obj
 
 
-def positive(where: str, **values: float) -> None:
-    """Raise a UserError for the first value that is not > 0 (used in __post_init__)."""
+def positive(where: str, **values: float | None) -> None:
+    """Raise a UserError for the first value that is not > 0 (used in __post_init__); None (unset) passes."""
     for name, value in values.items():
         if value is not None and not value > 0:  # `not >`: NaN fails too
             raise UserError(f"{where}.{name} must be > 0, got {value!r}")

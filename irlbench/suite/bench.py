@@ -135,7 +135,7 @@ def floor_gemms(obs_dim: int, act_dim: int, batch: int, hidden: int = 256) -> Ca
     critics and the target critics), as one call: each shape run once with torch.mm on fixed operands."""
     actor = [(obs_dim, hidden), (hidden, hidden), (hidden, 2 * act_dim)]
     critic = [(obs_dim + act_dim, hidden), (hidden, hidden), (hidden, 1)]
-    gemms = []  # (m, k, n) products
+    gemms: list[list[tuple[int, int, int]]] = []  # per layer pass, its copies of one (m, k, n) product
 
     def fwd(layers, copies=1):
         gemms.extend([(batch, i, o)] * copies for i, o in layers)

@@ -22,6 +22,8 @@ updates start after `sac.learning_starts` steps collected by pi_BC itself (the r
 starts sampling at min_replay_size 10k); the critic is the reference's LayerNorm MLP (csil.yaml).
 Deviations: one actor collects (the reference runs 4 in its distributed mode); the cheap tasks' blocks
 turn the reward refinement off (measured there: it pulls the expert rewards down, csil.yaml says how far).
+Steps 1 and 3 run once: a resumed run (or a finished one read back) loads pi_BC, pi_psi and the pretrained
+critic from its checkpoint instead of pretraining again.
 
 Reference budget: the CSIL reference's 250k env steps (google-deepmind/csil); the PIRO authors' harness
 (baselines/CSIL/run_csil.py num_steps) 500k. irlbench: the task's budget (1M on MuJoCo).
@@ -174,12 +176,15 @@ class CSIL(OnlineSAC):
         self.gen = torch_generator(ctx.seed, "csil")
         if cfg.policy == "mlp":
             self.sac.actor.log_std_min = 0.5 * math.log(MIN_VAR)
-        self.pretrain_metrics = self._pretrain()
+        if not ctx.restoring:  # a resume loads the pretrained networks from its checkpoint instead (~5 min saved)
+            self._pretrain()
         self.bc_policy = copy.deepcopy(self.sac.actor).requires_grad_(False)  # the frozen prior pi_BC
+        self.pretrain_metrics = self._bc_metrics()
         self.prior = FrozenPriorRows(self.bc_policy, self.expert)
         self.reward_policy = copy.deepcopy(self.sac.actor)  # pi_psi, refined online
         self.reward_opt = torch.optim.Adam(self.reward_policy.parameters(), lr=cfg.reward_lr)
-        self._critic_pretrain()
+        if not ctx.restoring:
+            self._critic_pretrain()
 
     def _sarsa_transitions(self, ctx: Context) -> dict:
         """Demo transitions with the demo's next action (the reference's SARSA dataset). Rows that end in a
@@ -197,9 +202,8 @@ class CSIL(OnlineSAC):
         idx = self._expert_indices(n, data)
         return {k: v[idx] for k, v in data.items()}
 
-    def _pretrain(self) -> dict:
+    def _pretrain(self) -> None:
         opt = torch.optim.Adam(self.sac.actor.parameters(), lr=self.cfg.bc_lr)
-        nll = torch.zeros(())
         for _ in range(self.cfg.bc_steps):
             b = self._expert_batch(self.cfg.bc_batch_size)
             actor = self.sac.actor
@@ -210,9 +214,11 @@ class CSIL(OnlineSAC):
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
+
+    def _bc_metrics(self) -> dict:
+        """pi_BC's negative log-likelihood of the demo, logged with every iteration."""
         with torch.no_grad():
-            nll = -self.sac.actor.log_prob(self.expert["obs"], self.expert["act"]).mean()
-        return {"bc_nll": nll.item()}
+            return {"bc_nll": -self.bc_policy.log_prob(self.expert["obs"], self.expert["act"]).mean().item()}
 
     def _prior_log_prob(self, params: tuple[torch.Tensor, torch.Tensor]):
         """log pi_BC(a|s) at the rows whose prior parameters are given (the actor step's log_prior)."""
@@ -297,6 +303,7 @@ class CSIL(OnlineSAC):
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         self.prior = FrozenPriorRows(self.bc_policy, self.expert)  # the restored pi_BC's
+        self.pretrain_metrics = self._bc_metrics()
         self.prior.load_state_dict(state.get("prior_rows", {}), self.sac.buffer)
 
     def iteration_metrics(self) -> dict[str, float]:

@@ -1,5 +1,6 @@
 """CSIL: the coherent reward, its critic pretraining and the cached prior by hand, and a smoke run."""
 
+import json
 import math
 
 import numpy as np
@@ -90,3 +91,27 @@ def test_csil_smoke_run(results):
             "run": {"chunk": 100, "eval_every": 100, "eval_episodes": 1}, "bc_steps": 20, "critic_pretrain_steps": 10}
     _, rows = run_experiment("csil", "Pendulum-v1", 0, over, 200, "smoke", results, progress=False)
     assert len(rows) == 3
+
+
+def test_a_resumed_csil_run_skips_pretraining_and_ends_as_the_uninterrupted_one(results, interrupt, monkeypatch):
+    """A resume loads pi_BC and the pretrained critic from its checkpoint: BC and critic pretraining (~5 min a
+    run at the cpu scale) are not run again, and the resumed run still writes the uninterrupted run's rows
+    and log lines (bc_nll included, recomputed from the restored pi_BC). So does reading a finished run back."""
+    from irlbench.algorithms import csil
+    from irlbench.run.build import load_run
+    from tests.test_resume import assert_same_logs, strip_wall, tiny_overrides
+
+    over, steps = tiny_overrides("csil"), 600
+    ref_folder, reference = run_experiment("csil", "Pendulum-v1", 0, over, steps, "ref", results, progress=False)
+    interrupt("csil", "Pendulum-v1", over, steps, "crash", results, at=4)
+
+    def refused(self):
+        raise AssertionError("pretraining ran again on resume")
+
+    monkeypatch.setattr(csil.CSIL, "_pretrain", refused)
+    monkeypatch.setattr(csil.CSIL, "_critic_pretrain", refused)
+    folder, resumed = run_experiment("csil", "Pendulum-v1", 0, over, steps, "crash", results, progress=False)
+    assert strip_wall(resumed) == strip_wall(reference)
+    assert_same_logs(folder, ref_folder)
+    logged = json.loads((ref_folder / "metrics.jsonl").read_text().splitlines()[-1])["bc_nll"]
+    assert load_run(folder).algorithm.pretrain_metrics["bc_nll"] == logged

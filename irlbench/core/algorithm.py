@@ -69,6 +69,10 @@ class Context:
     # how a method with `reward_from` gets a finished run's frozen reward: (folder, obs_dim, act_dim, best) ->
     # the reward (irlbench.run.build.load_learned_reward, handed by the builder; None: none can be loaded)
     load_reward: Callable[[str, int, int, bool], Any] | None = None
+    # True: a checkpoint is loaded into the algorithm right after it is built (a resumed run, a finished run read
+    # back), so one-off training from the demos before the first step (CSIL's pretraining) is left out: the
+    # checkpoint holds its outcome
+    restoring: bool = False
     obs_dim: int = field(init=False)
     act_dim: int = field(init=False)              # a Discrete space: 1 (the action's index, as buffers store it)
     n_actions: int | None = field(init=False)     # a Discrete space's size; None for a box

@@ -80,8 +80,8 @@ class Trainer:
         self.scalars: ScalarLog | None = None
 
     # -- setup ---------------------------------------------------------------------------
-    def _build(self) -> Algorithm:
-        self.built = build_algorithm(self.cfg)
+    def _build(self, restoring: bool = False) -> Algorithm:
+        self.built = build_algorithm(self.cfg, restoring=restoring)
         self.eval_env, self.random_return, self.expert_return = (self.built.eval_env, self.built.random_return,
                                                                  self.built.expert_return)
         return self.built.algorithm
@@ -148,7 +148,7 @@ class Trainer:
                 return rows
             counters = {"progress": 0, "env_steps": 0, "updates": 0, "iteration": 0, "wall_s": 0.0, "rows": 0}
             try:
-                algo = algo or self._build()
+                algo = algo or self._build(restoring=mode == "resume")
                 if mode == "resume":
                     self._check_same_demos(algo)
                     counters = self._load_checkpoint(algo)

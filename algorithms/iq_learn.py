@@ -9,7 +9,8 @@ policy samples (replay buffer) and expert samples; the actor takes SAC's usual s
           + value term:  'v0':    (1 - gamma) E_E[V(s)]
                          'value': E_{E u pi}[V(s) - y]
           + 1 / (4 alpha_chi) E_{E u pi}[r_hat^2]       ('regularize', alpha_chi = 0.5)
-The recovered reward r(s, a) = Q(s, a) - gamma E V(s') is exposed like any other method's reward.
+The recovered reward r(s, a) = Q(s, a) - gamma E V(s') is exposed like any other method's reward (Q(s, a) on
+a move that ends the episode: its target has no next value).
 Temperature fixed (learn_temp false, as the authors advise).
 
 Deviations from the reference (Div99/IQ-Learn iq.py, run_mujoco.sh): the actor learning rate is
@@ -184,7 +185,15 @@ class IQLearn(SoftQImitation):
         return {**metrics, **actor_metrics}
 
     def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        """r(s, a) = Q(s, a) - gamma V(s') (one-sample estimate of E V(s'); no termination known here)."""
+        """r(s, a) = Q(s, a) - gamma V(s') (one-sample estimate of E V(s')), for a move that does not end the
+        episode; termination_reward gives the one that does."""
         with torch.no_grad():
             q = self.q_value(obs, act).mean(0)
             return q - self.sac.cfg.gamma * self.value(next_obs)
+
+    def termination_reward(self, obs: torch.Tensor, act: torch.Tensor) -> tuple[torch.Tensor, float]:
+        """A move that ends the episode has no next value in the critic's target (y = (1 - done) gamma V'), so its
+        recovered reward is Q(s, a) itself, and nothing is paid after (a done mask). V of the terminal state, which
+        the objective never trains, is not read."""
+        with torch.no_grad():
+            return self.q_value(obs, act).mean(0), 0.0

@@ -218,3 +218,25 @@ def test_the_goals_value_in_the_solvers_is_its_per_step_reward_over_one_minus_ga
     Qh, _ = value_iteration(mdp, np.zeros(mdp.n_states), terminal_reward=2.0)
     into = int(np.flatnonzero(mdp.P[:, 2, goal] > 0.5)[0])  # the cell above the goal, moving down
     assert Qh[into, 2] == pytest.approx(mdp.gamma * 2.0 / (1 - mdp.gamma))
+
+
+def test_iq_learns_moves_into_the_goal_are_read_as_its_q_and_the_goal_pays_nothing_after():
+    """IQ-Learn's target has no next value where an episode ends, so its recovered reward for a move into the grid's
+    goal is Q(s, a), not Q(s, a) - gamma V(goal) with a V the objective never trains; the goal pays 0 after it."""
+    import torch
+
+    from irlbench.core.resolve import resolve_config
+    from irlbench.run.build import build_algorithm
+    from irlbench.run.recovery import learned_termination, learned_transition_reward
+
+    algo = build_algorithm(resolve_config("iq_learn", "GridWorld-v0", 0)).algorithm
+    grid = algo.ctx.eval_env.unwrapped
+    into, after = learned_termination(algo, grid)
+    S, A = grid.mdp.n_states, grid.mdp.n_actions
+    with torch.no_grad():
+        q = algo.sac.q_taken(torch.as_tensor(grid.all_observations()).repeat_interleave(A, dim=0),
+                             torch.arange(A, dtype=torch.float32).repeat(S)[:, None]).mean(0)
+    np.testing.assert_allclose(into, q.reshape(S, A).numpy(), rtol=1e-6)
+    assert after == 0.0
+    goal = np.flatnonzero(grid.mdp.terminal)
+    assert not np.allclose(learned_transition_reward(algo, grid)[:, :, goal[0]], into)  # what the plan read before

@@ -9,7 +9,7 @@ import torch
 from irlbench.cli import main
 from irlbench.data.evaluate import evaluate, lockstep_envs
 from irlbench.envs import get_task, make_env
-from irlbench.report.inspect import ending_worth, reward_along
+from irlbench.report.inspect import ending_worth, reward_along, with_endings
 
 
 def test_reward_along_gives_per_step_and_discounted_means():
@@ -20,20 +20,51 @@ def test_reward_along_gives_per_step_and_discounted_means():
     assert ended.discounted == pytest.approx(((1 + 0.5 + 0.25 - 8.0 * 0.125) + 2.0) / 2)  # gamma^T x what ending is worth
 
 
-def test_ending_is_worth_what_the_method_learned_for_its_absorbing_state():
-    class Absorbing:
+def test_a_terminating_move_and_the_steps_after_are_read_as_the_method_learned_them():
+    class Absorbing:  # DAC: r(s_T, a_T, s_abs) = -1 for the move that ends it, 0.5 a step at s_abs after
         def termination_reward(self, obs, act):
-            return torch.full((len(obs),), -1.0), 0.5  # r(s_T, a_T, s_abs) and the reward at s_abs each step
+            return torch.full((len(obs),), -1.0), 0.5
+
+    class NoNextValue:  # IQ-Learn: Q(s_T, a_T) = obs[0] + 7 for that move, 0 after (a done mask)
+        def termination_reward(self, obs, act):
+            return obs[:, 0] + 7.0, 0.0
 
     class DoneMask:
         def termination_reward(self, obs, act):
             return None
 
-    eps = [{"obs": np.zeros((3, 2)), "act": np.zeros((3, 1))} for _ in range(2)]
+    eps = [{"obs": np.full((3, 2), float(i)), "act": np.zeros((3, 1))} for i in range(2)]
+    rewards = [np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0])]
     ended = np.array([True, False])
-    np.testing.assert_allclose(ending_worth(Absorbing(), eps, ended, gamma=0.9), [-1.0 + 0.9 * 0.5 / 0.1, 0.0])
-    assert ending_worth(DoneMask(), eps, ended, gamma=0.9) is None
-    assert ending_worth(Absorbing(), eps, np.array([False, False]), gamma=0.9) is None  # no episode terminated
+    got, stay = with_endings(Absorbing(), eps, rewards, ended)
+    np.testing.assert_allclose(got[0], [1.0, 2.0, -1.0])  # the last move leads to s_abs, not to s_T
+    np.testing.assert_allclose(got[1], [4.0, 5.0, 6.0])   # cut by the time limit: its last move stands
+    assert stay == 0.5
+    np.testing.assert_allclose(ending_worth(ended, stay, gamma=0.9), [0.5 / 0.1, 0.0])
+    along = reward_along(got, 0.9, ending_worth(ended, stay, 0.9))
+    # s_abs pays from step T = 3 on: gamma^3 * 0.5 / (1 - gamma), after the move into it at step 2
+    assert along.discounted == pytest.approx(((1 + 0.9 * 2 - 0.81 * 1 + 0.729 * 5.0) + (4 + 0.9 * 5 + 0.81 * 6)) / 2)
+    got, stay = with_endings(NoNextValue(), eps, rewards, ended)
+    np.testing.assert_allclose(got[0], [1.0, 2.0, 7.0])
+    assert stay is None and ending_worth(ended, stay, 0.9) is None
+    assert rewards[0][-1] == 3.0  # the caller's arrays are left as they were
+    assert with_endings(DoneMask(), eps, rewards, ended) == (rewards, None)
+    assert with_endings(Absorbing(), eps, rewards, np.array([False, False])) == (rewards, None)
+
+
+def test_iq_learns_terminating_move_is_its_q_without_a_next_value():
+    from irlbench.core.resolve import resolve_config
+    from irlbench.run.build import build_algorithm
+
+    algo = build_algorithm(resolve_config("iq_learn", "Pendulum-v1", 0, {"sac": {"hidden_sizes": [8, 8]}})).algorithm
+    obs, act = torch.randn(5, 3), torch.rand(5, 1) * 2 - 1
+    into, stay = algo.termination_reward(obs, act)
+    with torch.no_grad():
+        q = torch.stack(list(algo.sac.critic(obs, act))).mean(0)
+    torch.testing.assert_close(into, q)
+    assert stay == 0.0
+    # a move that continues pays Q - gamma V(s'), which differs: V of the next state is read there
+    assert not torch.allclose(algo.reward(obs, act, obs + 1.0), into)
 
 
 def test_a_step_reader_sees_every_step_and_changes_no_result():

@@ -190,9 +190,11 @@ class Algorithm:
         raise NotImplementedError(f"{self.name} learns no reward")
 
     def termination_reward(self, obs: torch.Tensor, act: torch.Tensor) -> tuple[torch.Tensor, float] | None:
-        """What ending an episode by (obs, act) is worth to the learned reward, where the method learns it (DAC's
-        absorbing states): r(s, a, s_abs) per row and the reward of every step at s_abs after. None: the episode's
-        end is worth 0 after it, as a done mask treats it (the default)."""
+        """The reward of a move (obs, act) that ends the episode, where the method's reward has its own for it, and
+        what each step after is worth: DAC's absorbing states r(s, a, s_abs) per row and the reward at s_abs;
+        IQ-Learn's Q(s, a) (its target has no next value there) and 0. It replaces r(s, a, s') for that move.
+        None: r(s, a, s') holds for it too, and the end is worth 0 after it, as a done mask treats it (the
+        default)."""
         return None
 
     @classmethod

@@ -7,7 +7,8 @@ or more (a reward gap: nothing pulls the policy toward the demos). The final pol
 evaluator's own: its seeds, deterministic actions, lock-step as the trainer runs them, so their score is the
 run's last evaluation) are read step by step; per step and discounted (the run's gamma), the learned reward along
 them and along the demos; and what ending an episode is worth to the reward (a done mask: 0 after; absorbing
-states: what the method learned for them, counted into the discounted sum). The verdict compares the discounted
+states: what the method learned for them, counted into the discounted sum). A move that ends an episode is read as
+the method's training reads it (DAC's move into s_abs, IQ-Learn's Q without a next value). The verdict compares the discounted
 returns, the objective the policy maximises. Measured this way on Hopper (issue 50): GAIL's standing policies earn
 ~0 per step against 6.7 on the demo, IQ-Learn's falling gaits earn more than the demo, ML-IRL's less.
 """
@@ -105,24 +106,40 @@ def policy_episodes(run: LoadedRun, n: int) -> tuple[list[dict[str, np.ndarray]]
     return episodes, result.returns, terminated
 
 
-def ending_worth(algo: Algorithm, episodes: list[dict[str, np.ndarray]], terminated: np.ndarray,
-                 gamma: float) -> np.ndarray | None:
-    """What ending is worth after each episode's last step: r(s_T, a_T, s_abs) + gamma r(s_abs) / (1 - gamma) for a
-    terminated episode where the method learns absorbing states, 0 for one cut by the time limit; None where
-    ending is worth 0 after (a done mask) or no episode ended by termination."""
+def with_endings(algo: Algorithm, episodes: list[dict[str, np.ndarray]], rewards: list[np.ndarray],
+                 terminated: np.ndarray) -> tuple[list[np.ndarray], float | None]:
+    """Each episode's learned rewards with its end read as the method's training reads it, and the reward of each
+    step after a termination (None: 0, a done mask, or no episode terminated). Where the method has a reward of its
+    own for a move that ends the episode (Algorithm.termination_reward: DAC's r(s_T, a_T, s_abs), IQ-Learn's Q(s_T,
+    a_T)), it replaces that last move's r(s_T, a_T, s_{T+1}); the steps after pay the absorbing state's reward."""
     ended = [i for i, done in enumerate(terminated) if done]
     if not ended:
-        return None
+        return rewards, None
     obs = torch.as_tensor(np.stack([episodes[i]["obs"][-1] for i in ended]), dtype=torch.float32)
     act = torch.as_tensor(np.stack([episodes[i]["act"][-1] for i in ended]), dtype=torch.float32)
     with torch.no_grad():
         worth = algo.termination_reward(obs, act)
     if worth is None:
-        return None
+        return rewards, None
     into, stay = worth
-    out = np.zeros(len(episodes))
-    out[ended] = into.detach().numpy().reshape(-1) + gamma * stay / (1 - gamma)
-    return out
+    out = [r.copy() for r in rewards]
+    for i, last in zip(ended, into.detach().numpy().astype(np.float64).reshape(-1)):
+        out[i][-1] = last
+    return out, (float(stay) if stay else None)
+
+
+def ending_worth(terminated: np.ndarray, stay: float | None, gamma: float) -> np.ndarray | None:
+    """What the steps after each episode's last are worth, sum_k gamma^k stay = stay / (1 - gamma) for a terminated
+    episode, 0 for one cut by the time limit (reward_along discounts it from step T); None: 0 after every one."""
+    return None if stay is None else np.where(terminated, stay / (1 - gamma), 0.0)
+
+
+def read_along(algo: Algorithm, episodes: list[dict[str, np.ndarray]], terminated: np.ndarray,
+               gamma: float) -> tuple[RewardAlong, float | None]:
+    """The learned reward along episodes, their ends read as the method's training reads them, and the reward of
+    each step at its absorbing state (None: 0 after, a done mask)."""
+    rewards, stay = with_endings(algo, episodes, learned_rewards(algo, episodes), terminated)
+    return reward_along(rewards, gamma, ending_worth(terminated, stay, gamma)), stay
 
 
 def inspect_run(folder: str | Path, n_episodes: int = 10) -> str:
@@ -147,14 +164,12 @@ def inspect_run(folder: str | Path, n_episodes: int = 10) -> str:
              f"lengths {lengths.min()}..{lengths.max()}"]
     if not learns_a_reward(run.algorithm):
         return "\n".join(lines + [f"{run.algo_name} learns no reward: nothing more to read"]) + "\n"
-    worth = ending_worth(run.algorithm, episodes, terminated, gamma)
-    own = reward_along(learned_rewards(run.algorithm, episodes), gamma, worth)
+    own, stay = read_along(run.algorithm, episodes, terminated, gamma)
     demo_eps, demo_ended = demo_episodes(run.algorithm)
-    demo = reward_along(learned_rewards(run.algorithm, demo_eps), gamma,
-                        ending_worth(run.algorithm, demo_eps, demo_ended, gamma))
-    ending = ("ending is worth 0 after (a done mask)" if worth is None else
-              f"ending is worth {worth[terminated].mean():.1f} after the last step (its learned absorbing state; "
-              "in the discounted sum)")
+    demo, _ = read_along(run.algorithm, demo_eps, demo_ended, gamma)
+    ending = ("ending is worth 0 after (a done mask)" if stay is None else
+              f"ending is worth {stay / (1 - gamma):.1f} after the last step (its learned absorbing state pays "
+              f"{stay:.3f} a step; in the discounted sum)")
     lines += [f"  along them: {own.text()}; {ending}",
               f"the demos it was handed ({len(demo_eps)} episode{'s' if len(demo_eps) > 1 else ''}, {demo.steps} "
               f"steps): {demo.text()}"]

@@ -100,7 +100,9 @@ def test_inspect_reproduces_the_last_evaluation_and_reads_the_reward(results, ca
     assert "ending is worth 0 after (a done mask)" in out  # Pendulum never terminates; GAIL has no absorbing state
     own_disc = float(re.search(r"along them: .*?discounted (-?\d+\.\d+) per episode", out).group(1))
     demo_disc = float(re.search(r"the demos it was handed .*?discounted (-?\d+\.\d+) per episode", out).group(1))
-    assert ("ranks the demos above" in out) == (demo_disc > own_disc) and f"per step {demo:.3f} against {own:.3f}" in out
+    assert ("ranks the demos above" in out) == (demo_disc > own_disc)
+    first, second = (demo, own) if demo_disc > own_disc else (own, demo)  # the verdict names its first side first
+    assert f"per step {first:.3f} against {second:.3f}" in out
     assert main(["inspect", str(folder), "--episodes", "5"]) == 0  # more episodes: the first 3 are the evaluation's
     first = float(re.search(r"its first 3, the run's last evaluation: (-?\d+\.\d+)", capsys.readouterr().out).group(1))
     assert first == pytest.approx(final, abs=5e-4)

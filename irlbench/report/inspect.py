@@ -173,13 +173,12 @@ def inspect_run(folder: str | Path, n_episodes: int = 10) -> str:
     lines += [f"  along them: {own.text()}; {ending}",
               f"the demos it was handed ({len(demo_eps)} episode{'s' if len(demo_eps) > 1 else ''}, {demo.steps} "
               f"steps): {demo.text()}"]
-    per_step = f"per step {demo.per_step:.3f} against {own.per_step:.3f}"
     if demo.discounted > own.discounted:
         verdict = (f"the reward ranks the demos above the policy's own episodes (discounted {demo.discounted:.1f} "
-                   f"against {own.discounted:.1f}; {per_step}): it points toward them, and the policy has not "
-                   "reached them")
-    else:
+                   f"against {own.discounted:.1f}; per step {demo.per_step:.3f} against {own.per_step:.3f}): it points "
+                   "toward them, and the policy has not reached them")
+    else:  # the policy's own numbers first, as the sentence names them first
         verdict = (f"the reward ranks the policy's own episodes as high as the demos or higher (discounted "
-                   f"{own.discounted:.1f} against {demo.discounted:.1f}; {per_step} on the demos): nothing in it pulls "
-                   "the policy toward them")
+                   f"{own.discounted:.1f} against {demo.discounted:.1f} on the demos; per step {own.per_step:.3f} "
+                   f"against {demo.per_step:.3f}): nothing in it pulls the policy toward them")
     return "\n".join(lines + [verdict]) + "\n"

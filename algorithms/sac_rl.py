@@ -37,9 +37,9 @@ class SACRL(OnlineSAC):
         return self.policy_reward if self.learned is not None else None
 
     def policy_reward(self, batch: dict) -> torch.Tensor:
-        """The frozen learned reward (only used when one was loaded)."""
+        """The frozen learned reward (only used when one was loaded), a terminating row's as its source reads it."""
         assert self.learned is not None
-        return self.learned.reward(batch["obs"], batch["act"], batch["next_obs"])
+        return self.learned.batch_reward(batch)
 
     def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
         if self.learned is None:

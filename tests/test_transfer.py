@@ -47,6 +47,28 @@ def test_transferred_policy_trains_on_the_frozen_learned_reward(gail_run, tmp_pa
     assert not torch.allclose(algo.policy_reward(batch), batch["env_reward"])  # not the true reward
 
 
+def test_a_terminating_row_of_a_frozen_iq_learn_reward_is_its_q_without_a_next_value(results):
+    """IQ-Learn's recovered reward is Q - gamma V(s') on a move that continues and Q on one that ends the episode
+    (its target's done mask): a SAC trained on it reads a terminating replay row so, not with V of the terminal
+    state, which IQ-Learn never trains."""
+    over = {"sac": TINY_SAC, "run": TINY_RUN}
+    folder, _ = run_experiment("iq_learn", "InvertedPendulum-v4", 0, over, 200, "src", results, progress=False)
+    learned = load_learned_reward(folder, 4, 1)
+    iq = learned.source.algorithm
+    obs, act = torch.randn(6, 4), torch.rand(6, 1) * 2 - 1
+    batch = {"obs": obs, "act": act, "next_obs": obs + 0.5, "terminated": torch.tensor([0.0, 1, 0, 1, 1, 0])}
+    torch.manual_seed(1)  # V(s') is a one-sample estimate (an action drawn from the policy): the same draw twice
+    got = learned.batch_reward(batch)
+    torch.manual_seed(1)
+    continuing = learned.reward(obs, act, obs + 0.5)
+    with torch.no_grad():
+        q = torch.stack(list(iq.sac.critic(obs, act))).mean(0)
+    ended = batch["terminated"] > 0.5
+    torch.testing.assert_close(got[ended], q[ended])
+    torch.testing.assert_close(got[~ended], continuing[~ended])
+    assert not torch.allclose(got[ended], continuing[ended])
+
+
 def test_transfer_refuses_bad_sources(gail_run, results):
     with pytest.raises(UserError, match="not a run folder"):
         load_learned_reward(results / "nowhere", 3, 1)

@@ -143,6 +143,21 @@ class LearnedReward:
     source: LoadedRun
     reward: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 
+    def batch_reward(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The frozen reward of a replay batch, a row that ends its episode read as the source's training reads it
+        (Algorithm.termination_reward: IQ-Learn's Q without a next value, DAC's move into s_abs). The steps after
+        are worth 0, as the done mask of the SAC trained on it has them; a source's learned absorbing-state reward
+        (DAC's) is not carried over."""
+        r = self.reward(batch["obs"], batch["act"], batch["next_obs"])
+        ended = batch["terminated"].reshape(-1) > 0.5
+        if not bool(ended.any()):
+            return r
+        with torch.no_grad():
+            worth = self.source.algorithm.termination_reward(batch["obs"][ended], batch["act"][ended])
+        if worth is None:
+            return r
+        return r.masked_scatter(ended, worth[0].reshape(-1).to(r.dtype))
+
 
 def load_learned_reward(folder: str | Path, obs_dim: int, act_dim: int, best: bool = False) -> LearnedReward:
     """The frozen reward of a finished reward-learning run (its final state, or with `best` its best

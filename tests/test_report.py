@@ -263,3 +263,12 @@ def test_curves_of_many_methods_on_one_task_get_one_panel_per_method(tmp_path, m
     monkeypatch.setattr(html, "expert_returns", lambda tasks, df: {"T": 10.0})
     assert 'id="curves-T-by-method"' in html._curves_section(SimpleNamespace(tasks=["T"]), df)  # the report too
     assert "by-method" not in html._curves_section(SimpleNamespace(tasks=["T"]), df[df["algo"].isin(algos[:3])])
+
+
+@pytest.mark.parametrize("n", [3, 9, 10, 19, 38])
+def test_every_method_gets_its_own_colour_and_none_is_the_references_grey(n):
+    from irlbench.report.plots import algo_colours
+
+    colours = list(algo_colours([f"m{i}" for i in range(n)]).values())
+    assert len(set(colours)) == n  # Table 1's 19 methods once drew rank-game's two forms in tab20's greys
+    assert all(max(c[:3]) - min(c[:3]) > 0.05 for c in colours)

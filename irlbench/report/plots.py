@@ -27,7 +27,8 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
     algos = sorted(df["algo"].unique())
     colours = algo_colours(algos)
     outside = len(algos) > 6  # a legend of many methods would cover the curves
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks) + 2.2 * outside, 3.4), squeeze=False)
+    columns = -(-(len(algos) + 1) // LEGEND_ROWS) if outside else 0  # the expert's line has an entry too
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks) + 2.2 * columns, 3.4), squeeze=False)
     longest = df.loc[df["env_steps"] > 0, "env_steps"].max()  # the x range of a panel with offline lines only
     for ax, task in zip(axes[0], tasks):
         sub = df[df["task"] == task]
@@ -51,7 +52,8 @@ def plot_curves(df: pd.DataFrame, out: Path, expert_returns: dict[str, float] | 
             ax.legend(fontsize=7)
     if outside:  # one legend for every panel, beside the last
         handles = {label: h for ax in axes[0] for h, label in zip(*ax.get_legend_handles_labels())}
-        axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                           ncol=columns)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
@@ -128,12 +130,20 @@ def method_panels_figure(df: pd.DataFrame, task: str, expert_return: float | Non
     return fig
 
 
+LEGEND_ROWS = 12  # entries a column of the legend beside the panels holds at fontsize 7 in a 3.4-inch figure
+
+
 def algo_colours(algos: list[str]) -> dict[str, tuple]:
-    """One colour per method, the same in every panel (tab10, tab20 beyond ten methods)."""
+    """One colour per method, the same in every panel: tab10, then tab20 and tab20b beyond its colours, the
+    greys left out (grey is the true-reward reference's colour in every panel)."""
     import matplotlib
 
-    cmap = matplotlib.colormaps["tab10" if len(algos) <= 10 else "tab20"]
-    return {algo: cmap(i % cmap.N) for i, algo in enumerate(algos)}
+    def hues(name: str) -> list[tuple]:
+        cmap = matplotlib.colormaps[name]
+        return [c for c in (cmap(i) for i in range(cmap.N)) if max(c[:3]) - min(c[:3]) > 0.05]
+
+    palette = hues("tab10") if len(algos) <= 9 else hues("tab20") + hues("tab20b")
+    return {algo: palette[i % len(palette)] for i, algo in enumerate(algos)}
 
 
 def is_offline_curve(group: pd.DataFrame) -> bool:

@@ -18,8 +18,10 @@ ORDER="sac piro gail dac ml_irl iq_learn bc hype piro_released airl f_irl mm fil
 # CSIL measured here beside a second worker: 69-80 s per 1k env steps (~3.5 h a run) with the two workers alone on
 # the cores, ~84 ms an update (~4.4 h) while other work shares them; P2IL ~1.6-1.9 h by the bench's 28-35 ms a step,
 # rank-game, SQIL and DAgger under 40 min by it. So the runs a session can finish go first, then
-# the ceiling's two SAC runs, then these two (CSIL first, so the last run left alone on a core is a P2IL one).
-SLOW="csil p2il"
+# the ceiling's two SAC runs, then these two: P2IL first, since a P2IL run ends within one session, while a CSIL
+# run (~3.5 h) spans two and resumes only where the machine kept $RESULTS (a fresh machine on 2026-12-25 had lost
+# CSIL seeds 2-3's 25k checkpoints).
+SLOW="p2il csil"
 sweep_in_order() {  # scale, methods: one sweep, so both workers stay busy across methods (a sweep per method
                     # left one core idle while each method's last seed ran alone)
   local scale=$1; shift

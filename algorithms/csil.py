@@ -176,15 +176,26 @@ class CSIL(OnlineSAC):
         self.gen = torch_generator(ctx.seed, "csil")
         if cfg.policy == "mlp":
             self.sac.actor.log_std_min = 0.5 * math.log(MIN_VAR)
-        if not ctx.restoring:  # a resume loads the pretrained networks from its checkpoint instead (~5 min saved)
-            self._pretrain()
-        self.bc_policy = copy.deepcopy(self.sac.actor).requires_grad_(False)  # the frozen prior pi_BC
-        self.pretrain_metrics = self._bc_metrics()
-        self.prior = FrozenPriorRows(self.bc_policy, self.expert)
-        self.reward_policy = copy.deepcopy(self.sac.actor)  # pi_psi, refined online
+        # pi_BC (the frozen prior) and pi_psi (refined online) start as copies of the actor; prepare() pretrains
+        # the actor and copies it into both, a restored run loads all three from its checkpoint
+        self.bc_policy = copy.deepcopy(self.sac.actor).requires_grad_(False)
+        self.reward_policy = copy.deepcopy(self.sac.actor)
         self.reward_opt = torch.optim.Adam(self.reward_policy.parameters(), lr=cfg.reward_lr)
-        if not ctx.restoring:
-            self._critic_pretrain()
+        self._read_prior()
+
+    def prepare(self) -> None:
+        """BC pretraining of the actor into pi_BC, pi_psi starting from it, then critic pretraining (~5 min
+        on Hopper)."""
+        self._pretrain()
+        for copy_of_actor in (self.bc_policy, self.reward_policy):
+            copy_of_actor.load_state_dict(self.sac.actor.state_dict())
+        self._read_prior()
+        self._critic_pretrain()
+
+    def _read_prior(self) -> None:
+        """What is read off pi_BC once it is set: its parameters at the demo rows and its bc_nll."""
+        self.prior = FrozenPriorRows(self.bc_policy, self.expert)
+        self.pretrain_metrics = self._bc_metrics()
 
     def _sarsa_transitions(self, ctx: Context) -> dict:
         """Demo transitions with the demo's next action (the reference's SARSA dataset). Rows that end in a
@@ -302,14 +313,12 @@ class CSIL(OnlineSAC):
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
-        self.prior = FrozenPriorRows(self.bc_policy, self.expert)  # the restored pi_BC's
-        self.pretrain_metrics = self._bc_metrics()
+        self._read_prior()  # the restored pi_BC's
         self.prior.load_state_dict(state.get("prior_rows", {}), self.sac.buffer)
 
     def iteration_metrics(self) -> dict[str, float]:
         return self.pretrain_metrics
 
     def reward(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
-        policy = getattr(self, "reward_policy", self.sac.actor)  # before refinement: pi_BC itself
         with torch.no_grad():
-            return coherent_reward(policy, obs, act, self.alpha_r, self.log_prior)
+            return coherent_reward(self.reward_policy, obs, act, self.alpha_r, self.log_prior)

@@ -115,3 +115,33 @@ def test_a_resumed_csil_run_skips_pretraining_and_ends_as_the_uninterrupted_one(
     assert_same_logs(folder, ref_folder)
     logged = json.loads((ref_folder / "metrics.jsonl").read_text().splitlines()[-1])["bc_nll"]
     assert load_run(folder).algorithm.pretrain_metrics["bc_nll"] == logged
+
+
+def test_a_new_csil_run_pretrains_once_its_folder_shows_it_running(results, monkeypatch):
+    """BC and critic pretraining (~5 min at the cpu scale) run after the run folder is written and marked
+    running, so `sweep --dry-run` and `status.json` show the run meanwhile; pi_BC and pi_psi are the
+    pretrained actor, and a build that is not prepared (a run about to load its checkpoint) pretrains nothing."""
+    from irlbench.algorithms import csil
+    from irlbench.run.folder import RunFolder
+
+    seen: list[str | None] = []
+    pretrain = csil.CSIL._pretrain
+
+    def watched(self):
+        folders = list(results.rglob("status.json"))
+        seen.append(RunFolder(folders[0].parent).status()["status"] if folders else None)
+        pretrain(self)
+
+    monkeypatch.setattr(csil.CSIL, "_pretrain", watched)
+    over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
+            "run": {"chunk": 100, "eval_every": 100, "eval_episodes": 1}, "bc_steps": 20, "critic_pretrain_steps": 10}
+    run_experiment("csil", "Pendulum-v1", 0, over, 100, "smoke", results, progress=False)
+    assert seen == ["running"]
+    algo = build_algorithm(resolve_config("csil", "Pendulum-v1", 0, over)).algorithm
+    assert seen[-1] is not None and len(seen) == 2
+    for copy_of_actor in (algo.bc_policy, algo.reward_policy):
+        for mine, actor in zip(copy_of_actor.parameters(), algo.sac.actor.parameters()):
+            assert torch.equal(mine, actor)
+    unprepared = build_algorithm(resolve_config("csil", "Pendulum-v1", 0, over), prepare=False).algorithm
+    assert len(seen) == 2
+    assert not all(torch.equal(a, b) for a, b in zip(unprepared.sac.actor.parameters(), algo.sac.actor.parameters()))

@@ -69,10 +69,6 @@ class Context:
     # how a method with `reward_from` gets a finished run's frozen reward: (folder, obs_dim, act_dim, best) ->
     # the reward (irlbench.run.build.load_learned_reward, handed by the builder; None: none can be loaded)
     load_reward: Callable[[str, int, int, bool], Any] | None = None
-    # True: a checkpoint is loaded into the algorithm right after it is built (a resumed run, a finished run read
-    # back), so one-off training from the demos before the first step (CSIL's pretraining) is left out: the
-    # checkpoint holds its outcome
-    restoring: bool = False
     obs_dim: int = field(init=False)
     act_dim: int = field(init=False)              # a Discrete space: 1 (the action's index, as buffers store it)
     n_actions: int | None = field(init=False)     # a Discrete space's size; None for a box
@@ -176,6 +172,12 @@ class Algorithm:
 
     def __init__(self, cfg, ctx: Context):
         self.cfg, self.ctx = cfg, ctx
+
+    def prepare(self) -> None:
+        """One-off training from the demos before the first step (CSIL's BC and critic pretraining); none by
+        default. The builder calls it for a new algorithm; a run restored from its checkpoint (a resume, a
+        finished run read back) skips it, since the checkpoint holds its outcome, and the trainer calls it only
+        after the run folder is written, so a long pretraining shows as a running run."""
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         """Advance by at most max_steps budget units; return what was done."""

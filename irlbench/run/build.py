@@ -68,11 +68,11 @@ def run_demos(cfg: ResolvedConfig, source: str, env) -> ExpertDemos:
     return select_episodes(demos, cfg.task.demo_selection, source)
 
 
-def build_algorithm(cfg: ResolvedConfig, load_reward: Callable | None = None, restoring: bool = False) -> Built:
+def build_algorithm(cfg: ResolvedConfig, load_reward: Callable | None = None, prepare: bool = True) -> Built:
     """The algorithm of a resolved config, constructed and seeded, nothing written.
     `load_reward(folder, obs_dim, act_dim, best)`: how a method with `reward_from` gets a finished run's frozen
-    reward (default: load_learned_reward below). `restoring`: the caller loads a checkpoint into it next, so a
-    method's pretraining on the demos (Context.restoring) is skipped."""
+    reward (default: load_learned_reward below). `prepare=False` leaves out the method's one-off training on
+    the demos (Algorithm.prepare): the caller loads a checkpoint into it next, or runs it later itself."""
     if cfg.run.tensorboard:
         require_tensorboard()
     source = cfg.run.demos or str(cfg.task.expert_dir / DEMOS_FILE)
@@ -90,9 +90,11 @@ def build_algorithm(cfg: ResolvedConfig, load_reward: Callable | None = None, re
         demos = demos.subset(cfg.run.n_expert_trajs)
     env = None if cls.offline else make_env(cfg.task)
     ctx = Context(task=cfg.task, demos=demos, sac=cfg.sac, run=cfg.run, seed=cfg.seed, env=env, eval_env=eval_env,
-                  load_reward=load_reward or load_learned_reward, restoring=restoring)
+                  load_reward=load_reward or load_learned_reward)
     seed_process(cfg.seed)  # network initialisation; every sampler has its own stream (irlbench.common.seeding)
     algorithm = cls(cfg.algorithm, ctx)
+    if prepare:
+        algorithm.prepare()
     eval_envs = lockstep_envs(eval_env, lambda: make_env(cfg.task), cfg.run.eval_episodes, cls.batch_act)
     return Built(algorithm, eval_env, eval_envs, random_return, expert_return, cfg.run)
 
@@ -127,7 +129,7 @@ def load_run(folder: str | Path, best: bool = False) -> LoadedRun:
     except UserError as exc:  # a folder of an older version: its settings no longer resolve
         raise UserError(f"{folder}: its {rf.CONFIG} does not resolve with this irlbench ({exc}); it was written by "
                         "another version: rerun the source run with this one") from None
-    built = build_algorithm(cfg, restoring=True)
+    built = build_algorithm(cfg, prepare=False)
     algo = built.algorithm
     try:  # weights_only: a checkpoint holding pickled objects is refused, never unpickled
         state = torch.load(ckpt, weights_only=True)

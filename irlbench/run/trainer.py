@@ -80,8 +80,9 @@ class Trainer:
         self.scalars: ScalarLog | None = None
 
     # -- setup ---------------------------------------------------------------------------
-    def _build(self, restoring: bool = False) -> Algorithm:
-        self.built = build_algorithm(self.cfg, restoring=restoring)
+    def _build(self) -> Algorithm:
+        # unprepared: a resume loads its checkpoint instead, a new run prepares once its folder is written
+        self.built = build_algorithm(self.cfg, prepare=False)
         self.eval_env, self.random_return, self.expert_return = (self.built.eval_env, self.built.random_return,
                                                                  self.built.expert_return)
         return self.built.algorithm
@@ -148,7 +149,7 @@ class Trainer:
                 return rows
             counters = {"progress": 0, "env_steps": 0, "updates": 0, "iteration": 0, "wall_s": 0.0, "rows": 0}
             try:
-                algo = algo or self._build(restoring=mode == "resume")
+                algo = algo or self._build()
                 if mode == "resume":
                     self._check_same_demos(algo)
                     counters = self._load_checkpoint(algo)
@@ -156,6 +157,8 @@ class Trainer:
                     rf.start(self.cfg.to_dict(), {**run_metadata(self.argv), **self._demo_metadata(algo),
                                                   "native_kernels": native_kernels_enabled()})
                 rf.set_status("running")
+                if mode != "resume":
+                    algo.prepare()
                 self.scalars = ScalarLog(rf.tensorboard_dir, int(counters["progress"]) + 1 if mode == "resume" else None) \
                     if self.cfg.run.tensorboard else None
                 try:

@@ -110,6 +110,22 @@ class IterationInfo:
     metrics: dict[str, float] = field(default_factory=dict)
 
 
+def with_termination_rewards(algo: Any, rewards: torch.Tensor, obs: torch.Tensor, act: torch.Tensor,
+                             ended: torch.Tensor) -> tuple[torch.Tensor, float | None]:
+    """Rows' learned rewards r(s, a, s') (`rewards`, one per row of obs and act) with each row that ends its episode
+    (the bool mask `ended`) read as the method's training reads it: Algorithm.termination_reward's reward of that
+    move, where it has one. Also what each step after a termination pays (None: 0, a done mask). The readers of a
+    learned reward along episodes (`irlbench inspect`) and in replay batches (a transferred reward) share it."""
+    if not bool(ended.any()):
+        return rewards, None
+    with torch.no_grad():
+        worth = algo.termination_reward(obs[ended], act[ended])
+    if worth is None:
+        return rewards, None
+    into, stay = worth
+    return rewards.masked_scatter(ended, into.detach().reshape(-1).to(rewards.dtype)), (float(stay) if stay else None)
+
+
 def checkpoint_value(value: Any) -> Any:
     """What a checkpoint stores for one attribute: a state dict, a generator's state, a plain value."""
     if hasattr(value, "state_dict_full"):          # the SAC agent: weights, optimisers, buffer, RNG

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from irlbench.common.errors import UserError
-from irlbench.core.algorithm import Algorithm
+from irlbench.core.algorithm import Algorithm, with_termination_rewards
 from irlbench.data.evaluate import evaluate
 from irlbench.run.build import LoadedRun, load_run
 from irlbench.run.folder import RunFolder
@@ -112,20 +112,16 @@ def with_endings(algo: Algorithm, episodes: list[dict[str, np.ndarray]], rewards
     step after a termination (None: 0, a done mask, or no episode terminated). Where the method has a reward of its
     own for a move that ends the episode (Algorithm.termination_reward: DAC's r(s_T, a_T, s_abs), IQ-Learn's Q(s_T,
     a_T)), it replaces that last move's r(s_T, a_T, s_{T+1}); the steps after pay the absorbing state's reward."""
-    ended = [i for i, done in enumerate(terminated) if done]
-    if not ended:
+    last = {k: torch.as_tensor(np.stack([ep[k][-1] for ep in episodes]), dtype=torch.float32) for k in ("obs", "act")}
+    last_rewards = torch.as_tensor(np.array([r[-1] for r in rewards], dtype=np.float64))
+    read, stay = with_termination_rewards(algo, last_rewards, last["obs"], last["act"],
+                                          torch.as_tensor(np.asarray(terminated, dtype=bool)))
+    if read is last_rewards:  # no episode terminated, or the method's end is a done mask
         return rewards, None
-    obs = torch.as_tensor(np.stack([episodes[i]["obs"][-1] for i in ended]), dtype=torch.float32)
-    act = torch.as_tensor(np.stack([episodes[i]["act"][-1] for i in ended]), dtype=torch.float32)
-    with torch.no_grad():
-        worth = algo.termination_reward(obs, act)
-    if worth is None:
-        return rewards, None
-    into, stay = worth
     out = [r.copy() for r in rewards]
-    for i, last in zip(ended, into.detach().numpy().astype(np.float64).reshape(-1)):
-        out[i][-1] = last
-    return out, (float(stay) if stay else None)
+    for episode_rewards, value in zip(out, read.numpy()):
+        episode_rewards[-1] = value
+    return out, stay
 
 
 def ending_worth(terminated: np.ndarray, stay: float | None, gamma: float) -> np.ndarray | None:

@@ -22,7 +22,7 @@ import torch
 from irlbench.common.errors import UserError, one_line
 from irlbench.common.seeding import seed_process
 from irlbench.core import registry
-from irlbench.core.algorithm import Algorithm, Context, RunConfig
+from irlbench.core.algorithm import Algorithm, Context, RunConfig, with_termination_rewards
 from irlbench.core.resolve import ResolvedConfig, resolve_config
 from irlbench.data.demos import DEMOS_FILE, ExpertDemos, normaliser_return, select_episodes
 from irlbench.data.evaluate import EvalResult, evaluate, lockstep_envs
@@ -152,13 +152,7 @@ class LearnedReward:
         (DAC's) is not carried over."""
         r = self.reward(batch["obs"], batch["act"], batch["next_obs"])
         ended = batch["terminated"].reshape(-1) > 0.5
-        if not bool(ended.any()):
-            return r
-        with torch.no_grad():
-            worth = self.source.algorithm.termination_reward(batch["obs"][ended], batch["act"][ended])
-        if worth is None:
-            return r
-        return r.masked_scatter(ended, worth[0].reshape(-1).to(r.dtype))
+        return with_termination_rewards(self.source.algorithm, r, batch["obs"], batch["act"], ended)[0]
 
 
 def load_learned_reward(folder: str | Path, obs_dim: int, act_dim: int, best: bool = False) -> LearnedReward:

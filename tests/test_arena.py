@@ -104,14 +104,14 @@ def test_the_fish_arena_end_to_end(tmp_path, monkeypatch):
     """As a user runs it: the packaged zebrafish (trajectorytools), demos built on first use, a tabular reward
     learner and BC swept, `irlbench table` writes the visitation table (reference rows included) and figure."""
     pytest.importorskip("trajectorytools")
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
     from irlbench.cli import main
     from irlbench.envs import get_task
 
     monkeypatch.setattr(get_task("FishArena-v0").__class__, "expert_dir", property(lambda self: tmp_path / "experts" / self.name))
     (tmp_path / "a.yaml").write_text("algos: [maxent_irl, bc]\ntasks: [FishArena-v0]\nseeds: [0]\n"
                                      "steps: {maxent_irl: 20, bc: 200}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     root = tmp_path / "res"
     assert main(["sweep", "--workers", "1", "--suite", "a", "--results", str(root)]) == 0
     assert (tmp_path / "experts" / "FishArena-v0" / "demos.npz").exists()

@@ -135,10 +135,10 @@ def test_unwritable_results_folder(tmp_path, capsys):
 
 
 def test_yaml_syntax_error_in_a_suite_file(tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     (tmp_path / "broken.yaml").write_text("algos: [bc\ntasks: x\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     assert main(["sweep", "--workers", "1", "--suite", "broken"]) == 2
     err = capsys.readouterr().err
     assert "YAML syntax error" in err and "broken.yaml" in err and err.count("\n") == 1
@@ -409,11 +409,11 @@ COMMAND_CASES = [
 
 @pytest.mark.parametrize("name,argv,fragment", COMMAND_CASES, ids=[c[0] for c in COMMAND_CASES])
 def test_other_commands(name, argv, fragment, tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
     from irlbench.common.files import REPO_ROOT
 
     if name.startswith("suite-"):
-        monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+        monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     tracked = {p: p.read_bytes() for p in (REPO_ROOT / "tables").glob("*.yaml")}
     args = argv(tmp_path)
     before = {p for p in tmp_path.rglob("*")}
@@ -498,7 +498,7 @@ def _bad_number(folder, column: int = 7, value: str = "lots"):
 def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_path, monkeypatch, capsys):
     import shutil
 
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     results = tmp_path / "results"
     shutil.copytree(finished_bc, results)
@@ -514,7 +514,7 @@ def test_damaged_run_folder(name, damage, command, fragment, finished_bc, tmp_pa
     damage(folder)
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     snapshot = {p: p.read_bytes() for p in folder.iterdir() if p.is_file() and p.name != ".lock"}
     argv = {"run": RUN + ["--set", "run.eval_episodes=1", "--results", str(results)],
             "resume": RUN + ["--set", "run.eval_episodes=1", "--results", str(results)],
@@ -562,7 +562,7 @@ def _file_damage_cases():
 def test_every_run_file_damaged_every_way(command, name, damage, finished_bc, tmp_path, monkeypatch, capsys):
     import shutil
 
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     results = tmp_path / "results"
     shutil.copytree(finished_bc, results)
@@ -573,7 +573,7 @@ def test_every_run_file_damaged_every_way(command, name, damage, finished_bc, tm
     (folder / name).mkdir() if FILE_DAMAGES[damage] is None else (folder / name).write_bytes(FILE_DAMAGES[damage])
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     others = {p: p.read_bytes() for p in folder.iterdir() if p.is_file() and p.name not in (".lock", "status.json")}
     argv = {"resume": RUN + ["--set", "run.eval_episodes=1", "--results", str(results), "--no-progress"],
             "table": ["table", "runs", "--results", str(results), "--out", str(tmp_path / "t")]}[command]
@@ -633,12 +633,12 @@ def test_finite_divergence_is_flagged_with_its_reason(tmp_path, capsys):
 
 
 def test_bench_speed_never_rewrites_the_tracked_estimate_unless_asked(tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     tables = tmp_path / "tables"
     tables.mkdir()
     (tables / "measured_speed.yaml").write_text("env_steps_per_s: {Pendulum-v1: 100.0}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tables)
+    monkeypatch.setattr(specs, "TABLES_DIR", tables)
     monkeypatch.setattr("irlbench.common.files.REPO_ROOT", tmp_path)
     assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "20"]) == 0
     assert (tables / "measured_speed.yaml").read_text() == "env_steps_per_s: {Pendulum-v1: 100.0}\n"
@@ -646,32 +646,33 @@ def test_bench_speed_never_rewrites_the_tracked_estimate_unless_asked(tmp_path, 
 
 
 def test_the_estimate_survives_a_zero_or_junk_speed(tmp_path, monkeypatch):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.cost as cost
+    import irlbench.suite.specs as specs
 
     (tmp_path / "measured_speed.yaml").write_text("env_steps_per_s: {Pendulum-v1: 0.0, InvertedPendulum-v4: fast}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
-    runs = [sweep.RunSpec("gail", "Pendulum-v1", 0, 1000, {}), sweep.RunSpec("gail", "InvertedPendulum-v4", 0, 1000, {})]
-    cost = sweep.estimate(runs)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
+    runs = [specs.RunSpec("gail", "Pendulum-v1", 0, 1000, {}), specs.RunSpec("gail", "InvertedPendulum-v4", 0, 1000, {})]
+    cost = cost.estimate(runs)
     assert cost["hours"] == 0.0 and cost["tasks_without_speed"] == ["InvertedPendulum-v4", "Pendulum-v1"]
 
 
 def test_plot_into_an_unwritable_place(finished_bc, tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     code = main(["plot", "curves", "--suite", "runs", "--results", str(finished_bc), "--out", "/proc/nope/x"])
     err = capsys.readouterr().err
     assert code == 2 and "cannot write to /proc/nope" in err and err.count("\n") == 1, err
 
 
 def test_table_caption_without_a_highlight_names_no_gain(finished_bc, tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     assert main(["table", "runs", "--results", str(finished_bc), "--out", str(tmp_path / "t")]) == 0
     caption = (tmp_path / "t.md").read_text().splitlines()[0]
     assert "Gain" not in caption and "None" not in caption
@@ -696,7 +697,7 @@ def test_a_report_stands_on_damaged_descriptions_of_a_run(damage, finished_bc, t
     import json
     import shutil
 
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     results = tmp_path / "results"
     shutil.copytree(finished_bc, results)
@@ -715,7 +716,7 @@ def test_a_report_stands_on_damaged_descriptions_of_a_run(damage, finished_bc, t
         (folder / "config.yaml").mkdir()
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "runs.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0]\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     before = sorted(p.name for p in folder.iterdir())
     code = main(["report", "--suite", "runs", "--results", str(results), "--out", str(tmp_path / "r.html"),
                  "--bootstrap-reps", "50"])

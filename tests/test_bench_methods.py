@@ -37,29 +37,30 @@ def test_a_method_beside_sac_splits_its_time_into_phases_that_sum_to_it():
 
 def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypatch, capsys):
     import irlbench.suite.bench as bench
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.cost as cost
+    import irlbench.suite.specs as specs
 
     tables = tmp_path / "tables"
     tables.mkdir()
     for name in ("table1.yaml", "paper_table1.csv", "demo.yaml"):
-        shutil.copy(sweep.TABLES_DIR / name, tables / name)
+        shutil.copy(specs.TABLES_DIR / name, tables / name)
     import yaml  # SAC's measured speeds only: the methods' are what this test writes
 
-    speeds = yaml.safe_load((sweep.TABLES_DIR / "measured_speed.yaml").read_text())
+    speeds = yaml.safe_load((specs.TABLES_DIR / "measured_speed.yaml").read_text())
     (tables / "measured_speed.yaml").write_text(yaml.safe_dump({"env_steps_per_s": speeds["env_steps_per_s"]}))
-    monkeypatch.setattr(sweep, "TABLES_DIR", tables)
+    monkeypatch.setattr(specs, "TABLES_DIR", tables)
     monkeypatch.setattr("irlbench.common.files.REPO_ROOT", tmp_path)
     commits = iter(["abc123", "abc123-dirty"])  # HEAD as the bench starts, then as its own rows left the tree
     monkeypatch.setattr(bench, "git_commit", lambda: next(commits, "abc123-dirty"))
-    before = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
+    before = cost.estimate([specs.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
     assert before["methods_at_sac_speed"] == ["gail"]
     assert main(["bench", "--methods", "gail", "--tasks", "Pendulum-v1", "--window", "300", "--update-estimates"]) == 0
     out = capsys.readouterr().out
     assert "gail" in out and "x  (env" in out
     assert (tmp_path / "results" / "bench" / "methods.csv").read_text().startswith("algo,task,suite,window")
-    after = sweep.estimate([sweep.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
+    after = cost.estimate([specs.RunSpec("gail", "Pendulum-v1", 0, 10_000, {})])
     assert after["methods_at_sac_speed"] == [] and after["hours"] > 0
-    rate = sweep.measured_method_speed()["gail"]["Pendulum-v1"]
+    rate = cost.measured_method_speed()["gail"]["Pendulum-v1"]
     # the estimate names the code its rows measured, not the tree the bench's own rows then dirtied
     assert (tmp_path / "results" / "bench" / "methods.csv").read_text().splitlines()[-1].split(",")[-2] == "abc123"
     assert yaml.safe_load((tables / "measured_speed.yaml").read_text())["method_speeds_commit"] == "abc123"
@@ -68,8 +69,8 @@ def test_bench_methods_writes_rows_and_the_estimate_uses_them(tmp_path, monkeypa
     assert yaml.safe_load((tables / "measured_speed.yaml").read_text())["method_speeds_machine"] == cpu_model()
     assert after["hours"] == pytest.approx(10_000 / rate / 3600)
     # another task of the same method: its slowdown against SAC carried over to that task's SAC speed
-    hop = sweep.estimate([sweep.RunSpec("gail", "Hopper-v4", 0, 10_000, {})])
-    sac = sweep.measured_speed()
+    hop = cost.estimate([specs.RunSpec("gail", "Hopper-v4", 0, 10_000, {})])
+    sac = cost.measured_speed()
     assert hop["hours"] == pytest.approx(10_000 / (sac["Hopper-v4"] * rate / sac["Pendulum-v1"]) / 3600)
 
 

@@ -66,12 +66,12 @@ def test_run_writes_the_run_folder(results, capsys):
 def test_the_dry_run_names_run_folders_from_an_earlier_expert(tmp_path, monkeypatch, capsys):
     """Run folders written before the task's expert was replaced: the dry run says which, and that a partial one
     will not go on."""
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
     from irlbench.data.files import demo_meta
     from irlbench.envs import get_task
 
     (tmp_path / "tiny.yaml").write_text("algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2]\nsteps: {bc: 100}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     today = demo_meta(get_task("Pendulum-v1"))["expert_return_mean"]
     for seed, status, expert in ((0, "complete", today - 40.0), (1, "interrupted", today - 40.0), (2, "complete", today)):
         folder = tmp_path / "res" / "tiny" / "bc" / "Pendulum-v1" / f"seed{seed}"
@@ -88,12 +88,12 @@ def test_the_dry_run_names_run_folders_from_an_earlier_expert(tmp_path, monkeypa
 
 
 def test_sweep_table_and_plot(results, tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     (tmp_path / "tiny.yaml").write_text(
         "algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1]\nsteps: {bc: 100}\n"
         "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 2}}}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     assert main(["sweep", "--suite", "tiny", "--dry-run"]) == 0
     assert main(["sweep", "--workers", "1", "--suite", "tiny", "--results", str(results)]) == 0
     assert len(list((results / "tiny").glob("bc/Pendulum-v1/seed*/evals.csv"))) == 2
@@ -168,11 +168,11 @@ def test_console_script_entry_point_and_debug_traceback():
 
 
 def test_pin_and_bench_verbs(tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     assert main(["pin"]) == 0
     assert "pinned (floor 0.8" in capsys.readouterr().out
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     assert main(["bench", "--speed", "--tasks", "Pendulum-v1", "--steps", "50", "--update-estimates"]) == 0
     assert "Pendulum-v1" in (tmp_path / "measured_speed.yaml").read_text()
 

@@ -73,7 +73,7 @@ def _variant(made, tmp_path, edit_config=None, edit_meta=None):
 def test_runs_made_under_other_rules_are_refused_in_one_line(made, tmp_path, name, edit_config, edit_meta, message):
     from irlbench.common.errors import UserError
     from irlbench.report.compare import compare
-    from irlbench.suite.sweep import load_suite
+    from irlbench.suite.specs import load_suite
 
     root, suite = made
     mine = _variant(made, tmp_path, edit_config, edit_meta)

@@ -114,12 +114,12 @@ def test_the_recovery_table_from_a_sweep_of_tabular_learners(tmp_path, monkeypat
     writes the recovery table (EPIC first) and figure, with every run's final recovery line as its cells."""
     import json
 
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
     from irlbench.cli import main
 
     (tmp_path / "g.yaml").write_text("algos: [maxent_irl, ml_irl_tabular, bc]\ntasks: [GridWorld-v0, GridWorldNoisy-v0]\n"
                                      "seeds: [0, 1]\nsteps: {default: 20}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     root, out = tmp_path / "res", tmp_path / "out" / "g"
     assert main(["sweep", "--workers", "1", "--suite", "g", "--results", str(root)]) == 0
     assert main(["table", "g", "--results", str(root), "--out", str(out)]) == 0

@@ -92,7 +92,7 @@ def test_every_demo_run_is_a_pinned_run():
     """`make demo` runs exactly pinned configurations (same algorithm, task, seed, budget, resolved settings),
     so each cell of its table is a score the pins hold at >= FLOOR on both seeds."""
     from irlbench.core.resolve import resolve_config
-    from irlbench.suite.sweep import expand, load_suite
+    from irlbench.suite.specs import expand, load_suite
 
     pinned = {(s["algo"], s["task"], s["seed"]): s for s in SPECS}
     for run in expand(load_suite("demo")):

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from irlbench.report.tables import load_results, write_suite_table
-from irlbench.suite.sweep import load_suite
+from irlbench.suite.specs import load_suite
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITE, SCALE, TASK = "table1", "cpu", "Hopper-v4"

@@ -67,7 +67,7 @@ def suite_results(tmp_path):
 
 def build(suite_results, tmp_path) -> tuple[Path, str]:
     from irlbench.report.html import build_report
-    from irlbench.suite.sweep import load_suite
+    from irlbench.suite.specs import load_suite
 
     suite_file, root = suite_results
     out = build_report(load_suite(str(suite_file)), root, tmp_path / "out" / "rep.html", reps=100)

@@ -57,19 +57,20 @@ def test_two_processes_cannot_run_one_folder(tmp_path):
 
 
 def test_parallel_sweep_workers_lose_no_row(tmp_path, monkeypatch):
+    import irlbench.suite.specs as specs
     import irlbench.suite.sweep as sweep
 
     (tmp_path / "par.yaml").write_text(
         "algos: [bc]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2, 3]\nsteps: {bc: 100}\n"
         "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 1}}}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
     results = tmp_path / "results"
-    outcome = sweep.run_suite(sweep.load_suite("par"), results, workers=2)
+    outcome = sweep.run_suite(specs.load_suite("par"), results, workers=2)
     assert sorted(status for _, status in outcome) == ["ok"] * 4
     for seed in range(4):
         rows = read_rows(results / "par" / "bc" / "Pendulum-v1" / f"seed{seed}" / "evals.csv")
         assert [int(r["updates"]) for r in rows] == [0, 50, 100]
-    again = sweep.run_suite(sweep.load_suite("par"), results, workers=2)  # finished runs are skipped
+    again = sweep.run_suite(specs.load_suite("par"), results, workers=2)  # finished runs are skipped
     assert sorted(status for _, status in again) == ["ok"] * 4
 
 

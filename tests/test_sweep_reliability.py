@@ -31,12 +31,12 @@ overrides:
 
 
 def test_a_crash_a_divergence_and_a_held_run_do_not_stop_the_sweep(tmp_path, monkeypatch, capsys):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
     from irlbench.algorithms.bc import BC
 
     (tmp_path / "tables").mkdir()
     (tmp_path / "tables" / "mixed.yaml").write_text(SUITE)
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path / "tables")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path / "tables")
     original = BC.train_iteration
 
     def crash_on_seed_2(self, max_steps):
@@ -107,11 +107,12 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
     suite = tmp_path / "tables"
     suite.mkdir()
     script = textwrap.dedent(f"""
+        import irlbench.suite.specs as specs
         import irlbench.suite.sweep as sweep
         from pathlib import Path
-        sweep.TABLES_DIR = Path({str(suite)!r})
-        (sweep.TABLES_DIR / "slow.yaml").write_text("algos: [sac]\\ntasks: [Pendulum-v1]\\nseeds: [0]\\nsteps: {{sac: 100000}}\\n")
-        s = sweep.load_suite("slow")
+        specs.TABLES_DIR = Path({str(suite)!r})
+        (specs.TABLES_DIR / "slow.yaml").write_text("algos: [sac]\\ntasks: [Pendulum-v1]\\nseeds: [0]\\nsteps: {{sac: 100000}}\\n")
+        s = specs.load_suite("slow")
         sweep.run_suite(s, Path({str(tmp_path / 'results')!r}), workers=1, backend="ray")
     """)
     driver = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -152,14 +153,14 @@ def test_ray_sweep_killed_leaves_no_ray_processes(tmp_path):
 
 
 def _toy_runs():
-    from irlbench.suite.sweep import RunSpec
+    from irlbench.suite.specs import RunSpec
 
     return [RunSpec(a, t, s, 100, {}) for t in ("Pendulum-v1", "Hopper-v4") for a in ("bc", "gail") for s in (0, 1)]
 
 
 @given(st.lists(st.integers(0, 7), unique=True, max_size=8))
 def test_only_patterns_of_whole_runs_select_exactly_those_runs_in_that_order(picks):
-    from irlbench.suite.sweep import select_runs
+    from irlbench.suite.specs import select_runs
 
     runs = _toy_runs()
     patterns = [f"{runs[i].algo}:{runs[i].task}:{runs[i].seed}" for i in picks]
@@ -168,7 +169,7 @@ def test_only_patterns_of_whole_runs_select_exactly_those_runs_in_that_order(pic
 
 def test_only_patterns_with_wildcards_queue_each_run_once_and_refuse_what_the_suite_lacks():
     from irlbench.common.errors import UserError
-    from irlbench.suite.sweep import select_runs
+    from irlbench.suite.specs import select_runs
 
     runs = _toy_runs()
     chosen = select_runs(runs, ["gail:Hopper-v4:1", "gail", "*:*:0"])
@@ -187,7 +188,8 @@ def test_a_shipped_run_resumes_from_the_drivers_files_in_a_folder_of_its_own(tmp
     uninterrupted run's rows and logs."""
     from irlbench.run.folder import RunFolder, read_rows
     from irlbench.run.trainer import run_experiment
-    from irlbench.suite.sweep import RunSpec, _run_shipped, folder_files, store_folder_files
+    from irlbench.suite.specs import RunSpec
+    from irlbench.suite.sweep import _run_shipped, folder_files, store_folder_files
 
     over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
             "run": {"chunk": 100, "eval_every": 200, "eval_episodes": 1, "checkpoint_every": 100}}
@@ -221,6 +223,7 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
     import tempfile
     import threading
 
+    import irlbench.suite.specs as specs
     import irlbench.suite.sweep as sweep
     from irlbench.run.folder import read_rows
 
@@ -228,8 +231,8 @@ def test_a_ray_sweep_on_a_multi_node_cluster_loses_nothing_when_a_node_dies(tmp_
         "algos: [gail]\ntasks: [Pendulum-v1]\nseeds: [0, 1, 2, 3]\nsteps: {gail: 400}\n"
         "overrides: {gail: {sac: {learning_starts: 50, batch_size: 16, hidden_sizes: [16, 16]},\n"
         "                   run: {chunk: 100, eval_every: 100, eval_episodes: 1}}}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
-    suite = sweep.load_suite("four")
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
+    suite = specs.load_suite("four")
     sweep.run_suite(suite, tmp_path / "local", workers=1)
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from irlbench.report.tables import MISSING, build_table, iqm_aggregate, to_latex
-from irlbench.suite.sweep import load_paper
+from irlbench.suite.specs import load_paper
 
 
 def rows(algo, task, finals, env_steps=10000, wall=100.0):
@@ -89,7 +89,7 @@ def test_a_running_or_interrupted_run_is_no_final_score(synthetic):
 
 def test_a_gain_is_over_the_methods_that_see_only_the_demos(synthetic):
     from irlbench.report.tables import suite_table
-    from irlbench.suite.sweep import load_suite
+    from irlbench.suite.specs import load_suite
 
     suite = load_suite("table1", "cpu")
     df = synthetic.assign(status="complete")
@@ -169,7 +169,7 @@ def test_a_cell_with_fewer_seeds_than_the_suite_asks_says_how_many_it_has(synthe
 
 
 def test_paper_rows_interleaved(synthetic, tmp_path):
-    from irlbench.suite.sweep import TABLES_DIR
+    from irlbench.suite.specs import TABLES_DIR
 
     paper = load_paper(TABLES_DIR / "paper_table1.csv")
     table = build_table(synthetic, ["gail", "piro"], ["Hopper-v4"], {}, "piro", paper, {"gail": "GAIL", "piro": "PIRO"})
@@ -235,7 +235,8 @@ def test_a_partial_suite_says_why_it_has_no_iqm(tmp_path):
 
 def test_suite_scales_and_every_algorithm_appears():
     from irlbench.core.registry import algorithm_names
-    from irlbench.suite.sweep import estimate, expand, load_suite
+    from irlbench.suite.cost import estimate
+    from irlbench.suite.specs import expand, load_suite
 
     smoke = load_suite("table1", "smoke")
     assert smoke.name == "table1-smoke" and set(smoke.tasks) == {"Pendulum-v1", "InvertedPendulum-v4"}
@@ -249,7 +250,7 @@ def test_suite_scales_and_every_algorithm_appears():
 
 
 def test_a_scale_may_run_a_variant_of_some_of_the_suites_algorithms():
-    from irlbench.suite.sweep import expand, load_suite
+    from irlbench.suite.specs import expand, load_suite
 
     fidelity = load_suite("fidelity")
     assert fidelity.algo_names() == ["airl", "dac", "f_irl", "rank_pal"]
@@ -261,15 +262,15 @@ def test_a_scale_may_run_a_variant_of_some_of_the_suites_algorithms():
 
 
 def tiny_suite(tmp_path, monkeypatch, name="two"):
-    import irlbench.suite.sweep as sweep
+    import irlbench.suite.specs as specs
 
     (tmp_path / f"{name}.yaml").write_text(
         "algos: [bc, gail]\ntasks: [Pendulum-v1]\nseeds: [0]\nsteps: {bc: 100, gail: 200}\n"
         "overrides: {bc: {updates_per_iteration: 50, run: {eval_every: 50, eval_episodes: 1}},\n"
         "            gail: {sac: {learning_starts: 50, batch_size: 16, hidden_sizes: [16, 16]},\n"
         "                   run: {chunk: 100, eval_every: 100, eval_episodes: 1}}}\n")
-    monkeypatch.setattr(sweep, "TABLES_DIR", tmp_path)
-    return sweep.load_suite(name)
+    monkeypatch.setattr(specs, "TABLES_DIR", tmp_path)
+    return specs.load_suite(name)
 
 
 def test_interrupted_sweep_resumes_and_skips_finished(tmp_path, monkeypatch):
@@ -318,7 +319,7 @@ def test_ray_backend_with_a_local_instance(tmp_path, monkeypatch):
 def test_table1_runs_the_baselines_as_the_paper_did():
     """The table1 suite hands 1 demo and the PIRO authors' baseline settings; other suites keep defaults."""
     from irlbench.core.resolve import resolve_config
-    from irlbench.suite.sweep import expand, load_suite
+    from irlbench.suite.specs import expand, load_suite
 
     runs = {(r.algo, r.task): r for r in expand(load_suite("table1")) if r.seed == 0}
     cfg = lambda algo, task="Hopper-v4": resolve_config(algo, task, 0, runs[(algo, task)].overrides)
@@ -361,7 +362,7 @@ def test_table1_runs_the_baselines_as_the_paper_did():
 
 
 def test_paper_columns_and_a_gain_over_baselines_only(synthetic):
-    from irlbench.suite.sweep import TABLES_DIR, load_paper, load_suite
+    from irlbench.suite.specs import TABLES_DIR, load_paper, load_suite
 
     suite = load_suite("table1")
     for algo in ("mm", "filter", "hype", "csil", "p2il", "piro_released"):

@@ -10,7 +10,7 @@ import pytest
 from irlbench.common.config import deep_merge
 from irlbench.run.folder import read_status, run_dir
 from irlbench.run.trainer import run_experiment
-from irlbench.suite.sweep import expand, load_suite
+from irlbench.suite.specs import expand, load_suite
 
 # one per family: behaviour cloning, adversarial, soft-Q imitation, sample-based IRL, moment matching, rank game
 FAMILIES = {"bc": 1000, "gail": 3000, "iq_learn": 3000, "ml_irl": 3000, "mm": 3000, "rank_pal": 3000}

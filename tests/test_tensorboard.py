@@ -43,7 +43,7 @@ def test_tensorboard_is_off_by_default_and_switching_it_on_does_not_refuse_a_fin
 
 
 def test_a_suite_switch_turns_it_on_for_every_run(tmp_path):
-    from irlbench.suite.sweep import expand, load_suite
+    from irlbench.suite.specs import expand, load_suite
 
     path = tmp_path / "tb.yaml"
     path.write_text("algos: [bc, gail]\ntasks: [Pendulum-v1]\nseeds: [0]\ntensorboard: true\n"

@@ -16,7 +16,7 @@ from irlbench.report.recovery import write_recovery_table, write_visitation_tabl
 from irlbench.report.tables import load_results, reoptimised_results, write_suite_table
 from irlbench.run.folder import RunFolder
 from irlbench.suite.commands import run_and_summarise
-from irlbench.suite.sweep import check_suite_name, is_suite_path, load_suite, packaged_suite, suite_names
+from irlbench.suite.specs import check_suite_name, is_suite_path, load_suite, packaged_suite, suite_names
 
 
 def cmd_table(args: argparse.Namespace) -> int:

@@ -46,7 +46,7 @@ from irlbench.report.tables import (
     suite_table,
 )
 from irlbench.run.folder import RunFolder
-from irlbench.suite.sweep import expand
+from irlbench.suite.specs import expand
 
 CSS = """
 body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; margin: 2em auto; max-width: 1200px;

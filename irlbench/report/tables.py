@@ -14,7 +14,8 @@ from irlbench.data.files import demo_meta, task_normaliser
 from irlbench.envs import get_task
 from irlbench.report.bootstrap import interval_estimates
 from irlbench.run.folder import RunFolder
-from irlbench.suite.sweep import REOPT_SUFFIX, learns_reward, suite_paper
+from irlbench.suite.specs import suite_paper
+from irlbench.suite.sweep import REOPT_SUFFIX, learns_reward
 
 
 def load_results(results_root: Path, suite: str) -> pd.DataFrame:

@@ -35,7 +35,9 @@ from irlbench.run.build import build_algorithm
 from irlbench.run.folder import RunFolder, append_row
 from irlbench.sac.agent import SAC, EnvStepper, SACConfig
 from irlbench.sac.runtime import configure_process, cpu_model, denormals_flushed
-from irlbench.suite.sweep import SPEED_FILE, SuiteSpec, load_suite, measured_speed, run_suite, speed_path, summarise
+from irlbench.suite.cost import measured_speed, speed_path
+from irlbench.suite.specs import SPEED_FILE, SuiteSpec, load_suite
+from irlbench.suite.sweep import run_suite, summarise
 
 
 def sac_steps_per_second(task_name: str, steps: int = 1000, seed: int = 0) -> float:

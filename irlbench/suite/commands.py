@@ -31,22 +31,16 @@ from irlbench.suite.bench import (
     write_side_by_side,
     write_sweep_bench,
 )
-from irlbench.suite.sweep import (
-    check_suite_name,
+from irlbench.suite.cost import (
     describe_cost,
     estimate,
-    expand,
-    load_suite,
     missing_demos,
     recorded_config_change,
     recorded_expert_change,
-    reoptimisation_runs,
     run_progress,
-    run_reoptimisation,
-    run_suite,
-    select_runs,
-    summarise,
 )
+from irlbench.suite.specs import check_suite_name, expand, load_suite, select_runs
+from irlbench.suite.sweep import reoptimisation_runs, run_reoptimisation, run_suite, summarise
 from irlbench.suite.transfer import run_transfer
 
 

@@ -84,5 +84,45 @@ PY
     # shellcheck disable=SC2086
     if [ "$1" = pause ]; then kill -STOP $pids; else kill -CONT $pids; fi
     echo "$1,$(date -u +%FT%T),$pids" | tee -a "$RESULTS/pauses.csv" ;;
-  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect|commit|pause|resume"; exit 2 ;;
+  alone)
+    # One run of the cpu sweep (ALGO:TASK:SEED) on IRLBENCH_THREADS torch threads (default 2), run as the sweep runs
+    # it (run_experiment, the same folder, config and code) but not pinned to one thread: the sweep is. A CSIL run
+    # takes ~3.5 h on one thread beside a second worker, which a 3-h session on a fresh machine cannot finish; its
+    # update measured 63 ms on 1 thread, 36 ms on 2 (table1-cpu settings, 2026-12-25). The thread count changes float
+    # rounding only; each such run is logged in $RESULTS/alone.csv (UTC, run, threads) to be said beside its number.
+    # Run it with the queue stopped (the two would share the cores), e.g.
+    #   FROZEN=... RESULTS=... nohup setsid tools/published_runs.sh alone csil:Hopper-v4:2 >> alone.log 2>&1 &
+    pattern="${2:?usage: $0 alone ALGO:TASK:SEED}"
+    threads="${IRLBENCH_THREADS:-2}"
+    cd "$FROZEN" || exit 1
+    export OMP_NUM_THREADS="$threads" MKL_NUM_THREADS="$threads" MPLBACKEND=Agg
+    # -B -c, as the sweep's workers run, so `pause` and `resume` find it too
+    code=$(cat <<'PY'
+import sys, time
+from pathlib import Path
+from irlbench.errors import UserError
+from irlbench.sac.runtime import configure_process
+from irlbench.sweep import expand, load_suite, select_runs
+from irlbench.trainer import run_experiment
+pattern, results, threads = sys.argv[1], Path(sys.argv[2]), int(sys.argv[3])
+configure_process(threads=threads)
+suite = load_suite("table1", "cpu")
+try:
+    chosen = select_runs(expand(suite), [pattern])
+except UserError as exc:
+    sys.exit(f"alone: {exc}")
+if len(chosen) != 1:
+    sys.exit(f"alone: '{pattern}' names {len(chosen)} runs; name one, ALGO:TASK:SEED")
+spec = chosen[0]
+log = results / "alone.csv"
+with log.open("a") as f:
+    f.write(("" if log.stat().st_size else "utc,run,threads\n") + f"{time.strftime('%Y-%m-%dT%H:%M:%S', time.gmtime())},{pattern},{threads}\n")
+print(f"{pattern}: {spec.algo} {spec.task} seed {spec.seed} into {results} on {threads} threads", flush=True)
+run_experiment(spec.algo, spec.task, spec.seed, spec.overrides, spec.steps, spec.suite or suite.name, results,
+               progress=False)
+print(f"{pattern}: complete", flush=True)
+PY
+)
+    "$FROZEN/.venv/bin/python3" -B -c "$code" "$pattern" "$RESULTS" "$threads" ;;
+  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect|commit|pause|resume|alone ALGO:TASK:SEED"; exit 2 ;;
 esac

@@ -88,7 +88,8 @@ PY
     # One run of the cpu sweep (ALGO:TASK:SEED) on IRLBENCH_THREADS torch threads (default 2), run as the sweep runs
     # it (run_experiment, the same folder, config and code) but not pinned to one thread: the sweep is. A CSIL run
     # takes ~3.5 h on one thread beside a second worker, which a 3-h session on a fresh machine cannot finish; its
-    # update measured 63 ms on 1 thread, 36 ms on 2 (table1-cpu settings, 2026-12-25). The thread count changes float
+    # update is ~1.6x faster on 2 threads (63-73 ms against 36-59 ms, results/diagnosis/csil-hopper), so ~2.7 h a
+    # run. The thread count changes float
     # rounding only; each such run is logged in $RESULTS/alone.csv (UTC, run, threads) to be said beside its number.
     # Run it with the queue stopped (the two would share the cores), e.g.
     #   FROZEN=... RESULTS=... nohup setsid tools/published_runs.sh alone csil:Hopper-v4:2 >> alone.log 2>&1 &

@@ -40,7 +40,7 @@ import numpy as np
 import torch
 
 from irlbench.common.seeding import torch_generator
-from irlbench.core.algorithm import Context
+from irlbench.core.algorithm import Context, pretraining_steps
 from irlbench.core.online import OnlineSAC
 from irlbench.sac.agent import joint_step
 from irlbench.sac.networks import StationaryHeteroscedasticPolicy
@@ -183,14 +183,14 @@ class CSIL(OnlineSAC):
         self.reward_opt = torch.optim.Adam(self.reward_policy.parameters(), lr=cfg.reward_lr)
         self._read_prior()
 
-    def prepare(self) -> None:
+    def prepare(self, progress: bool = False) -> None:
         """BC pretraining of the actor into pi_BC, pi_psi starting from it, then critic pretraining (~5 min
-        on Hopper)."""
-        self._pretrain()
+        on Hopper), each with a progress bar when `progress`."""
+        self._pretrain(progress)
         for copy_of_actor in (self.bc_policy, self.reward_policy):
             copy_of_actor.load_state_dict(self.sac.actor.state_dict())
         self._read_prior()
-        self._critic_pretrain()
+        self._critic_pretrain(progress)
 
     def _read_prior(self) -> None:
         """What is read off pi_BC once it is set: its parameters at the demo rows and its bc_nll."""
@@ -213,9 +213,9 @@ class CSIL(OnlineSAC):
         idx = self._expert_indices(n, data)
         return {k: v[idx] for k, v in data.items()}
 
-    def _pretrain(self) -> None:
+    def _pretrain(self, progress: bool = False) -> None:
         opt = torch.optim.Adam(self.sac.actor.parameters(), lr=self.cfg.bc_lr)
-        for _ in range(self.cfg.bc_steps):
+        for _ in pretraining_steps(self.cfg.bc_steps, "csil BC pretraining", progress):
             b = self._expert_batch(self.cfg.bc_batch_size)
             actor = self.sac.actor
             if isinstance(actor, StationaryHeteroscedasticPolicy):
@@ -257,9 +257,9 @@ class CSIL(OnlineSAC):
         sq_error = ((self.sac.critic(batch["obs"], batch["act"]) - target) ** 2).mean()
         return sq_error + self.cfg.grad_norm_scale * self._action_grad_norm(batch)
 
-    def _critic_pretrain(self) -> None:
+    def _critic_pretrain(self, progress: bool = False) -> None:
         opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.critic_pretrain_lr)
-        for _ in range(self.cfg.critic_pretrain_steps):
+        for _ in pretraining_steps(self.cfg.critic_pretrain_steps, "csil critic pretraining", progress):
             loss = self.sarsa_loss(self._expert_batch(self.sac.cfg.batch_size, self.sarsa))
             opt.zero_grad(set_to_none=True)
             loss.backward()

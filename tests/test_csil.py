@@ -127,10 +127,10 @@ def test_a_new_csil_run_pretrains_once_its_folder_shows_it_running(results, monk
     seen: list[str | None] = []
     pretrain = csil.CSIL._pretrain
 
-    def watched(self):
+    def watched(self, progress=False):
         folders = list(results.rglob("status.json"))
         seen.append(RunFolder(folders[0].parent).status()["status"] if folders else None)
-        pretrain(self)
+        pretrain(self, progress)
 
     monkeypatch.setattr(csil.CSIL, "_pretrain", watched)
     over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]},
@@ -145,3 +145,22 @@ def test_a_new_csil_run_pretrains_once_its_folder_shows_it_running(results, monk
     unprepared = build_algorithm(resolve_config("csil", "Pendulum-v1", 0, over), prepare=False).algorithm
     assert len(seen) == 2
     assert not all(torch.equal(a, b) for a, b in zip(unprepared.sac.actor.parameters(), algo.sac.actor.parameters()))
+
+
+def test_csil_pretraining_shows_progress_bars_that_change_nothing(capsys):
+    """prepare(progress=True), as the trainer calls it with its bars on, shows the BC and critic pretraining
+    as bars on stderr; the bars draw no random numbers, so the pretrained networks are bit-identical."""
+    over = {"sac": {"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16, 16]}, "bc_steps": 20,
+            "critic_pretrain_steps": 10}
+    algos = []
+    for progress in (False, True):
+        algo = build_algorithm(resolve_config("csil", "Pendulum-v1", 0, over), prepare=False).algorithm
+        capsys.readouterr()
+        algo.prepare(progress=progress)
+        algos.append((algo, capsys.readouterr().err))
+    (quiet, quiet_err), (shown, shown_err) = algos
+    assert "csil" not in quiet_err
+    assert "csil BC pretraining" in shown_err and "csil critic pretraining" in shown_err
+    for net in ("actor", "critic"):
+        for a, b in zip(getattr(quiet.sac, net).parameters(), getattr(shown.sac, net).parameters()):
+            assert torch.equal(a, b)

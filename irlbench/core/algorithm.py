@@ -12,12 +12,13 @@ classes' stay), and `state_dict` / `load_state_dict` save and restore them by th
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 import torch
+from tqdm.auto import tqdm
 
 from irlbench.common.config import positive
 from irlbench.common.errors import UserError
@@ -110,6 +111,11 @@ class IterationInfo:
     metrics: dict[str, float] = field(default_factory=dict)
 
 
+def pretraining_steps(n: int, desc: str, progress: bool) -> Iterable[int]:
+    """range(n) for a prepare() loop, behind a progress bar (left off the screen when done) when `progress`."""
+    return tqdm(range(n), desc=desc, unit="upd", unit_scale=True, leave=False, mininterval=1.0, disable=not progress)
+
+
 def with_termination_rewards(algo: Any, rewards: torch.Tensor, obs: torch.Tensor, act: torch.Tensor,
                              ended: torch.Tensor) -> tuple[torch.Tensor, float | None]:
     """Rows' learned rewards r(s, a, s') (`rewards`, one per row of obs and act) with each row that ends its episode
@@ -189,11 +195,12 @@ class Algorithm:
     def __init__(self, cfg, ctx: Context):
         self.cfg, self.ctx = cfg, ctx
 
-    def prepare(self) -> None:
+    def prepare(self, progress: bool = False) -> None:
         """One-off training from the demos before the first step (CSIL's BC and critic pretraining); none by
         default. The builder calls it for a new algorithm; a run restored from its checkpoint (a resume, a
         finished run read back) skips it, since the checkpoint holds its outcome, and the trainer calls it only
-        after the run folder is written, so a long pretraining shows as a running run."""
+        after the run folder is written, so a long pretraining shows as a running run. `progress`: show a
+        progress bar for it (the trainer passes its own setting)."""
 
     def train_iteration(self, max_steps: int) -> IterationInfo:
         """Advance by at most max_steps budget units; return what was done."""

@@ -158,7 +158,7 @@ class Trainer:
                                                   "native_kernels": native_kernels_enabled()})
                 rf.set_status("running")
                 if mode != "resume":
-                    algo.prepare()
+                    algo.prepare(progress=self.progress)
                 self.scalars = ScalarLog(rf.tensorboard_dir, int(counters["progress"]) + 1 if mode == "resume" else None) \
                     if self.cfg.run.tensorboard else None
                 try:

@@ -7,7 +7,8 @@
 # finals; never half-runs); `commit` collects and commits each new finished run with its final in the message
 # (then regenerate the tables: `irlbench table table1 --scale cpu`, `irlbench plot curves --suite table1 --scale
 # cpu`, `irlbench report --suite table1 --scale cpu`; tests/test_published.py fails until they are). On a fresh
-# machine copy the committed results/table1-cpu* into $RESULTS first.
+# machine run `setup` first: it makes the frozen worktree at $FROZEN_COMMIT (default acb5fea, the published runs'
+# code) with its venv, and copies into $RESULTS every committed run of results/table1-cpu* it lacks (no overwrite).
 # While `run` goes on, change this file only by replacing it (write a copy, mv it over): bash reads a running
 # script from its file as it goes, so an in-place edit changes what the queue runs when its sweeps end.
 set -u
@@ -29,7 +30,22 @@ sweep_in_order() {  # scale, methods: one sweep, so both workers stay busy acros
   echo "== $(date -u +%FT%T) table1 $scale: $*"
   .venv/bin/irlbench sweep --suite table1 --scale "$scale" "${only[@]}" --results "$RESULTS" --workers 2 --keep-going
 }
+FROZEN_COMMIT="${FROZEN_COMMIT:-acb5fea}"
 case "${1:-}" in
+  setup)
+    # idempotent: what exists is kept (a worktree at another commit is refused, a run folder already in $RESULTS,
+    # finished or resumable, is not touched)
+    if [ ! -d "$FROZEN" ]; then git -C "$HERE" worktree add --detach "$FROZEN" "$FROZEN_COMMIT" || exit 1; fi
+    have=$(git -C "$FROZEN" rev-parse HEAD) want=$(git -C "$HERE" rev-parse "$FROZEN_COMMIT^{commit}") || exit 1
+    [ "$have" = "$want" ] || { echo "setup: $FROZEN is at ${have:0:7}, not $FROZEN_COMMIT"; exit 1; }
+    [ -x "$FROZEN/.venv/bin/irlbench" ] || (cd "$FROZEN" && make setup) || exit 1
+    mkdir -p "$RESULTS" || exit 1
+    for d in "$HERE"/results/table1-cpu/*/*/seed* "$HERE"/results/table1-cpu-ceiling/*/*/seed*; do
+      rel=${d#"$HERE"/results/}
+      [ -d "$d" ] && [ ! -e "$RESULTS/$rel" ] || continue
+      mkdir -p "$RESULTS/$(dirname "$rel")" && cp -r "$d" "$RESULTS/$rel" && echo "seeded $rel"
+    done
+    echo "setup: $FROZEN at ${want:0:7}; $RESULTS holds $(find "$RESULTS" -name status.json | xargs grep -l complete | wc -l) finished runs" ;;
   run)
     cd "$FROZEN" || exit 1
     export OMP_NUM_THREADS=1 MPLBACKEND=Agg
@@ -125,5 +141,5 @@ print(f"{pattern}: complete", flush=True)
 PY
 )
     "$FROZEN/.venv/bin/python3" -B -c "$code" "$pattern" "$RESULTS" "$threads" ;;
-  *) echo "usage: FROZEN=... RESULTS=... $0 run|collect|commit|pause|resume|alone ALGO:TASK:SEED"; exit 2 ;;
+  *) echo "usage: FROZEN=... RESULTS=... $0 setup|run|collect|commit|pause|resume|alone ALGO:TASK:SEED"; exit 2 ;;
 esac
